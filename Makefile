@@ -1,0 +1,41 @@
+# nac_robot: every target that needs Python depends on $(STAMP), which creates
+# .venv and installs the project (editable, with its dev extra) on a fresh clone.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+export MUJOCO_GL ?= egl
+
+.PHONY: help test test-all check format bench imitate learn-swing replay reproduce compare clean
+
+help:
+	@echo "make learn-swing  # main job: imitation (if needed), then episodic NAC on the T-ball swing"
+	@echo "make test         # the test suite CI runs (headless, < 10 min)"
+	@echo "make imitate | replay | reproduce | bench | check | format | clean"
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[dev]"
+	@touch $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: $(STAMP)
+	$(PY) -m pytest -q
+
+check: $(STAMP)
+	$(PY) -m ruff check nac_robot experiments tests benchmarks
+	$(PY) -m ruff format --check nac_robot experiments tests benchmarks
+	$(PY) -m mypy nac_robot
+
+format: $(STAMP)
+	$(PY) -m ruff check --fix nac_robot experiments tests benchmarks
+	$(PY) -m ruff format nac_robot experiments tests benchmarks
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_tball.py
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache .ruff_cache .mypy_cache

@@ -1,0 +1,71 @@
+"""The ``nac-robot`` command line: one sub-command per job.
+
+Each sub-command lives in its own module under :mod:`nac_robot.commands` and exposes
+
+* ``HELP``: a one-line description,
+* ``add_arguments(parser: argparse.ArgumentParser) -> None``,
+* ``run(args: argparse.Namespace) -> int``: the exit code.
+
+Errors that the user caused are raised as :class:`~nac_robot.errors.NacRobotError`; they are
+printed here as one line (``nac-robot: error: ...``) with exit code 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from nac_robot.errors import NacRobotError
+
+# sub-command name -> module under nac_robot.commands (imported lazily, so `--help` is fast and a
+# sub-command's heavy imports, e.g. mujoco or rerun, are paid only when it runs).
+COMMANDS: dict[str, str] = {
+    "swing": "swing",
+    "imitate": "imitate",
+    "learn-swing": "learn_swing",
+    "replay": "replay",
+}
+
+
+def _available_commands() -> dict[str, object]:
+    modules = {}
+    for name, module_name in COMMANDS.items():
+        try:
+            modules[name] = importlib.import_module(f"nac_robot.commands.{module_name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"nac_robot.commands.{module_name}":
+                raise
+    return modules
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="nac-robot",
+        description="Natural Actor-Critic for motor-skill learning: a 7-DOF arm hits a T-ball.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, module in _available_commands().items():
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)  # type: ignore[attr-defined]
+        module.add_arguments(p)  # type: ignore[attr-defined]
+        p.set_defaults(_run=module.run)  # type: ignore[attr-defined]
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args))
+    except NacRobotError as exc:
+        print(f"nac-robot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"nac-robot {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
