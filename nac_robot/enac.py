@@ -1,0 +1,153 @@
+"""Episodic Natural Actor-Critic (Peters & Schaal 2008, Table 2, Eqs. 11-12).
+
+Summing the Bellman equation (Eq. 9) with the compatible advantage ``A(x, u) = grad log pi^T w``
+along a rollout of length N makes the value function telescope (Eq. 11).  For episodic tasks, or
+``gamma^N V(x_N) -> 0``, each rollout gives one linear equation (Eq. 12)::
+
+    [ sum_t gamma^t grad_theta log pi(u_t | x_t) ]^T w  +  J  =  sum_t gamma^t r_t
+      \\_____________ psi (n,) ________________/                \\___ R ___/
+
+and ``M >= n + 1`` rollouts determine the natural gradient ``w`` and the constant ``J`` (the
+value of the start state, or its mean over a start-state distribution) by least squares.
+
+Episodes of different lengths: pass a ``mask`` to :func:`episode_sums`; steps where the mask is
+``False`` contribute nothing to ``psi`` nor to ``R`` (equivalent to zero-padding ``grad_log_pi`` and
+``rewards``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.gradient import GradientEstimate, fisher_normalised_step, solve_regression
+
+
+def _check_gamma(gamma: float) -> None:
+    if not np.isfinite(gamma) or not 0.0 < gamma <= 1.0:
+        raise InvalidInputError(f"discount gamma must be in (0, 1], got {gamma}")
+
+
+def episode_sums(
+    grad_log_pi: np.ndarray,
+    rewards: np.ndarray,
+    gamma: float = 1.0,
+    mask: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-rollout basis and target of Eq. 12 from per-step data.
+
+    Parameters
+    ----------
+    grad_log_pi:
+        ``(M, T, n)`` per-step ``grad_theta log pi(u_t | x_t)``.
+    rewards:
+        ``(M, T)`` per-step rewards ``r_t`` (the paper maximises return).
+    gamma:
+        Discount factor in (0, 1].
+    mask:
+        ``(M, T)`` boolean, ``True`` for steps that happened; default all ``True``.
+
+    Returns
+    -------
+    psi:
+        ``(M, n)`` ``sum_t gamma^t grad log pi_t`` over valid steps.
+    returns:
+        ``(M,)`` ``sum_t gamma^t r_t`` over valid steps.
+    """
+    g = np.asarray(grad_log_pi, dtype=float)
+    r = np.asarray(rewards, dtype=float)
+    _check_gamma(gamma)
+    if g.ndim != 3 or r.shape != g.shape[:2]:
+        raise InvalidInputError(
+            f"grad_log_pi must be (M, T, n) and rewards (M, T); got {g.shape} and {r.shape}"
+        )
+    disc = gamma ** np.arange(g.shape[1])  # (T,)
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != r.shape:
+            raise InvalidInputError(f"mask must have shape {r.shape} like rewards, got {m.shape}")
+        g = np.where(m[:, :, None], g, 0.0)
+        r = np.where(m, r, 0.0)
+    psi = np.einsum("t,mtn->mn", disc, g)
+    returns = r @ disc
+    return psi, returns
+
+
+def enac_gradient(psi: np.ndarray, returns: np.ndarray, ridge: float = 1e-9) -> GradientEstimate:
+    """Natural gradient ``w`` and return ``J`` by the episodic regression of Eq. 12 (Table 2).
+
+    Solves ``min_{w,J} sum_e (psi_e^T w + J - R_e)^2`` through its normal equations
+    ``Phi^T Phi [w; J] = Phi^T R`` with ``Phi = [psi, 1]``.  If ``Phi^T Phi`` is singular (e.g.
+    ``M < n + 1``) or ill-conditioned, a ridge acts on ``w`` only and ``regularised=True``.
+
+    The returned ``fisher`` is the sample covariance of ``psi`` (the Fisher information of the
+    rollout distribution when ``gamma = 1``, Appendix A); it is the Schur complement of the constant
+    column, so ``fisher @ w`` equals the sample covariance of ``psi`` with ``R`` (for the
+    unregularised solution).
+
+    Parameters
+    ----------
+    psi:
+        ``(M, n)`` per-rollout ``sum_t gamma^t grad_theta log pi(u_t | x_t)`` (see
+        :func:`episode_sums`).
+    returns:
+        ``(M,)`` per-rollout discounted returns ``sum_t gamma^t r_t``.
+    ridge:
+        Relative ridge used only when the regression is singular or ill-conditioned.
+    """
+    psi = np.asarray(psi, dtype=float)
+    R = np.asarray(returns, dtype=float)
+    if psi.ndim != 2 or R.shape != (psi.shape[0],):
+        raise InvalidInputError(
+            f"psi must be (M, n) and returns (M,) with the same M; got {psi.shape} and {R.shape}"
+        )
+    M, n = psi.shape
+    if M < 1 or n < 1:
+        raise InvalidInputError(f"need at least one rollout and one parameter, got psi {psi.shape}")
+    if not (np.all(np.isfinite(psi)) and np.all(np.isfinite(R))):
+        raise InvalidInputError("psi or returns contain NaN or inf")
+    Phi = np.hstack([psi, np.ones((M, 1))])  # (M, n+1)
+    A = Phi.T @ Phi / M
+    b = Phi.T @ R / M
+    penalised = np.r_[np.ones(n, dtype=bool), False]
+    sol = solve_regression(A, b, ridge=ridge, penalised=penalised)
+    w, J = sol.x[:n], float(sol.x[n])
+    centred = psi - psi.mean(axis=0)
+    fisher = centred.T @ centred / M
+    return GradientEstimate(w, J, fisher, sol.condition_number, sol.regularised)
+
+
+class EpisodicNAC:
+    """Convenience wrapper: episodic NAC with a fixed or a KL-bounded step.
+
+    ``update(theta, psi, returns)`` returns the new parameter vector and the estimate.  With
+    ``kl_bound`` set, the step is :func:`nac_robot.gradient.fisher_normalised_step` (length in the
+    Fisher metric fixed); otherwise ``theta + alpha * w``.
+    """
+
+    def __init__(self, alpha: float = 0.1, kl_bound: float | None = None, ridge: float = 1e-9):
+        if kl_bound is None and (not np.isfinite(alpha) or alpha <= 0):
+            raise InvalidInputError(f"alpha must be > 0, got {alpha}")
+        if kl_bound is not None and (not np.isfinite(kl_bound) or kl_bound <= 0):
+            raise InvalidInputError(f"kl_bound must be > 0 or None, got {kl_bound}")
+        self.alpha = float(alpha)
+        self.kl_bound = kl_bound
+        self.ridge = float(ridge)
+
+    def update(
+        self, theta: np.ndarray, psi: np.ndarray, returns: np.ndarray
+    ) -> tuple[np.ndarray, GradientEstimate]:
+        """One actor update from a batch of rollouts; ``theta`` is ``(n,)``."""
+        est = enac_gradient(psi, returns, ridge=self.ridge)
+        theta = np.asarray(theta, dtype=float)
+        if theta.shape != est.w.shape:
+            raise InvalidInputError(f"theta has shape {theta.shape}, psi implies {est.w.shape}")
+        if self.kl_bound is None:
+            step = self.alpha * est.w
+        else:
+            assert est.fisher is not None
+            step = fisher_normalised_step(est.w, est.fisher, self.kl_bound)
+        return theta + step, est
+
+
+__all__ = ["EpisodicNAC", "enac_gradient", "episode_sums"]
