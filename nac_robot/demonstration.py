@@ -1,0 +1,474 @@
+"""The demonstrated bat swing: the sweet spot's position and the bat's orientation over time.
+
+The paper's robot is first taught the T-ball swing by imitation (Peters & Schaal 2008, Sec. 4.2,
+Fig. 5(b)): a demonstrated movement is turned into joint paths and fitted into the motor
+primitives, which reinforcement learning then improves. This module holds the demonstration side
+of that first step, in Cartesian space and without a simulator:
+
+* :class:`SwingDemoConfig` and :func:`default_demonstration`: a generated, smooth swing. The sweet
+  spot travels along a horizontal circular arc at the height of the ball, its arc angle following a
+  minimum-jerk profile (Flash & Hogan 1985) from rest to rest; at the contact time it is at the
+  ball on the tee, moving along the field direction (+x) at the chosen speed, with the bat lying
+  across the field direction (radial to the arc, perpendicular to +x).
+* :func:`load_demonstration` / :func:`save_demonstration`: a user's own demonstration as a CSV or
+  NPZ file (format below), validated row by row.
+
+File format
+-----------
+**CSV**: a header line naming the columns ``t,x,y,z,qw,qx,qy,qz`` (any order; extra columns are
+ignored), then one row per sample: time ``t`` [s] (strictly increasing), the sweet spot's position
+``x,y,z`` [m] in the world frame (z up, field along +x), and the bat's orientation as a unit
+quaternion ``qw,qx,qy,qz`` (MuJoCo's scalar-first convention) of the sweet-spot site's frame in the
+world frame. Lines starting with ``#`` are comments.
+
+**NPZ**: arrays ``t`` (T,) [s], ``position`` (T, 3) [m] and ``quat_wxyz`` (T, 4).
+
+Errors name the sample (``row i``, 0-based; for a CSV also the file line) and what is wrong: a
+missing column or array, fewer than :data:`MIN_SAMPLES` samples, a non-finite value, time not
+strictly increasing, a quaternion whose norm is not 1 within :data:`QUAT_NORM_TOLERANCE`. A pose
+the arm cannot reach is reported by the inverse kinematics (:func:`nac_robot.imitation.solve_ik`),
+which knows the arm.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from nac_robot.errors import ConfigError, InvalidInputError
+
+CSV_COLUMNS: tuple[str, ...] = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")
+"""Columns a demonstration CSV must have (any order)."""
+
+MIN_SAMPLES = 10
+"""Fewest samples a demonstration may have (the DMP fit needs a path, not a handful of points)."""
+
+QUAT_NORM_TOLERANCE = 1e-3
+"""Largest allowed | ||q|| - 1 | of a quaternion in a file (it is then normalised exactly)."""
+
+
+def _row_label(i: int) -> str:
+    return f"row {i}"
+
+
+@dataclass(frozen=True, eq=False)
+class Demonstration:
+    """A demonstrated bat path, sampled at increasing times.
+
+    Attributes:
+        t_s: Sample times [s], strictly increasing. # (T,)
+        position_m: Sweet-spot site position in the world frame [m]. # (T, 3)
+        quat_wxyz: Orientation of the sweet-spot site frame in the world frame, unit quaternion
+            (w, x, y, z); consecutive samples are made sign-continuous. # (T, 4)
+
+    The constructor validates the arrays (finite, shapes, increasing time, unit quaternions) and
+    raises :class:`~nac_robot.errors.InvalidInputError` naming the first bad row.
+    """
+
+    t_s: np.ndarray
+    position_m: np.ndarray
+    quat_wxyz: np.ndarray
+    row_label: Callable[[int], str] = field(default=_row_label, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        t, p, q = _validated(self.t_s, self.position_m, self.quat_wxyz, self.row_label)
+        for name, value in (("t_s", t), ("position_m", p), ("quat_wxyz", q)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.t_s.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first to the last sample [s]."""
+        return float(self.t_s[-1] - self.t_s[0])
+
+    def velocity_mps(self) -> np.ndarray:
+        """Sweet-spot velocity by second-order finite differences [m/s]. # (T, 3)"""
+        return np.gradient(self.position_m, self.t_s, axis=0)
+
+    def speed_mps(self) -> np.ndarray:
+        """Sweet-spot speed [m/s]. # (T,)"""
+        return np.linalg.norm(self.velocity_mps(), axis=1)
+
+    def rotation_matrices(self) -> np.ndarray:
+        """Orientation as rotation matrices, columns = site axes in the world frame. # (T, 3, 3)"""
+        return Rotation.from_quat(self.quat_wxyz, scalar_first=True).as_matrix()
+
+    def resampled(self, dt_s: float) -> Demonstration:
+        """The same path on a uniform grid ``t_0, t_0 + dt, ...`` up to the last sample time.
+
+        Position is interpolated linearly, orientation by spherical linear interpolation (slerp).
+        The last grid point is the last sample time exactly, so the path ends where it ended.
+        """
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            raise InvalidInputError(f"resampling step must be a positive time [s], got {dt_s!r}")
+        n = max(int(math.ceil(self.duration_s / dt_s - 1e-9)) + 1, 2)
+        t = self.t_s[0] + dt_s * np.arange(n)
+        t[-1] = self.t_s[-1]
+        if n >= 2 and t[-1] <= t[-2]:  # the last step would be (numerically) empty
+            t = np.delete(t, -2)
+        pos = np.stack([np.interp(t, self.t_s, self.position_m[:, k]) for k in range(3)], axis=1)
+        slerp = Slerp(self.t_s, Rotation.from_quat(self.quat_wxyz, scalar_first=True))
+        quat = slerp(t).as_quat(scalar_first=True)
+        return Demonstration(t, pos, quat)
+
+    def shifted_to_zero(self) -> Demonstration:
+        """The same path with time measured from its first sample (t_0 = 0)."""
+        return Demonstration(self.t_s - self.t_s[0], self.position_m, self.quat_wxyz)
+
+
+def _validated(
+    t_s: np.ndarray,
+    position_m: np.ndarray,
+    quat_wxyz: np.ndarray,
+    row: Callable[[int], str],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Check a demonstration's arrays; return float copies with sign-continuous unit quaternions."""
+    try:
+        t = np.array(t_s, dtype=float)
+        p = np.array(position_m, dtype=float)
+        q = np.array(quat_wxyz, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"demonstration arrays must be numeric: {exc}") from None
+    if t.ndim != 1:
+        raise InvalidInputError(f"time must be a 1-D array (T,), got shape {t.shape}")
+    n = t.shape[0]
+    if p.shape != (n, 3):
+        raise InvalidInputError(f"position must have shape (T, 3) = ({n}, 3), got {p.shape}")
+    if q.shape != (n, 4):
+        raise InvalidInputError(f"quaternion must have shape (T, 4) = ({n}, 4), got {q.shape}")
+    if n < MIN_SAMPLES:
+        raise InvalidInputError(f"a demonstration needs at least {MIN_SAMPLES} samples, got {n}")
+    for name, arr in (("time", t[:, None]), ("position", p), ("quaternion", q)):
+        bad = ~np.isfinite(arr).all(axis=1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InvalidInputError(f"{row(i)}: {name} is not finite ({arr[i].tolist()})")
+    dt = np.diff(t)
+    if (dt <= 0.0).any():
+        i = int(np.argmax(dt <= 0.0)) + 1
+        raise InvalidInputError(
+            f"{row(i)}: time {t[i]!r} s is not after the previous sample's {t[i - 1]!r} s "
+            "(time must be strictly increasing)"
+        )
+    norm = np.linalg.norm(q, axis=1)
+    bad = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InvalidInputError(
+            f"{row(i)}: quaternion (qw, qx, qy, qz) = {q[i].tolist()} has norm {norm[i]:.6g}; "
+            f"it must be a unit quaternion (norm 1 within {QUAT_NORM_TOLERANCE:g})"
+        )
+    q = q / norm[:, None]
+    # q and -q are the same rotation: flip signs so consecutive samples are on the same side.
+    flip = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0))
+    q[1:] *= flip[:, None]
+    return t, p, q
+
+
+# ------------------------------------------------------------------------------------------------
+# The default, generated swing
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SwingDemoConfig:
+    """Parameters of the generated demonstration swing (:func:`default_demonstration`).
+
+    The sweet spot moves on a horizontal circle of radius ``arc_radius_m`` about a vertical axis;
+    at ``contact_time_s`` it is at ``contact_point_m`` moving along +x (the field direction) at
+    ``contact_speed_mps``. The arc angle follows a minimum-jerk profile over ``duration_s``, so the
+    swing starts and ends at rest; the arc length swept follows from speed, radius and timing.
+    """
+
+    duration_s: float = 0.7
+    """Swing duration from rest to rest [s]."""
+
+    contact_time_s: float = 0.35
+    """Time of bat-ball contact, measured from the start of the swing [s]; in (0, duration_s).
+    At ``duration_s / 2`` the contact is at the swing's peak speed."""
+
+    contact_speed_mps: float = 10.0
+    """Speed of the sweet spot at contact [m/s] (directed along +x). Moderate on purpose: the
+    imitation should touch the ball but leave learning clear room to improve (paper Fig. 5(c))."""
+
+    arc_radius_m: float = 1.0
+    """Radius of the sweet spot's circular arc [m]."""
+
+    contact_point_m: tuple[float, float, float] | None = None
+    """Where the sweet spot is at contact, world frame [m]; None = the ball's rest position on the
+    tee (``nac_robot.tball.constants.BALL_REST_POSITION_M``). Its z is the swing's height."""
+
+    height_offset_m: float = 0.0
+    """Added to the contact point's z [m]: the height of the swing plane relative to the ball
+    centre (positive = the bat passes above the centre)."""
+
+    arc_side: int = +1
+    """Side of the field line on which the arc centre lies: +1 = +y (the sweet spot then turns
+    counter-clockwise seen from above), -1 = -y. The arm should stand on this side."""
+
+    bat_tilt_deg: float = 0.0
+    """Tilt of the bat's axis below the horizontal towards the barrel [deg]: positive = the barrel
+    is lower than the hands (the bat stays radial to the arc)."""
+
+    bat_roll_deg: float = 0.0
+    """Fixed rotation of the site frame about the bat's axis [deg] (the bat is round, so this only
+    chooses a comfortable wrist; see :func:`bat_frame`)."""
+
+    sample_rate_hz: float = 500.0
+    """Samples per second of the generated demonstration [Hz]."""
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, what: str) -> None:
+            if not ok:
+                raise ConfigError(f"SwingDemoConfig: {what}")
+
+        for name in ("duration_s", "contact_speed_mps", "arc_radius_m", "sample_rate_hz"):
+            value = getattr(self, name)
+            need(math.isfinite(value) and value > 0.0, f"{name} must be > 0, got {value!r}")
+        need(
+            0.0 < self.contact_time_s < self.duration_s,
+            f"contact_time_s must be in (0, duration_s = {self.duration_s}), "
+            f"got {self.contact_time_s!r}",
+        )
+        need(self.arc_side in (-1, 1), f"arc_side must be +1 or -1, got {self.arc_side!r}")
+        need(
+            abs(self.bat_tilt_deg) < 80.0,
+            f"bat_tilt_deg must be in (-80, 80), got {self.bat_tilt_deg!r}",
+        )
+        need(
+            self.duration_s * self.sample_rate_hz >= MIN_SAMPLES,
+            f"duration_s * sample_rate_hz must give at least {MIN_SAMPLES} samples",
+        )
+        for name in ("height_offset_m", "bat_roll_deg"):
+            value = getattr(self, name)
+            need(math.isfinite(value), f"{name} must be finite, got {value!r}")
+        if self.contact_point_m is not None:
+            need(
+                len(self.contact_point_m) == 3 and all(map(math.isfinite, self.contact_point_m)),
+                f"contact_point_m must be 3 finite numbers [m], got {self.contact_point_m!r}",
+            )
+
+    def resolved_contact_point_m(self) -> np.ndarray:
+        """The contact point [m], height offset applied (the ball's rest position if None)."""
+        if self.contact_point_m is None:
+            from nac_robot.tball import constants  # plain numpy constants, no simulator
+
+            point = np.array(constants.BALL_REST_POSITION_M, dtype=float)
+        else:
+            point = np.array(self.contact_point_m, dtype=float)
+        point[2] += self.height_offset_m
+        return point
+
+    def arc_centre_m(self) -> np.ndarray:
+        """The arc's centre [m] (at the swing's height): the contact point moved by the radius
+        across the field, on ``arc_side``."""
+        return self.resolved_contact_point_m() + self.arc_side * self.arc_radius_m * np.array(
+            [0.0, 1.0, 0.0]
+        )
+
+    def swept_angle_rad(self) -> float:
+        """Total arc angle the sweet spot sweeps over the swing [rad]: ``v T / (R s'(tau_c))``."""
+        tau_c = self.contact_time_s / self.duration_s
+        return self.contact_speed_mps * self.duration_s / (self.arc_radius_m * _min_jerk_d1(tau_c))
+
+
+def _min_jerk(tau: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on [0, 1] (Flash & Hogan)."""
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+
+
+def _min_jerk_d1(tau: float | np.ndarray) -> float | np.ndarray:
+    """ds/dtau = 30 tau^2 (1 - tau)^2; its peak is 1.875 at tau = 1/2."""
+    return 30.0 * tau**2 * (1.0 - tau) ** 2
+
+
+def bat_frame(
+    radial: np.ndarray, tangent: np.ndarray, tilt_rad: float, roll_rad: float
+) -> np.ndarray:
+    """Orientation of the sweet-spot site frame for a bat lying along an arc's radius.
+
+    The site's z axis is the bat's long axis, pointing from knob to barrel: the outward radial
+    direction tilted down by ``tilt_rad``. Its x axis is the swing direction (the arc's tangent,
+    perpendicular to the bat), then both are turned about the bat's axis by ``roll_rad``.
+
+    Args:
+        radial: Unit horizontal outward radial directions. # (T, 3)
+        tangent: Unit horizontal directions of motion (perpendicular to ``radial``). # (T, 3)
+
+    Returns:
+        Rotation matrices whose columns are the site's x, y, z axes in the world frame. # (T, 3, 3)
+    """
+    up = np.array([0.0, 0.0, 1.0])
+    z_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * up
+    x_axis = tangent
+    y_axis = np.cross(z_axis, x_axis)
+    c, s = math.cos(roll_rad), math.sin(roll_rad)
+    x_rolled = c * x_axis + s * y_axis
+    y_rolled = -s * x_axis + c * y_axis
+    return np.stack([x_rolled, y_rolled, z_axis], axis=-1)
+
+
+def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstration:
+    """Generate the demonstrated swing described by ``config`` (defaults if None).
+
+    The arc angle is ``phi(t) = phi_c + omega_sign * Phi * (s(t/T) - s(t_c/T))`` with the
+    minimum-jerk profile ``s`` and swept angle ``Phi = v T / (R s'(t_c/T))``, so the sweet spot
+    ``c + R (cos phi, sin phi, 0)`` is at the contact point at ``t_c``, moves along +x there at
+    ``v`` [m/s], and starts and ends at rest (``s'`` = ``s''`` = 0 at both ends).
+
+    Returns:
+        A demonstration sampled at ``config.sample_rate_hz`` from 0 to ``config.duration_s``.
+    """
+    cfg = config if config is not None else SwingDemoConfig()
+    n = int(round(cfg.duration_s * cfg.sample_rate_hz)) + 1
+    t = np.linspace(0.0, cfg.duration_s, n)
+    centre = cfg.arc_centre_m()
+    # At contact the sweet spot is at centre - side * R * y_hat; its angle about the centre:
+    phi_c = math.atan2(-cfg.arc_side, 0.0)
+    # Motion along +x at contact: d/dt (cos phi, sin phi) = omega (-sin phi_c, cos phi_c) = +x.
+    omega_sign = -math.sin(phi_c)  # = +1 for arc_side = +1 (counter-clockwise from above)
+    tau = t / cfg.duration_s
+    tau_c = cfg.contact_time_s / cfg.duration_s
+    phi = phi_c + omega_sign * cfg.swept_angle_rad() * (_min_jerk(tau) - _min_jerk(tau_c))
+    radial = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)  # (T, 3)
+    tangent = omega_sign * np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=1)
+    position = centre + cfg.arc_radius_m * radial
+    rot = bat_frame(radial, tangent, math.radians(cfg.bat_tilt_deg), math.radians(cfg.bat_roll_deg))
+    quat = Rotation.from_matrix(rot).as_quat(scalar_first=True)
+    return Demonstration(t, position, quat)
+
+
+# ------------------------------------------------------------------------------------------------
+# Files
+# ------------------------------------------------------------------------------------------------
+
+
+def save_demonstration(demo: Demonstration, path: str | Path) -> Path:
+    """Write ``demo`` as CSV (``.csv``) or NPZ (``.npz``), in the format :func:`load_demonstration`
+    reads. Values are written with 17 significant digits, so a CSV round-trips exactly."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".npz":
+        np.savez(path, t=demo.t_s, position=demo.position_m, quat_wxyz=demo.quat_wxyz)
+    elif suffix == ".csv":
+        table = np.column_stack([demo.t_s, demo.position_m, demo.quat_wxyz])
+        with path.open("w", newline="") as fh:
+            fh.write(",".join(CSV_COLUMNS) + "\n")
+            for row in table:
+                fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    else:
+        raise InvalidInputError(f"demonstration file must end in .csv or .npz, got {path.name!r}")
+    return path
+
+
+def load_demonstration(path: str | Path) -> Demonstration:
+    """Read a demonstration from a CSV or NPZ file (format in the module docstring).
+
+    Raises:
+        InvalidInputError: the file is missing or unreadable, a column/array is missing, or a row
+            is bad (non-finite, time not increasing, non-unit quaternion); the message names the
+            row and, for a CSV, the file line.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"demonstration file {str(path)!r} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        return _load_npz(path)
+    if suffix == ".csv":
+        return _load_csv(path)
+    raise InvalidInputError(f"demonstration file must end in .csv or .npz, got {path.name!r}")
+
+
+def _load_npz(path: Path) -> Demonstration:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: np.asarray(data[name]) for name in data.files}
+    except (OSError, ValueError) as exc:
+        raise InvalidInputError(f"{path.name}: not a readable .npz file ({exc})") from None
+    required = ("t", "position", "quat_wxyz")
+    missing = [name for name in required if name not in arrays]
+    if missing:
+        raise InvalidInputError(
+            f"{path.name}: missing array(s) {', '.join(missing)}; a demonstration .npz needs "
+            f"{', '.join(required)} (found: {', '.join(sorted(arrays)) or 'none'})"
+        )
+    for name in required:
+        if not np.issubdtype(arrays[name].dtype, np.number):
+            raise InvalidInputError(
+                f"{path.name}: array {name!r} must be numeric, got dtype {arrays[name].dtype}"
+            )
+    return Demonstration(
+        arrays["t"],
+        arrays["position"],
+        arrays["quat_wxyz"],
+        row_label=lambda i: f"{path.name}: row {i}",
+    )
+
+
+def _load_csv(path: Path) -> Demonstration:
+    try:
+        with path.open(newline="") as fh:
+            lines = [(n, line) for n, line in enumerate(fh, start=1)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"{path.name}: not a readable text file ({exc})") from None
+    lines = [(n, line) for n, line in lines if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise InvalidInputError(
+            f"{path.name}: empty file; expected a header {','.join(CSV_COLUMNS)}"
+        )
+    reader = csv.reader([line for _, line in lines])
+    rows = list(reader)
+    header = [name.strip().lower() for name in rows[0]]
+    missing = [name for name in CSV_COLUMNS if name not in header]
+    if missing:
+        raise InvalidInputError(
+            f"{path.name}: missing column(s) {', '.join(missing)} in the header (line "
+            f"{lines[0][0]}: {','.join(header)}); required: {','.join(CSV_COLUMNS)}"
+        )
+    index = [header.index(name) for name in CSV_COLUMNS]
+    file_lines = [n for n, _ in lines[1:]]
+    table = np.empty((len(rows) - 1, len(CSV_COLUMNS)))
+    for i, row in enumerate(rows[1:]):
+        if len(row) != len(header):
+            raise InvalidInputError(
+                f"{path.name}: row {i} (line {file_lines[i]}) has {len(row)} values, the header "
+                f"has {len(header)}"
+            )
+        for j, k in enumerate(index):
+            try:
+                table[i, j] = float(row[k])
+            except ValueError:
+                raise InvalidInputError(
+                    f"{path.name}: row {i} (line {file_lines[i]}): column {CSV_COLUMNS[j]!r} is "
+                    f"not a number ({row[k]!r})"
+                ) from None
+    return Demonstration(
+        table[:, 0],
+        table[:, 1:4],
+        table[:, 4:8],
+        row_label=lambda i: f"{path.name}: row {i} (line {file_lines[i]})",
+    )
+
+
+__all__ = [
+    "CSV_COLUMNS",
+    "Demonstration",
+    "MIN_SAMPLES",
+    "SwingDemoConfig",
+    "bat_frame",
+    "default_demonstration",
+    "load_demonstration",
+    "save_demonstration",
+]
