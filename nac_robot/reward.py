@@ -1,0 +1,192 @@
+"""The return of one T-ball swing: distance flown minus effort and penalties (issue 5).
+
+The paper's robot learns "to hit the ball properly so that it flies as far as possible"
+(Peters & Schaal 2008, Section 4.2); it does not publish its reward. This module writes one down,
+term by term, so that every term can be recorded separately and the terms sum to the return
+*exactly* (``RewardTerms.total`` is the left-to-right float sum of the terms, in field order).
+
+The episodic NAC (Table 2, Eq. 12) regresses the return of each rollout on its summed
+log-likelihood gradient, so only the *episode* return matters; there is no per-step reward here.
+
+Plain Python / numpy: no simulator import. The outcome is read through attribute names
+(:class:`OutcomeLike`), so :class:`nac_robot.tball.simulator.SwingOutcome` and stand-ins in tests
+both work.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import NamedTuple, Protocol
+
+from nac_robot.errors import InvalidInputError
+
+
+class OutcomeLike(Protocol):
+    """What :func:`swing_reward` reads from a simulated episode (see ``tball.simulator``)."""
+
+    distance_m: float  # landing point along the field direction +x from the tee [m]
+    hit: bool  # the bat touched the ball
+    valid: bool  # False for non-finite / unstable episodes
+    joint_limit_hits: int  # number of physics steps with an arm joint at its limit
+    torque_saturation_fraction: float  # fraction of (step, actuator) pairs at the torque limit
+    tee_or_ground_contact: bool  # the arm or bat touched the tee or the ground
+
+
+@dataclass(frozen=True)
+class SwingRewardWeights:
+    """Weights of the reward terms; every default is chosen relative to the distance term.
+
+    The scale of the return is the metre of ball flight. The step of the learner is bounded in
+    the Fisher metric (``learner.EpisodicNAC``), so the overall scale of the return does not change
+    the step length; what matters is how the terms trade off against each other.
+    """
+
+    effort_per_unit: float = 1e-6
+    """[m per rad^2 s^-3] cost of the effort measure (the integral of the squared desired joint
+    acceleration, summed over joints, [rad^2/s^3]). A fast swing of the imitation has an effort of
+    order 1e5-1e6 rad^2/s^3, so the default costs it a fraction of a metre to a metre: enough to
+    prefer the smoother of two swings of equal distance, far too little to stop the arm swinging
+    hard. It regularises the jerky, noise-driven accelerations that exploration can leave."""
+
+    miss: float = 5.0
+    """[m] constant penalty when the bat does not touch the ball: any hit (even a foul tip that
+    flies 0 m) must beat any miss."""
+
+    miss_distance_per_m: float = 20.0
+    """[m per m] shaping for a miss: the penalty grows with the closest bat-ball distance during
+    the swing (``outcome.min_bat_ball_distance_m`` where the simulator gives it). A swing that
+    misses by 2 cm then scores 0.4 m better than one that misses by 4 cm, so the gradient points
+    towards contact even when the imitated swing misses (issue 5: "learning first makes contact,
+    then distance grows")."""
+
+    joint_limit_per_hit: float = 0.01
+    """[m per physics step] penalty per step with a joint at its limit: 100 steps (0.1-0.2 s of a
+    swing) of pressing on a limit cost 1 m. Limits are hard stops on a real arm."""
+
+    torque_saturation: float = 5.0
+    """[m per unit fraction] penalty on the fraction of (step, actuator) samples at the torque
+    limit: a swing saturating 20 % of the time costs 1 m. Saturation means the servo no longer
+    tracks the primitive, i.e. the learner's plan is not what is executed."""
+
+    tee_or_ground_contact: float = 2.0
+    """[m] penalty when arm or bat touches the tee post or the ground: on a robot that is a crash."""
+
+    invalid: float = 50.0
+    """[m] penalty for an invalid (non-finite or unstable) episode. All other terms of an invalid
+    episode are zero (their values are meaningless), so an invalid episode scores ``-invalid``,
+    worse than any physical swing."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+                raise InvalidInputError(
+                    f"reward weight {f.name}={value!r} must be a finite number >= 0 "
+                    "(weights are costs; the sign is fixed by the term)"
+                )
+
+
+class RewardTerms(NamedTuple):
+    """The return of one episode, term by term [m]. ``total`` is their sum, exactly."""
+
+    distance: float  # distance the ball flew along +x [m] (0 for a miss or an invalid episode)
+    effort: float  # -effort_per_unit * effort (<= 0)
+    miss: float  # -(miss + miss_distance_per_m * closest bat-ball distance) if missed, else 0
+    joint_limits: float  # -joint_limit_per_hit * joint_limit_hits (<= 0)
+    torque_saturation: float  # -torque_saturation * saturation fraction (<= 0)
+    tee_or_ground_contact: float  # -tee_or_ground_contact if touched, else 0
+    invalid: float  # -invalid if the episode is invalid, else 0
+    total: float  # the return: sum of the terms above, left to right
+
+    def as_dict(self) -> dict[str, float]:
+        return {k: float(v) for k, v in self._asdict().items()}
+
+
+TERM_NAMES: tuple[str, ...] = RewardTerms._fields[:-1]
+"""Names of the terms that sum to ``total`` (in summation order)."""
+
+
+def _finite_or_zero(x: float) -> float:
+    x = float(x)
+    return x if math.isfinite(x) else 0.0
+
+
+def swing_reward(
+    outcome: OutcomeLike, effort: float, weights: SwingRewardWeights | None = None
+) -> RewardTerms:
+    """Return of one swing, split into its terms (all in metres of ball flight).
+
+    Args:
+        outcome: the simulated episode (``tball.simulator.SwingOutcome`` or any object with the
+            attributes of :class:`OutcomeLike`; ``min_bat_ball_distance_m`` [m] is used for the
+            miss shaping when present).
+        effort: the effort measure of the executed plan [rad^2/s^3], e.g.
+            :func:`acceleration_effort` of the primitive's desired accelerations; >= 0.
+        weights: the term weights (defaults: :class:`SwingRewardWeights`).
+
+    Returns:
+        :class:`RewardTerms`; ``total`` is ``distance + effort + miss + ... + invalid`` evaluated
+        left to right, so ``sum(terms[:-1]) == total`` bit for bit.
+    """
+    w = weights if weights is not None else SwingRewardWeights()
+    effort = float(effort)
+    if not (math.isfinite(effort) and effort >= 0.0):
+        raise InvalidInputError(f"effort must be a finite number >= 0, got {effort!r}")
+
+    if not bool(outcome.valid):
+        terms = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -w.invalid]
+    else:
+        hit = bool(outcome.hit)
+        distance = _finite_or_zero(outcome.distance_m) if hit else 0.0
+        miss = 0.0
+        if not hit:
+            closest = getattr(outcome, "min_bat_ball_distance_m", None)
+            shaping = 0.0 if closest is None else w.miss_distance_per_m * max(0.0, float(closest))
+            miss = -(w.miss + _finite_or_zero(shaping))
+        terms = [
+            distance,
+            -w.effort_per_unit * effort,
+            miss,
+            -w.joint_limit_per_hit * float(outcome.joint_limit_hits),
+            -w.torque_saturation * _finite_or_zero(outcome.torque_saturation_fraction),
+            -w.tee_or_ground_contact if bool(outcome.tee_or_ground_contact) else 0.0,
+            0.0,
+        ]
+    total = 0.0
+    for t in terms:
+        total += t
+    return RewardTerms(*terms, total)
+
+
+def acceleration_effort(qdd_radps2, dt_s: float):  # noqa: ANN001, ANN201 (numpy in, numpy out)
+    """Effort of a planned swing: integral of the squared joint acceleration [rad^2/s^3].
+
+    ``E = sum_k sum_j qdd[k, j]^2 * dt`` -- the continuous-time analogue of the c1 * qdot^2
+    control cost of the paper's motor-primitive toy task (Section 4.2).
+
+    Args:
+        qdd_radps2: desired joint accelerations, shape ``(..., K, D)`` [rad/s^2].
+        dt_s: integration step of the primitive [s].
+
+    Returns:
+        array of shape ``(...)`` (a float for a single trajectory) [rad^2/s^3].
+    """
+    import numpy as np
+
+    qdd = np.asarray(qdd_radps2, dtype=float)
+    if qdd.ndim < 2:
+        raise InvalidInputError(f"qdd must have shape (..., K, D), got {qdd.shape}")
+    if not (dt_s > 0 and math.isfinite(dt_s)):
+        raise InvalidInputError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+    return np.sum(qdd**2, axis=(-2, -1)) * dt_s
+
+
+__all__ = [
+    "TERM_NAMES",
+    "OutcomeLike",
+    "RewardTerms",
+    "SwingRewardWeights",
+    "acceleration_effort",
+    "swing_reward",
+]
