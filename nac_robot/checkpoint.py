@@ -190,7 +190,8 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
         raise CheckpointError(
             f"checkpoint {path} was written by a run with a different configuration "
             f"(fingerprint {str(header.get('fingerprint'))[:12]}... != {fingerprint[:12]}...): "
-            "use the same settings (seed, batch size, step size, exploration, primitive) to resume, "
+            "use the same settings (seed, batch size, step size, exploration, primitive) to "
+            "resume, "
             "or choose another output folder"
         )
     return Checkpoint(fingerprint=str(header["fingerprint"]), arrays=data, meta=state)

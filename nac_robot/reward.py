@@ -19,6 +19,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple, Protocol
 
+import numpy as np
+
 from nac_robot.errors import InvalidInputError
 
 
@@ -70,7 +72,7 @@ class SwingRewardWeights:
     tracks the primitive, i.e. the learner's plan is not what is executed."""
 
     tee_or_ground_contact: float = 2.0
-    """[m] penalty when arm or bat touches the tee post or the ground: on a robot that is a crash."""
+    """[m] penalty when arm or bat touches the tee post or the ground (on a robot: a crash)."""
 
     invalid: float = 50.0
     """[m] penalty for an invalid (non-finite or unstable) episode. All other terms of an invalid
@@ -159,7 +161,7 @@ def swing_reward(
     return RewardTerms(*terms, total)
 
 
-def acceleration_effort(qdd_radps2, dt_s: float):  # noqa: ANN001, ANN201 (numpy in, numpy out)
+def acceleration_effort(qdd_radps2: np.ndarray, dt_s: float) -> np.ndarray:
     """Effort of a planned swing: integral of the squared joint acceleration [rad^2/s^3].
 
     ``E = sum_k sum_j qdd[k, j]^2 * dt`` -- the continuous-time analogue of the c1 * qdot^2
@@ -172,8 +174,6 @@ def acceleration_effort(qdd_radps2, dt_s: float):  # noqa: ANN001, ANN201 (numpy
     Returns:
         array of shape ``(...)`` (a float for a single trajectory) [rad^2/s^3].
     """
-    import numpy as np
-
     qdd = np.asarray(qdd_radps2, dtype=float)
     if qdd.ndim < 2:
         raise InvalidInputError(f"qdd must have shape (..., K, D), got {qdd.shape}")
