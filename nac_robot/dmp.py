@@ -1,0 +1,675 @@
+r"""Discrete dynamic movement primitives (DMPs) with one shared phase, in plain numpy.
+
+A DMP turns a small parameter vector theta (basis weights, optionally goals) into a smooth
+point-to-point joint trajectory; the learners only ever see theta (Section 4.2 of Peters & Schaal,
+Neurocomputing 71, 2008, Eq. 13: :math:`\dot q_{d} = h(q_d, z, g, \tau, \theta)`).
+
+Equations (per degree of freedom, all DOFs share the phase :math:`x`):
+
+.. math::
+
+    \tau \dot x &= -\alpha_x x                                   &\text{(canonical system)}\\
+    \tau \dot z &= \alpha_z\big(\beta_z (g - y) - z\big)
+                   - \alpha_z\beta_z (g - y_0)\,x + \alpha_z\beta_z f(x)
+                                                                  &\text{(transformation system)}\\
+    \tau \dot y &= z\\
+    f(x) &= \frac{\sum_i \psi_i(x) w_i}{\sum_i \psi_i(x)}\,x,\qquad
+    \psi_i(x) = \exp\!\big(-h_i (x - c_i)^2\big)                   &\text{(forcing term)}
+
+with position :math:`y` [rad], scaled velocity :math:`z = \tau\dot y` [rad], start :math:`y_0`,
+goal :math:`g` [rad], duration :math:`\tau` [s] and weights :math:`w_i` [rad].
+
+Why this goal-term variant (Pastor, Hoffmann, Asfour & Schaal, ICRA 2009; Hoffmann, Pastor, Park &
+Schaal, ICRA 2009) rather than the Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal (Neural Comput.
+25, 2013) form :math:`\tau\dot z = \alpha_z(\beta_z(g-y)-z) + f(x)(g-y_0)`:
+
+* **start equal to goal.** The 2013 form multiplies the forcing term by :math:`g - y_0`; a
+  movement that returns to where it began (a swing that ends at its start) has no shape at all, and
+  fitting it divides by zero. Here the forcing term is not scaled, so such movements fit and run.
+* **goal moved towards (or past) the start.** In the 2013 form the whole shape shrinks with
+  :math:`g - y_0` and is mirrored when the sign flips. Here a new goal changes the trajectory by
+  exactly :math:`(g' - g)\,s(t)`, with :math:`s(t)` the monotone unit-step response of the
+  critically damped spring (no mirroring, no blow-up; tested in ``tests/test_dmp.py``).
+* **linear in theta.** The trajectory is affine in :math:`(w, g)` jointly, so a quadratic cost of
+  the trajectory is an exact quadratic in theta: the Fig. 4 toy task has a least-squares optimum
+  (:mod:`nac_robot.tasks.motor_toy`). The 2013 form is bilinear in :math:`w` and :math:`g`.
+* The term :math:`-\alpha_z\beta_z(g-y_0)x` cancels the spring's pull at the start, so the movement
+  begins with zero acceleration and decays with the phase; as :math:`x\to 0` the system converges
+  to the goal whatever the weights.
+
+The price: a new goal does not rescale the demonstrated shape (it is added to it), which is what a
+joint-space swing wants.
+
+Integration is semi-implicit (symplectic) Euler at a fixed step :math:`\Delta t`; the phase uses its
+exact discrete solution :math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`. With acceleration
+:math:`\ddot y_k = \mu_k + \epsilon_k` (mean from the equations above, optional exploration noise
+:math:`\epsilon_k` [rad/s^2]):
+
+.. math::
+
+    \dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k,\qquad y_{k+1} = y_k + \Delta t\,\dot y_{k+1}.
+
+Basis centres :math:`c_i = \exp(-\alpha_x\, i/(n-1))` are equally spaced in time over
+:math:`[0, \tau]`; widths :math:`h_i = 4\ln 2/(c_{i}-c_{i+1})^2` make neighbours cross at half
+height.
+
+Parameter vector (what a learner sees): ``theta = [w.ravel(), g]`` with ``w`` of shape
+``(n_dofs, n_basis)`` in DOF-major order, the goals appended only when ``learn_goal`` is true.
+
+References
+----------
+A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal. Dynamical movement primitives:
+learning attractor models for motor behaviors. Neural Computation 25(2), 2013.
+P. Pastor, H. Hoffmann, T. Asfour, S. Schaal. Learning and generalization of motor skills by
+learning from demonstration. ICRA 2009.
+J. Peters, S. Schaal. Natural Actor-Critic. Neurocomputing 71, 2008 (Section 4.2, Eq. 13).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.signal import savgol_filter
+
+from nac_robot.errors import CheckpointError, ConfigError, InvalidInputError
+
+#: Semi-implicit Euler is accurate while the spring's time constant is resolved; we require
+#: ``alpha_z * dt / tau <= MAX_ALPHA_Z_DT_OVER_TAU`` (natural frequency times dt <= 0.5 rad).
+MAX_ALPHA_Z_DT_OVER_TAU = 1.0
+
+#: Phase value reached at ``t = tau`` by default: alpha_x = ln(100), so x(tau) = 0.01.
+DEFAULT_ALPHA_X = math.log(100.0)
+
+_FILE_FORMAT = "nac_robot.dmp/1"
+
+
+class DMPRollout(NamedTuple):
+    """Integrated trajectories of a batch of B primitives (B = 1 for a single one).
+
+    ``qdd[:, k]`` is the acceleration applied over ``[t_k, t_k+1)`` (mean plus noise) for
+    ``k < K-1``; ``qdd[:, -1]`` is the noise-free acceleration at the final state.
+    """
+
+    t_s: np.ndarray  # (K,) time [s], t_s[0] = 0
+    q: np.ndarray  # (B, K, D) position [rad]
+    qd: np.ndarray  # (B, K, D) velocity [rad/s]
+    qdd: np.ndarray  # (B, K, D) acceleration [rad/s^2]
+    phase: np.ndarray  # (K,) canonical phase x, dimensionless, x[0] = 1
+
+
+def phase_closed_form(t_s: np.ndarray, duration_s: float, alpha_x: float) -> np.ndarray:
+    """Phase :math:`x(t) = \\exp(-\\alpha_x t/\\tau)`, the solution of the canonical system.
+
+    :math:`\\tau\\dot x = -\\alpha_x x`, :math:`x(0) = 1`. ``t_s``: (K,) time [s]; returns (K,).
+    """
+    return np.exp(-alpha_x * np.asarray(t_s, dtype=float) / duration_s)
+
+
+def basis_centres_widths(n_basis: int, alpha_x: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres ``c`` (n_basis,), equally spaced in time, and widths ``h`` (n_basis,)."""
+    if n_basis == 1:
+        return np.array([math.exp(-0.5 * alpha_x)]), np.array([1.0])
+    c = np.exp(-alpha_x * np.linspace(0.0, 1.0, n_basis))
+    d = np.abs(np.diff(c))
+    d = np.append(d, d[-1])
+    h = 4.0 * math.log(2.0) / d**2
+    return c, h
+
+
+def derivatives(
+    t_s: np.ndarray, q: np.ndarray, window: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration of a uniformly sampled trajectory (Savitzky-Golay derivatives).
+
+    A cubic polynomial is fitted by least squares in a sliding window of ``window`` samples (odd,
+    default about 2% of the samples, at least 7) and differentiated: exact for cubics, robust to
+    measurement noise, and well defined at the ends (the end windows are fitted, not padded).
+
+    ``t_s``: (T,) uniform time [s]; ``q``: (T, D) [rad]. Returns ``qd`` (T, D) [rad/s] and
+    ``qdd`` (T, D) [rad/s^2].
+    """
+    n = q.shape[0]
+    dt = float(t_s[1] - t_s[0])
+    if window is None:
+        window = max(7, int(round(0.02 * n)) | 1)
+    if window % 2 == 0 or window < 5:
+        raise InvalidInputError(f"derivative window must be odd and >= 5 samples, got {window}")
+    window = min(window, n if n % 2 == 1 else n - 1)
+    if window < 5:
+        raise InvalidInputError(f"a demonstration needs at least 5 samples, got {n}")
+    qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="interp")
+    qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="interp")
+    return qd, qdd
+
+
+def _as_dof_vector(value: object, n_dofs: int, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n_dofs, float(arr))
+    if arr.shape != (n_dofs,):
+        raise InvalidInputError(f"{name} must have shape ({n_dofs},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class DMP:
+    """A multi-DOF discrete DMP with one shared phase (see the module docstring for the equations).
+
+    Values are immutable: :meth:`with_params` returns a new primitive.
+
+    Args:
+        n_dofs: number of degrees of freedom D.
+        n_basis: Gaussian basis functions per DOF.
+        duration_s: movement duration :math:`\\tau` [s] (the demonstration's, after :meth:`fit`).
+        dt_s: integration step [s].
+        alpha_z: spring damping gain [1] (default 25).
+        beta_z: spring stiffness ratio [1]; default ``alpha_z / 4`` (critically damped).
+        alpha_x: phase decay [1]; default ``ln 100`` so that :math:`x(\\tau) = 0.01`.
+        start: (D,) start position :math:`y_0` [rad]; default zeros.
+        goal: (D,) goal :math:`g` [rad]; default zeros.
+        weights: (D, n_basis) forcing weights [rad]; default zeros.
+        learn_goal: whether the goals are part of the flat parameter vector.
+    """
+
+    n_dofs: int
+    n_basis: int
+    duration_s: float
+    dt_s: float
+    alpha_z: float = 25.0
+    beta_z: float | None = None
+    alpha_x: float | None = None
+    start: np.ndarray | None = field(default=None, repr=False)
+    goal: np.ndarray | None = field(default=None, repr=False)
+    weights: np.ndarray | None = field(default=None, repr=False)
+    learn_goal: bool = False
+
+    def __post_init__(self) -> None:
+        if int(self.n_dofs) != self.n_dofs or self.n_dofs < 1:
+            raise ConfigError(f"n_dofs must be a positive integer, got {self.n_dofs}")
+        if int(self.n_basis) != self.n_basis or self.n_basis < 1:
+            raise ConfigError(f"n_basis must be a positive integer, got {self.n_basis}")
+        for name in ("duration_s", "dt_s", "alpha_z"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be a positive finite number, got {value}")
+        set_ = object.__setattr__
+        set_(self, "n_dofs", int(self.n_dofs))
+        set_(self, "n_basis", int(self.n_basis))
+        set_(self, "duration_s", float(self.duration_s))
+        set_(self, "dt_s", float(self.dt_s))
+        set_(self, "alpha_z", float(self.alpha_z))
+        set_(self, "beta_z", float(self.alpha_z / 4.0 if self.beta_z is None else self.beta_z))
+        set_(self, "alpha_x", float(DEFAULT_ALPHA_X if self.alpha_x is None else self.alpha_x))
+        set_(self, "learn_goal", bool(self.learn_goal))
+        assert self.beta_z is not None and self.alpha_x is not None
+        if not (np.isfinite(self.beta_z) and self.beta_z > 0):
+            raise ConfigError(f"beta_z must be positive, got {self.beta_z}")
+        if not (np.isfinite(self.alpha_x) and self.alpha_x > 0):
+            raise ConfigError(f"alpha_x must be positive, got {self.alpha_x}")
+        self._check_step(self.duration_s)
+        d = self.n_dofs
+        set_(self, "start", _as_dof_vector(0.0 if self.start is None else self.start, d, "start"))
+        set_(self, "goal", _as_dof_vector(0.0 if self.goal is None else self.goal, d, "goal"))
+        w = np.zeros((d, self.n_basis)) if self.weights is None else np.array(self.weights, float)
+        if w.shape != (d, self.n_basis):
+            raise InvalidInputError(f"weights must have shape ({d}, {self.n_basis}), got {w.shape}")
+        if not np.all(np.isfinite(w)):
+            raise InvalidInputError("weights must be finite")
+        set_(self, "weights", w)
+        for name in ("start", "goal", "weights"):
+            getattr(self, name).setflags(write=False)
+
+    # ------------------------------------------------------------------ parameters
+    @property
+    def n_params(self) -> int:
+        """Length of the flat parameter vector: ``D * n_basis`` (+ ``D`` with ``learn_goal``)."""
+        return self.n_dofs * self.n_basis + (self.n_dofs if self.learn_goal else 0)
+
+    def get_params(self) -> np.ndarray:
+        """The flat parameter vector theta, (n_params,): ``[w.ravel(), g if learn_goal]``."""
+        assert self.weights is not None and self.goal is not None
+        parts = [self.weights.ravel()]
+        if self.learn_goal:
+            parts.append(self.goal)
+        return np.concatenate(parts)
+
+    def with_params(self, theta: np.ndarray) -> DMP:
+        """A copy with weights (and goals, with ``learn_goal``) taken from ``theta`` (n_params,)."""
+        w, g = self.unpack_params(np.asarray(theta, dtype=float))
+        return self.replace(weights=w[0], goal=g[0])
+
+    set_params = with_params  # alias; DMPs are immutable, so this returns the new primitive
+
+    def replace(self, **changes: object) -> DMP:
+        """A copy with some constructor arguments changed (e.g. ``goal=``, ``duration_s=``)."""
+        kwargs: dict[str, object] = {
+            "n_dofs": self.n_dofs,
+            "n_basis": self.n_basis,
+            "duration_s": self.duration_s,
+            "dt_s": self.dt_s,
+            "alpha_z": self.alpha_z,
+            "beta_z": self.beta_z,
+            "alpha_x": self.alpha_x,
+            "start": self.start,
+            "goal": self.goal,
+            "weights": self.weights,
+            "learn_goal": self.learn_goal,
+        }
+        unknown = set(changes) - set(kwargs)
+        if unknown:
+            raise InvalidInputError(
+                f"unknown DMP fields {sorted(unknown)}; allowed: {sorted(kwargs)}"
+            )
+        kwargs.update(changes)
+        return DMP(**kwargs)  # type: ignore[arg-type]
+
+    def unpack_params(self, params: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Split params (n_params,) or (B, n_params) into weights (B, D, n_basis), goals (B, D)."""
+        assert self.weights is not None and self.goal is not None
+        if params is None:
+            return self.weights[None].copy(), self.goal[None].copy()
+        p = np.asarray(params, dtype=float)
+        if p.ndim == 1:
+            p = p[None]
+        if p.ndim != 2 or p.shape[1] != self.n_params:
+            raise InvalidInputError(
+                f"params must have shape ({self.n_params},) or (B, {self.n_params}), got "
+                f"{np.shape(params)}"
+            )
+        if not np.all(np.isfinite(p)):
+            raise InvalidInputError("params must be finite (got NaN or inf)")
+        nw = self.n_dofs * self.n_basis
+        w = p[:, :nw].reshape(-1, self.n_dofs, self.n_basis)
+        if self.learn_goal:
+            g = p[:, nw:].copy()
+        else:
+            g = np.broadcast_to(self.goal, (p.shape[0], self.n_dofs)).copy()
+        return w, g
+
+    # ------------------------------------------------------------------ time and basis
+    def _check_step(self, duration_s: float) -> None:
+        assert self.alpha_z is not None
+        ratio = self.alpha_z * self.dt_s / duration_s
+        if ratio > MAX_ALPHA_Z_DT_OVER_TAU:
+            raise ConfigError(
+                f"dt_s={self.dt_s:g} s is too coarse for duration {duration_s:g} s: "
+                f"alpha_z*dt/tau = {ratio:.3g} must be <= {MAX_ALPHA_Z_DT_OVER_TAU:g} "
+                f"(use dt_s <= {MAX_ALPHA_Z_DT_OVER_TAU * duration_s / self.alpha_z:.3g} s)"
+            )
+
+    def n_steps(self, duration_s: float | None = None, horizon_s: float | None = None) -> int:
+        """Number of integration steps N for a horizon (default the duration); K = N + 1 samples."""
+        horizon = self.duration_s if duration_s is None else duration_s
+        if horizon_s is not None:
+            horizon = horizon_s
+        n = int(round(horizon / self.dt_s))
+        if n < 1:
+            raise ConfigError(
+                f"horizon {horizon:g} s is shorter than one step dt_s={self.dt_s:g} s"
+            )
+        return n
+
+    def basis(self, phase: np.ndarray) -> np.ndarray:
+        """Normalised, phase-gated features :math:`\\phi_i(x) = x\\,\\psi_i(x)/\\sum_j\\psi_j(x)`.
+
+        ``phase``: (K,) dimensionless; returns (K, n_basis), so that ``f(x) = basis(x) @ w``.
+        """
+        assert self.alpha_x is not None
+        c, h = basis_centres_widths(self.n_basis, self.alpha_x)
+        x = np.asarray(phase, dtype=float)[:, None]
+        # log-sum-exp normalisation: exact, and no 0/0 where every Gaussian underflows.
+        logpsi = -h * (x - c) ** 2
+        logpsi -= logpsi.max(axis=1, keepdims=True)
+        psi = np.exp(logpsi)
+        return x * psi / psi.sum(axis=1, keepdims=True)
+
+    def _gains(self, duration_s: float) -> tuple[float, float]:
+        """Stiffness ``alpha_z*beta_z/tau^2`` [1/s^2] and damping ``alpha_z/tau`` [1/s]."""
+        assert self.beta_z is not None
+        return self.alpha_z * self.beta_z / duration_s**2, self.alpha_z / duration_s
+
+    # ------------------------------------------------------------------ dynamics
+    def mean_acceleration(
+        self,
+        params: np.ndarray | None,
+        q: np.ndarray,
+        qd: np.ndarray,
+        phase: float | np.ndarray,
+        *,
+        start: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        duration_s: float | None = None,
+    ) -> np.ndarray:
+        """Noise-free acceleration :math:`\\mu = \\ddot y` of the transformation system [rad/s^2].
+
+        :math:`\\mu = k_p(g - y) - k_d\\dot y + k_p\\big(f(x) - (g - y_0)x\\big)` with
+        :math:`k_p = \\alpha_z\\beta_z/\\tau^2`, :math:`k_d = \\alpha_z/\\tau`.
+
+        ``params``: (n,) or (B, n) or None; ``q``, ``qd``: (B, D) or broadcastable [rad, rad/s];
+        ``phase``: scalar or (B,); returns (B, D). This is the policy mean of
+        :mod:`nac_robot.policies.primitive`.
+        """
+        tau = self.duration_s if duration_s is None else float(duration_s)
+        w, g, y0 = self._resolve(params, start, goal)
+        kp, kd = self._gains(tau)
+        x = np.atleast_1d(np.asarray(phase, dtype=float))
+        f = np.einsum("bdn,bn->bd", w, np.broadcast_to(self.basis(x), (w.shape[0], self.n_basis)))
+        return kp * (g - q) - kd * qd + kp * (f - (g - y0) * x[:, None])
+
+    def _resolve(
+        self, params: np.ndarray | None, start: np.ndarray | None, goal: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        w, g = self.unpack_params(params)
+        if goal is not None:
+            if self.learn_goal:
+                raise InvalidInputError(
+                    "goal is part of the learned parameters (learn_goal=True); set it in params"
+                )
+            g = self._batch_dofs(goal, "goal", w.shape[0])
+        assert self.start is not None
+        y0 = self._batch_dofs(self.start if start is None else start, "start", w.shape[0])
+        return w, g, y0
+
+    def _batch_dofs(self, value: np.ndarray, name: str, batch: int) -> np.ndarray:
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None]
+        if arr.ndim != 2 or arr.shape[1] != self.n_dofs or arr.shape[0] not in (1, batch):
+            raise InvalidInputError(
+                f"{name} must have shape ({self.n_dofs},) or ({batch}, {self.n_dofs}), "
+                f"got {np.shape(value)}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInputError(f"{name} must be finite")
+        return np.broadcast_to(arr, (batch, self.n_dofs)).copy()
+
+    def rollout(
+        self,
+        params: np.ndarray | None = None,
+        accel_noise: np.ndarray | None = None,
+        *,
+        start: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        duration_s: float | None = None,
+        horizon_s: float | None = None,
+    ) -> DMPRollout:
+        """Integrate a batch of primitives from rest at ``start``.
+
+        Args:
+            params: (n_params,) or (B, n_params) flat parameters; None uses this DMP's own.
+            accel_noise: (B, N, D) or (N, D) acceleration noise [rad/s^2] added to the mean at
+                steps 0..N-1 (N = :meth:`n_steps`); the batch is broadcast against ``params``.
+            start: (D,) or (B, D) start [rad]; default ``self.start``.
+            goal: (D,) or (B, D) goal [rad]; default ``self.goal`` (not allowed with
+                ``learn_goal``, where the goal is in ``params``).
+            duration_s: movement duration :math:`\\tau` [s] (temporal scaling); default
+                ``self.duration_s``.
+            horizon_s: how long to integrate [s]; default the duration (use a longer horizon
+                to watch the convergence to the goal).
+
+        Returns:
+            :class:`DMPRollout` with ``q``, ``qd``, ``qdd`` of shape (B, K, D), K = N + 1. Rows of
+            a batch are integrated independently: the batch equals one-by-one integration.
+        """
+        tau = self.duration_s if duration_s is None else float(duration_s)
+        if not (np.isfinite(tau) and tau > 0):
+            raise ConfigError(f"duration_s must be positive, got {duration_s}")
+        self._check_step(tau)
+        n = self.n_steps(tau, horizon_s)
+        w, g, y0 = self._resolve(params, start, goal)
+        noise = None
+        if accel_noise is not None:
+            noise = np.asarray(accel_noise, dtype=float)
+            if noise.ndim == 2:
+                noise = noise[None]
+            if noise.ndim != 3 or noise.shape[1:] != (n, self.n_dofs):
+                raise InvalidInputError(
+                    f"accel_noise must have shape (B, {n}, {self.n_dofs}) for {n} steps, got "
+                    f"{np.shape(accel_noise)}"
+                )
+            if not np.all(np.isfinite(noise)):
+                raise InvalidInputError("accel_noise must be finite")
+        batch = w.shape[0]
+        if noise is not None and noise.shape[0] != batch:
+            if batch == 1:
+                batch = noise.shape[0]
+                w, g, y0 = (np.broadcast_to(a, (batch, *a.shape[1:])) for a in (w, g, y0))
+            elif noise.shape[0] != 1:
+                raise InvalidInputError(
+                    f"accel_noise batch {noise.shape[0]} does not match params batch {batch}"
+                )
+        assert self.alpha_x is not None
+        t_s = np.arange(n + 1) * self.dt_s
+        phase = np.exp(-self.alpha_x * t_s / tau)
+        kp, kd = self._gains(tau)
+        # Inputs that do not depend on the state: forcing minus the start-cancelling goal term.
+        drive = kp * (
+            np.einsum("bdn,kn->bkd", w, self.basis(phase)) - (g - y0)[:, None, :] * phase[:, None]
+        )  # (B, K, D)
+        q = np.empty((batch, n + 1, self.n_dofs))
+        qd = np.empty_like(q)
+        qdd = np.empty_like(q)
+        y = y0.copy()
+        v = np.zeros_like(y)
+        for k in range(n + 1):
+            q[:, k] = y
+            qd[:, k] = v
+            a = kp * (g - y) - kd * v + drive[:, k]
+            if noise is not None and k < n:
+                a = a + noise[:, k]
+            qdd[:, k] = a
+            v = v + self.dt_s * a
+            y = y + self.dt_s * v
+        return DMPRollout(t_s=t_s, q=q, qd=qd, qdd=qdd, phase=phase)
+
+    def acceleration_jacobian(self, duration_s: float | None = None) -> np.ndarray:
+        """:math:`\\partial\\mu_k/\\partial\\theta` at a fixed state, (N, D, n_params).
+
+        The mean acceleration is affine in theta with state-independent coefficients:
+        :math:`\\partial\\mu_{k,d}/\\partial w_{d,i} = k_p\\phi_i(x_k)` and, with ``learn_goal``,
+        :math:`\\partial\\mu_{k,d}/\\partial g_d = k_p(1 - x_k)`. This is what grad log pi of the
+        per-step Gaussian exploration needs.
+        """
+        tau = self.duration_s if duration_s is None else float(duration_s)
+        n = self.n_steps(tau)
+        assert self.alpha_x is not None
+        phase = np.exp(-self.alpha_x * np.arange(n) * self.dt_s / tau)
+        kp, _ = self._gains(tau)
+        phi = self.basis(phase)  # (N, nb)
+        jac = np.zeros((n, self.n_dofs, self.n_params))
+        nb = self.n_basis
+        for d in range(self.n_dofs):
+            jac[:, d, d * nb : (d + 1) * nb] = kp * phi
+            if self.learn_goal:
+                jac[:, d, self.n_dofs * nb + d] = kp * (1.0 - phase)
+        return jac
+
+    # ------------------------------------------------------------------ fitting
+    @classmethod
+    def fit(
+        cls,
+        t_s: np.ndarray,
+        q: np.ndarray,
+        n_basis: int,
+        *,
+        dt_s: float | None = None,
+        regularisation: float = 1e-6,
+        qd: np.ndarray | None = None,
+        qdd: np.ndarray | None = None,
+        alpha_z: float = 25.0,
+        beta_z: float | None = None,
+        alpha_x: float | None = None,
+        learn_goal: bool = False,
+        derivative_window: int | None = None,
+    ) -> DMP:
+        """Fit a DMP to a demonstration by regularised least squares on the forcing term.
+
+        Start and goal are the first and last samples, the duration is the demonstration's.
+        Solving the transformation system for the forcing term gives, per sample,
+
+        .. math::
+
+            f_{\\text{target}}(x_t) = \\frac{\\tau^2\\ddot y_t - \\alpha_z(\\beta_z(g-y_t)
+            - \\tau\\dot y_t)}{\\alpha_z\\beta_z} + (g - y_0)x_t ,
+
+        and per DOF :math:`w = \\arg\\min \\tfrac1T\\|\\Phi w - f_\\text{target}\\|^2 +
+        \\lambda\\|w\\|^2` with :math:`\\Phi = \\texttt{basis}(x)` and :math:`\\lambda` =
+        ``regularisation`` (relative to the mean squared feature, so it does not depend on T).
+
+        Args:
+            t_s: (T,) strictly increasing time [s]; resampled (cubic spline) to a uniform grid if
+                its spacing varies by more than 0.1%.
+            q: (T, D) or (T,) positions [rad].
+            n_basis: basis functions per DOF.
+            dt_s: integration step of the fitted DMP [s]; default the demonstration's spacing.
+            regularisation: ridge :math:`\\lambda >= 0`.
+            qd, qdd: (T, D) velocities [rad/s] and accelerations [rad/s^2] if known; otherwise
+                Savitzky-Golay derivatives of ``q`` (:func:`derivatives`).
+            alpha_z, beta_z, alpha_x, learn_goal: as in :class:`DMP`.
+            derivative_window: samples per Savitzky-Golay window (odd); default about 2%.
+        """
+        t = np.asarray(t_s, dtype=float)
+        y = np.asarray(q, dtype=float)
+        if y.ndim == 1:
+            y = y[:, None]
+        if t.ndim != 1 or y.ndim != 2 or y.shape[0] != t.shape[0]:
+            raise InvalidInputError(
+                f"t_s must be (T,) and q (T, D) with the same T, got {t.shape} and {np.shape(q)}"
+            )
+        if t.shape[0] < 5:
+            raise InvalidInputError(f"a demonstration needs at least 5 samples, got {t.shape[0]}")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+            bad = int(np.argmax(~(np.isfinite(t) & np.all(np.isfinite(y), axis=1))))
+            raise InvalidInputError(f"demonstration has a NaN or inf value at sample {bad}")
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            bad = int(np.argmax(steps <= 0)) + 1
+            raise InvalidInputError(f"t_s must be strictly increasing; sample {bad} is not")
+        if regularisation < 0 or not np.isfinite(regularisation):
+            raise ConfigError(f"regularisation must be >= 0, got {regularisation}")
+        given = [a is not None for a in (qd, qdd)]
+        t = t - t[0]
+        tau = float(t[-1])
+        mean_step = tau / (t.shape[0] - 1)
+        uniform = np.max(np.abs(steps - mean_step)) <= 1e-3 * mean_step
+        yd = None if qd is None else np.asarray(qd, dtype=float).reshape(y.shape)
+        ydd = None if qdd is None else np.asarray(qdd, dtype=float).reshape(y.shape)
+        if not uniform:
+            t_u = np.linspace(0.0, tau, t.shape[0])
+            y = CubicSpline(t, y, axis=0)(t_u)
+            yd = None if yd is None else CubicSpline(t, yd, axis=0)(t_u)
+            ydd = None if ydd is None else CubicSpline(t, ydd, axis=0)(t_u)
+            t = t_u
+        if not all(given):
+            sg_qd, sg_qdd = derivatives(t, y, derivative_window)
+            yd = sg_qd if yd is None else yd
+            ydd = sg_qdd if ydd is None else ydd
+        assert yd is not None and ydd is not None
+        dmp = cls(
+            n_dofs=y.shape[1],
+            n_basis=n_basis,
+            duration_s=tau,
+            dt_s=mean_step if dt_s is None else dt_s,
+            alpha_z=alpha_z,
+            beta_z=beta_z,
+            alpha_x=alpha_x,
+            start=y[0],
+            goal=y[-1],
+            learn_goal=learn_goal,
+        )
+        assert dmp.beta_z is not None and dmp.alpha_x is not None
+        kp = dmp.alpha_z * dmp.beta_z
+        x = phase_closed_form(t, tau, dmp.alpha_x)
+        g, y0 = y[-1], y[0]
+        f_target = (tau**2 * ydd - dmp.alpha_z * (dmp.beta_z * (g - y) - tau * yd)) / kp + (
+            g - y0
+        ) * x[:, None]  # (T, D)
+        phi = dmp.basis(x)  # (T, nb)
+        gram = phi.T @ phi / t.shape[0]
+        lam = regularisation * max(float(np.trace(gram)) / n_basis, 1e-300)
+        w = np.linalg.solve(gram + lam * np.eye(n_basis), phi.T @ f_target / t.shape[0]).T
+        return dmp.replace(weights=w)
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> Path:
+        """Write the primitive to an ``.npz`` file (config and arrays); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        assert self.alpha_x is not None and self.beta_z is not None
+        assert self.start is not None and self.goal is not None and self.weights is not None
+        with open(path, "wb") as fh:
+            np.savez(
+                fh,
+                format=np.array(_FILE_FORMAT),
+                n_dofs=self.n_dofs,
+                n_basis=self.n_basis,
+                duration_s=self.duration_s,
+                dt_s=self.dt_s,
+                alpha_z=self.alpha_z,
+                beta_z=self.beta_z,
+                alpha_x=self.alpha_x,
+                start=self.start,
+                goal=self.goal,
+                weights=self.weights,
+                learn_goal=self.learn_goal,
+            )
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> DMP:
+        """Read a primitive written by :meth:`save`; raises CheckpointError if the file is bad."""
+        path = Path(path)
+        if not path.is_file():
+            raise CheckpointError(f"DMP file {path} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fmt = str(data["format"]) if "format" in data.files else "<missing>"
+                if fmt != _FILE_FORMAT:
+                    raise CheckpointError(
+                        f"{path} is not a DMP file: format {fmt!r}, expected {_FILE_FORMAT!r}"
+                    )
+                fields = {k: data[k] for k in data.files if k != "format"}
+        except CheckpointError:
+            raise
+        except Exception as exc:  # zipfile/npz errors: truncated or not an npz at all
+            raise CheckpointError(f"cannot read DMP file {path}: {exc}") from exc
+        required = {
+            "n_dofs", "n_basis", "duration_s", "dt_s", "alpha_z", "beta_z", "alpha_x",
+            "start", "goal", "weights", "learn_goal",
+        }  # fmt: skip
+        missing = required - set(fields)
+        if missing:
+            raise CheckpointError(f"DMP file {path} lacks {sorted(missing)}")
+        try:
+            return cls(
+                n_dofs=int(fields["n_dofs"]),
+                n_basis=int(fields["n_basis"]),
+                duration_s=float(fields["duration_s"]),
+                dt_s=float(fields["dt_s"]),
+                alpha_z=float(fields["alpha_z"]),
+                beta_z=float(fields["beta_z"]),
+                alpha_x=float(fields["alpha_x"]),
+                start=fields["start"],
+                goal=fields["goal"],
+                weights=fields["weights"],
+                learn_goal=bool(fields["learn_goal"]),
+            )
+        except (InvalidInputError, ConfigError) as exc:
+            raise CheckpointError(f"DMP file {path} is inconsistent: {exc}") from exc
+
+
+__all__ = [
+    "DEFAULT_ALPHA_X",
+    "DMP",
+    "DMPRollout",
+    "basis_centres_widths",
+    "derivatives",
+    "phase_closed_form",
+]
