@@ -1,0 +1,86 @@
+<!--
+  nac_robot: the T-ball field. Ground, a tee with a regulation baseball on it, a pedestal for the
+  arm (attached in code at the site `arm_mount`), lights, gravity and air.
+
+  World frame: z up, the field direction (where a good hit sends the ball) is +x, the tee stands at
+  the origin. The arm's shoulder is at (0, 1.2238, 1.10) m, on the batter's side (+y) of the tee; the
+  mount frame is yawed by -90 deg so that the arm's +x (all joints at zero) points from the shoulder
+  towards -y. With shoulder_pitch = asin(0.30 / 1.26) = 0.2403 rad and every other joint at zero,
+  the sweet spot (1.26 m from the shoulder: 0.30 + 0.28 + 0.08 + 0.60) lies at the ball's centre:
+  1.26 cos(0.2403) = 1.2238 m, 1.26 sin(0.2403) = 0.30 m below the shoulder, at z = 0.80 m.
+
+  Collision groups: bit 1 = static world (ground, tee), bit 2 = robot (arm + bat), bit 4 = ball.
+  The world collides with robot and ball, the robot with world and ball, the ball with everything;
+  the robot does not collide with itself, the world not with itself.
+
+  Time step and contact: see the comments at <option> and at the ball geom.
+-->
+<mujoco model="tball_scene">
+  <compiler angle="radian" autolimits="true"/>
+
+  <!-- Air at 20 C: density 1.2 kg/m^3, dynamic viscosity 1.8e-5 Pa s; both enable MuJoCo's fluid
+       forces (ellipsoid model on the ball geom, inertia-box model on the other bodies).
+       timestep 0.25 ms: the bat-ball contact lasts ~1.5 ms (a real impact ~0.7 ms), so it is
+       resolved by ~6 steps; a sweet spot at 35 m/s moves 9 mm per step, a quarter of the ball's
+       radius, so the contact is caught before the ball can pass through the barrel.
+       implicitfast integrates the servo damping (kv), joint damping and fluid drag implicitly.
+       The solver runs to a tight tolerance so that contact outcomes do not depend on warm start. -->
+  <option timestep="0.00025" integrator="implicitfast" density="1.2" viscosity="1.8e-5"
+          gravity="0 0 -9.81" cone="pyramidal" solver="Newton" iterations="50" tolerance="1e-10"/>
+
+  <visual>
+    <global offwidth="1280" offheight="720"/>
+  </visual>
+
+  <asset>
+    <texture name="grass" type="2d" builtin="checker" rgb1="0.24 0.45 0.2" rgb2="0.21 0.41 0.18"
+             width="512" height="512"/>
+    <material name="grass" texture="grass" texrepeat="40 40" reflectance="0"/>
+    <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.1 0.15 0.25"
+             width="512" height="512"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0 0 20" dir="0 0 -1" directional="true" diffuse="0.8 0.8 0.8"/>
+    <light name="key" pos="-3 4 4" dir="3 -4 -3.2" diffuse="0.4 0.4 0.4"/>
+    <camera name="side" pos="1.2 -4.5 1.3" xyaxes="1 0.27 0 0 0 1"/>
+    <camera name="field" pos="-5 0.6 2.5" xyaxes="0 -1 0 0.35 0 1"/>
+
+    <!-- A 200 m x 200 m field; contype 1 / conaffinity 6: collides with robot and ball. -->
+    <geom name="ground" type="plane" size="100 100 0.1" material="grass" contype="1"
+          conaffinity="6" condim="3" friction="0.8 0.005 0.0001"/>
+
+    <!-- Tee: a rigid post whose flat top holds the ball's bottom at z = 0.80 - 0.0366 m. -->
+    <body name="tee" pos="0 0 0">
+      <geom name="tee_base" type="cylinder" pos="0 0 0.01" size="0.12 0.01" contype="1"
+            conaffinity="6" rgba="0.15 0.15 0.15 1"/>
+      <geom name="tee_post" type="cylinder" fromto="0 0 0.02 0 0 0.7634" size="0.012" contype="1"
+            conaffinity="6" condim="3" friction="1.0 0.005 0.0001" rgba="0.1 0.1 0.1 1"/>
+      <site name="tee_top" pos="0 0 0.7634" size="0.005" rgba="1 1 1 0"/>
+    </body>
+
+    <!-- Pedestal holding the arm; collides only with the ball (contype 0, conaffinity 4). -->
+    <body name="pedestal" pos="0 1.2238 0">
+      <geom name="pedestal_column" type="cylinder" fromto="0 0 0 0 0 1.03" size="0.08"
+            contype="0" conaffinity="4" rgba="0.3 0.3 0.33 1"/>
+      <site name="arm_mount" pos="0 0 1.10" euler="0 0 -1.5707963267948966" size="0.01"/>
+    </body>
+
+    <!-- Regulation baseball: 0.145 kg (5-5.25 oz), radius 0.0366 m (9-9.25 in circumference).
+         priority 1: every contact of the ball uses the ball's contact parameters.
+         Restitution: solref = (timeconst 2.5 ms, dampratio 0.25) makes the contact a damped
+         spring whose rebound gives a coefficient of restitution ~0.5 (a baseball on a wood bat:
+         0.50-0.55, Nathan 2003). Measured (ball fired at a fixed bat, 5-60 m/s, random contact
+         phase within a time step): 0.45-0.56, mean 0.49; tests/test_tball_physics.py checks it.
+         The contact lasts ~1.5 ms (6 time steps); at 60 m/s the ball penetrates the barrel by
+         ~29 mm at most, less than the ball's radius, so it cannot tunnel through.
+         Friction 0.5: leather on wood. Fluid: the ellipsoid model with its default coefficients
+         (blunt drag 0.5, ...) gives a drag coefficient ~0.5, see the tests. -->
+    <body name="ball" pos="0 0 0.8">
+      <freejoint name="ball_free"/>
+      <geom name="ball" type="sphere" size="0.0366" mass="0.145" priority="1" contype="4"
+            conaffinity="7" condim="3" friction="0.5 0.005 0.0001" solref="0.0025 0.25"
+            solimp="0.95 0.99 0.001 0.5 2" fluidshape="ellipsoid" rgba="0.96 0.96 0.93 1"/>
+    </body>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,131 @@
+"""Names, paths and fixed numbers of the T-ball world (one place for all of them).
+
+Every name here is the *compiled* name in the model returned by
+:func:`nac_robot.tball.world.build_model`: ``dm_control.mjcf`` prefixes the elements of an attached
+model with its model name, so the arm's joints are ``arm/shoulder_yaw`` ... and the bat, attached at
+the arm's hand, is ``arm/bat/...``. World frame: z up, field direction +x, tee at the origin.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+# --- asset paths (relative to this file, so they work from any working directory) -------------
+_HERE = Path(__file__).resolve().parent
+ASSETS_DIR: Path = _HERE.parent.parent / "assets"
+ARM_XML: Path = ASSETS_DIR / "arm.xml"
+BAT_XML: Path = ASSETS_DIR / "bat.xml"
+SCENE_XML: Path = ASSETS_DIR / "scene.xml"
+
+# --- name scopes given by the composition in world.py ------------------------------------------
+ARM_PREFIX = "arm/"
+BAT_PREFIX = "arm/bat/"
+
+# --- arm ---------------------------------------------------------------------------------------
+_ARM_JOINT_LOCAL = (
+    "shoulder_yaw",
+    "shoulder_pitch",
+    "shoulder_roll",
+    "elbow",
+    "wrist_roll",
+    "wrist_pitch",
+    "wrist_yaw",
+)
+N_ARM_JOINTS = 7
+ARM_JOINTS: tuple[str, ...] = tuple(ARM_PREFIX + n for n in _ARM_JOINT_LOCAL)
+"""The 7 hinge joints, shoulder to wrist."""
+ARM_ACTUATORS: tuple[str, ...] = tuple(ARM_PREFIX + n for n in _ARM_JOINT_LOCAL)
+"""One position servo per joint, same order as :data:`ARM_JOINTS`."""
+ARM_BASE_BODY = ARM_PREFIX + "base"
+ARM_BODIES: tuple[str, ...] = tuple(
+    ARM_PREFIX + n
+    for n in (
+        "base",
+        "shoulder_yaw_link",
+        "shoulder_pitch_link",
+        "upper_arm",
+        "forearm",
+        "wrist_roll_link",
+        "wrist_pitch_link",
+        "hand",
+    )
+)
+HAND_BODY = ARM_PREFIX + "hand"
+GRIP_SITE = ARM_PREFIX + "grip"
+ARM_GEOMS: tuple[str, ...] = tuple(
+    ARM_PREFIX + n
+    for n in (
+        "base_housing",
+        "shoulder_yaw_housing",
+        "upper_arm_link",
+        "elbow_housing",
+        "forearm_link",
+        "wrist_housing",
+        "palm",
+    )
+)
+
+# Link lengths [m] (arm.xml, bat.xml).
+UPPER_ARM_LENGTH_M = 0.30
+FOREARM_LENGTH_M = 0.28
+HAND_LENGTH_M = 0.08  # wrist centre -> grip site
+
+# Joint limits [rad], (7,) each, same order as ARM_JOINTS (arm.xml `range`).
+JOINT_LOWER_RAD: np.ndarray = np.array([-2.6, -1.9, -2.8, -0.2, -2.6, -1.4, -1.2])
+JOINT_UPPER_RAD: np.ndarray = np.array([2.6, 1.9, 2.8, 2.6, 2.6, 1.4, 1.6])
+# Torque limits [N m] of each joint's drive (arm.xml `actuatorfrcrange`), (7,).
+TORQUE_LIMIT_NM: np.ndarray = np.array([150.0, 150.0, 80.0, 70.0, 20.0, 25.0, 25.0])
+# Servo gains (arm.xml <position kp kv>), (7,) each.
+SERVO_KP_NM_PER_RAD: np.ndarray = np.array([1000.0, 1000.0, 400.0, 500.0, 40.0, 80.0, 80.0])
+SERVO_KV_NMS_PER_RAD: np.ndarray = np.array([50.0, 50.0, 15.0, 25.0, 1.0, 5.0, 5.0])
+
+# --- bat ---------------------------------------------------------------------------------------
+BAT_BODY = BAT_PREFIX + "bat"
+BAT_GEOMS: tuple[str, ...] = tuple(BAT_PREFIX + n for n in ("knob", "handle", "taper", "barrel"))
+BAT_BARREL_GEOM = BAT_PREFIX + "barrel"
+SWEET_SPOT_SITE = BAT_PREFIX + "sweet_spot"
+BARREL_END_SITE = BAT_PREFIX + "barrel_end"
+BAT_LENGTH_M = 0.84
+BAT_MASS_KG = 0.90
+BAT_GRIP_FROM_KNOB_M = 0.08
+SWEET_SPOT_FROM_BARREL_END_M = 0.16
+BAT_BARREL_RADIUS_M = 0.033
+
+# --- scene -------------------------------------------------------------------------------------
+GROUND_GEOM = "ground"
+TEE_BODY = "tee"
+TEE_GEOMS: tuple[str, ...] = ("tee_base", "tee_post")
+TEE_POST_GEOM = "tee_post"
+TEE_TOP_SITE = "tee_top"
+PEDESTAL_BODY = "pedestal"
+ARM_MOUNT_SITE = "arm_mount"
+BALL_BODY = "ball"
+BALL_GEOM = "ball"
+BALL_JOINT = "ball_free"
+
+BALL_MASS_KG = 0.145
+BALL_RADIUS_M = 0.0366
+TEE_POSITION_M: np.ndarray = np.array([0.0, 0.0, 0.0])
+TEE_TOP_HEIGHT_M = 0.7634
+BALL_REST_POSITION_M: np.ndarray = np.array([0.0, 0.0, TEE_TOP_HEIGHT_M + BALL_RADIUS_M])
+"""Centre of the ball resting on the tee [m], (3,)."""
+SHOULDER_POSITION_M: np.ndarray = np.array([0.0, 1.2238, 1.10])
+FIELD_DIRECTION: np.ndarray = np.array([1.0, 0.0, 0.0])
+"""Unit vector along which the flight distance is measured (a ball hit backwards is negative)."""
+
+AIR_DENSITY_KG_PER_M3 = 1.2
+AIR_VISCOSITY_PA_S = 1.8e-5
+
+# --- poses [rad], (7,) ---------------------------------------------------------------------------
+READY_POSE_RAD: np.ndarray = np.array([-1.45, 0.2403, 0.0, 0.35, 0.0, 0.0, 0.8])
+"""Arm holding the bat cocked behind the batter, ~1.2 m from the ball: the start of a swing."""
+CONTACT_POSE_RAD: np.ndarray = np.array([0.0, 0.2403, 0.0, 0.0, 0.0, 0.0, 0.0])
+"""Arm and bat in one straight line with the sweet spot at the ball's centre (scene.xml)."""
+
+for _a in (JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, SERVO_KP_NM_PER_RAD,
+           SERVO_KV_NMS_PER_RAD, READY_POSE_RAD, CONTACT_POSE_RAD, BALL_REST_POSITION_M,
+           SHOULDER_POSITION_M, FIELD_DIRECTION, TEE_POSITION_M):
+    _a.flags.writeable = False
+del _a

@@ -1,0 +1,134 @@
+"""Compose the T-ball world from its three MJCF files and compile it.
+
+``assets/arm.xml``, ``assets/bat.xml`` and ``assets/scene.xml`` are separate models, attached to
+each other here with ``dm_control.mjcf`` (as dm_control composes its own models): the bat at the
+arm's ``grip`` site, the arm at the scene's ``arm_mount`` site. :func:`build_model` then adds the
+sensors the simulator reads (:data:`SENSORS`) and compiles to a ``mujoco.MjModel``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+from dm_control import mjcf
+
+from nac_robot.errors import SimulationError
+from nac_robot.tball import constants as C
+
+
+def build_mjcf() -> mjcf.RootElement:
+    """Return the composed scene (scene + arm + bat) as an ``mjcf.RootElement``.
+
+    Users who build their own scenes can edit the returned tree (add objects, cameras) before
+    compiling it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`.
+    """
+    for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML):
+        if not path.is_file():
+            raise SimulationError(f"asset file {path} is missing; reinstall the package")
+    try:
+        scene = mjcf.from_path(str(C.SCENE_XML))
+        arm = mjcf.from_path(str(C.ARM_XML))
+        bat = mjcf.from_path(str(C.BAT_XML))
+    except Exception as exc:  # malformed XML: report which file set-up failed
+        raise SimulationError(f"could not parse the T-ball assets: {exc}") from exc
+    arm.find("site", "grip").attach(bat)
+    scene.find("site", C.ARM_MOUNT_SITE.split("/")[-1]).attach(arm)
+    return scene
+
+
+class SensorSpec(NamedTuple):
+    """One sensor the simulator reads: its name, MuJoCo type, object and dimension."""
+
+    name: str
+    type: mujoco.mjtSensor
+    objtype: mujoco.mjtObj
+    objname: str
+    dim: int
+    # contact sensors only: the second object
+    objtype2: mujoco.mjtObj = mujoco.mjtObj.mjOBJ_UNKNOWN
+    objname2: str = ""
+
+
+def _sensor_specs() -> tuple[SensorSpec, ...]:
+    specs = [
+        SensorSpec("sweet_spot_linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+                   mujoco.mjtObj.mjOBJ_SITE, C.SWEET_SPOT_SITE, 3),
+    ]
+    for j in C.ARM_JOINTS:
+        short = j.split("/")[-1]
+        specs.append(SensorSpec(f"torque_{short}", mujoco.mjtSensor.mjSENS_JOINTACTFRC,
+                                mujoco.mjtObj.mjOBJ_JOINT, j, 1))
+    for j in C.ARM_JOINTS:
+        short = j.split("/")[-1]
+        specs.append(SensorSpec(f"limit_{short}", mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
+                                mujoco.mjtObj.mjOBJ_JOINT, j, 1))
+    # contact sensors, data = "found" (number of matching contacts, 0 if none)
+    specs += [
+        SensorSpec("contact_ball_bat", mujoco.mjtSensor.mjSENS_CONTACT,
+                   mujoco.mjtObj.mjOBJ_BODY, C.BAT_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM, C.BALL_GEOM),
+        SensorSpec("contact_ball_arm", mujoco.mjtSensor.mjSENS_CONTACT,
+                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM,
+                   C.BALL_GEOM),
+        SensorSpec("contact_robot_tee", mujoco.mjtSensor.mjSENS_CONTACT,
+                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_BODY,
+                   C.TEE_BODY),
+        SensorSpec("contact_robot_ground", mujoco.mjtSensor.mjSENS_CONTACT,
+                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM,
+                   C.GROUND_GEOM),
+    ]
+    return tuple(specs)
+
+
+SENSORS: tuple[SensorSpec, ...] = _sensor_specs()
+"""The sensors :func:`build_model` adds, in ``sensordata`` order. Contact sensors whose first
+object is an ``XBODY`` match the whole subtree of that body (the arm and the bat it holds)."""
+
+
+def _add_sensors(spec: mujoco.MjSpec) -> None:
+    for s in SENSORS:
+        sensor = spec.add_sensor(name=s.name, type=s.type, objtype=s.objtype, objname=s.objname)
+        if s.type == mujoco.mjtSensor.mjSENS_CONTACT:
+            sensor.reftype = s.objtype2
+            sensor.refname = s.objname2
+            sensor.intprm[0] = 1  # data = found
+            sensor.intprm[1] = 0  # reduce = none
+            sensor.intprm[2] = 1  # num = 1 slot
+
+
+def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjModel:
+    """Compile an mjcf tree to an ``MjModel`` (optionally with the simulator's sensors)."""
+    xml = root.to_xml_string()
+    assets = root.get_assets()
+    try:
+        spec = mujoco.MjSpec.from_string(xml, assets=assets)
+        if add_sensors:
+            _add_sensors(spec)
+        return spec.compile()
+    except Exception as exc:
+        raise SimulationError(f"the T-ball model does not compile: {exc}") from exc
+
+
+def build_model() -> mujoco.MjModel:
+    """Compile the full T-ball world (scene + arm + bat + sensors) to a ``mujoco.MjModel``."""
+    return compile_mjcf(build_mjcf())
+
+
+def build_flight_model(timestep_s: float = 0.002) -> mujoco.MjModel:
+    """The ball-only world for the flight after the bat has left the ball.
+
+    The scene (ground, tee, ball, air) without arm and bat, integrated with RK4 at ``timestep_s``
+    [s] (the drag and gravity forces are smooth, so RK4 at 2 ms is far more accurate than the full
+    model's implicit Euler at 0.25 ms). Its ``qpos``/``qvel`` are the ball's free joint only:
+    ``qpos = (x, y, z, qw, qx, qy, qz)``, ``qvel = (vx, vy, vz, wx, wy, wz)`` (world frame).
+    """
+    if not C.SCENE_XML.is_file():
+        raise SimulationError(f"asset file {C.SCENE_XML} is missing; reinstall the package")
+    spec = mujoco.MjSpec.from_file(str(C.SCENE_XML))
+    spec.option.timestep = timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    return spec.compile()
+
+
+__all__ = ["SENSORS", "SensorSpec", "build_flight_model", "build_mjcf", "build_model",
+           "compile_mjcf"]
