@@ -184,6 +184,10 @@ class EpisodicNAC:
         step_rule: ``"kl"`` or ``"fixed"``.
         ridge: relative ridge of the eNAC regression, >= 0.
         seed: seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
+        fisher: ``(n, n)`` the exact Fisher information of the exploration distribution, if
+            known (it is for Gaussian exploration of a DMP, where it does not depend on theta:
+            ``nac_robot.policies.primitive``). The KL-bounded step then measures its length with
+            it; without it, with the sample covariance of ``psi`` that eNAC returns.
     """
 
     def __init__(
@@ -196,6 +200,7 @@ class EpisodicNAC:
         step_rule: Literal["kl", "fixed"] = "kl",
         ridge: float = 1e-6,
         seed: int = 0,
+        fisher: np.ndarray | None = None,
     ) -> None:
         theta0 = np.asarray(theta0, dtype=float)
         if theta0.ndim != 1 or theta0.size == 0 or not np.all(np.isfinite(theta0)):
@@ -210,6 +215,14 @@ class EpisodicNAC:
             raise InvalidInputError(f"step_rule must be 'kl' or 'fixed', got {step_rule!r}")
         if not (np.isfinite(ridge) and ridge >= 0):
             raise InvalidInputError(f"ridge must be a finite number >= 0, got {ridge}")
+        if fisher is not None:
+            fisher = np.asarray(fisher, dtype=float)
+            if fisher.shape != (theta0.size, theta0.size) or not np.all(np.isfinite(fisher)):
+                raise InvalidInputError(
+                    f"fisher must be a finite ({theta0.size}, {theta0.size}) matrix, "
+                    f"got shape {fisher.shape}"
+                )
+        self.fisher = fisher
         self.n_params = int(theta0.size)
         self.batch_size = int(batch_size)
         self.exploration = exploration
@@ -257,9 +270,12 @@ class EpisodicNAC:
             )
         assert proposal.psi is not None
         est = enac_gradient(proposal.psi, returns, ridge=self.ridge)
-        fisher = (
-            est.fisher if est.fisher is not None else proposal.psi.T @ proposal.psi / len(returns)
-        )
+        if self.fisher is not None:
+            fisher = self.fisher
+        elif est.fisher is not None:
+            fisher = est.fisher
+        else:
+            fisher = proposal.psi.T @ proposal.psi / len(returns)
         if self.step_rule == "kl":
             dtheta = fisher_normalised_step(est.w, fisher, self.step_size)
         else:
@@ -291,6 +307,7 @@ class EpisodicNAC:
             "step_rule": self.step_rule,
             "ridge": self.ridge,
             "exploration": self.exploration.kind,
+            "exact_fisher": self.fisher is not None,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -300,7 +317,16 @@ class EpisodicNAC:
                 f"state is for learner {state.get('learner')!r}, not EpisodicNAC"
             )
         mine = self.state_dict()
-        for key in ("seed", "batch_size", "step_size", "step_rule", "ridge", "exploration"):
+        keys = (
+            "seed",
+            "batch_size",
+            "step_size",
+            "step_rule",
+            "ridge",
+            "exploration",
+            "exact_fisher",
+        )
+        for key in keys:
             if state.get(key) != mine[key]:
                 raise InvalidInputError(
                     f"state has {key}={state.get(key)!r} but this learner has {key}={mine[key]!r}"

@@ -1,0 +1,705 @@
+"""learn-swing: episodic NAC improves the imitated T-ball swing (issue 5; paper Section 4.2, Fig. 5).
+
+The job, end to end::
+
+    imitation primitive (runs/imitation/primitive.npz; made first if missing)
+      -> theta_0 = its flat DMP parameters
+      -> for each update u:  M rollouts with exploration (one batch through the simulator,
+         plus the mean policy without exploration in the same batch)
+         -> returns (nac_robot.reward) -> eNAC natural gradient + KL-bounded step (nac_robot.learner)
+         -> per-update record, policy file, recording parts, checkpoint (atomic)
+      -> summary.json, learning_curve.png, policy_final.npz, episodes.rrd
+
+Determinism and resumption: update ``u`` draws its noise seeds from ``(seed, u)`` only
+(:func:`nac_robot.learner.update_rng`) and everything an update depends on is in the checkpoint
+written after it, so a run killed at any point and started again with the same command continues
+from the last completed update and ends bit for bit where an uninterrupted run ends.
+
+Layout of the output folder (default ``runs/learn-swing/``)::
+
+    config.json              the configuration and its fingerprint
+    checkpoint.npz           learner state + history after the last completed update
+    policies/initial.npz     the primitive learning started from (a DMP file)
+    policies/update_0007.npz the policy (mean parameters) after update 7
+    policy_final.npz         the policy after the last update
+    updates/update_0007.json per episode of update 7: noise seed, return, reward terms, outcome
+    recording/update_*.rrd   rerun parts, one per update (readable even after a kill)
+    episodes.rrd             all parts merged: every episode (decimated) + scalars + blueprint
+    summary.json, learning_curve.png
+
+The generic loop (:func:`run_learning`) knows nothing about the arm: it drives any
+:class:`SwingTask` with any :class:`~nac_robot.learner.Learner`, which is how the tests run it on a
+quadratic stand-in and how the comparison of issue 6 will run other learners.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Literal, NamedTuple, Protocol
+
+import numpy as np
+
+from nac_robot.checkpoint import (
+    atomic_write_text,
+    config_fingerprint,
+    file_digest,
+    load_checkpoint,
+    save_checkpoint,
+)
+from nac_robot.errors import CheckpointError, ConfigError, InvalidInputError
+from nac_robot.learner import EpisodicNAC, GaussianParameterExploration, Learner, Perturbation
+from nac_robot.reward import TERM_NAMES, RewardTerms, SwingRewardWeights
+
+MIN_BATCH_SIZE = 2
+"""eNAC regresses each return on ``[psi, 1]``: two rollouts are the least that separate the
+gradient from the constant ``J``."""
+
+
+# ------------------------------------------------------------------------------------------------
+# Configuration
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LearnSwingConfig:
+    """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option).
+
+    The defaults are the measured configuration of the issue-5 figures (see the report in
+    ``summary.json`` and the README).
+    """
+
+    episodes: int = 300
+    """Budget of exploration episodes (rollouts the learner learns from). The run makes
+    ``episodes // batch_size`` updates. The mean policy is also simulated once per update and
+    once at the end, without exploration, to report its distance; those evaluation episodes are
+    not counted here (``summary.json`` reports them as ``evaluation_episodes``)."""
+
+    batch_size: int = 10
+    """Rollouts per update (M >= 2). With fewer rollouts than parameters + 1 the eNAC regression is
+    under-determined and ridge-regularised (see :class:`nac_robot.learner.EpisodicNAC`)."""
+
+    exploration: Literal["per_step", "parameter"] = "per_step"
+    """``per_step``: Gaussian noise on the primitive's acceleration at every integration step (the
+    paper's setting); ``parameter``: Gaussian noise on theta, held for the episode."""
+
+    accel_sigma_radps2: float = 20.0
+    """Standard deviation of the per-step acceleration noise [rad/s^2] (``per_step``)."""
+
+    param_sigma: float = 1.0
+    """Standard deviation of the parameter noise [units of theta, i.e. rad for DMP weights]
+    (``parameter``)."""
+
+    step_size: float = 0.5
+    """Per-update step: the KL bound [nats] between old and new rollout distributions for
+    ``step_rule=kl``, the learning rate for ``step_rule=fixed``."""
+
+    step_rule: Literal["kl", "fixed"] = "kl"
+    """``kl``: step of fixed length in the Fisher metric; ``fixed``: theta += step_size * w."""
+
+    ridge: float = 1e-6
+    """Relative ridge of the eNAC regression when it is singular or ill-conditioned."""
+
+    n_basis: int = 0
+    """Basis functions per joint of the learned primitive; 0 keeps the imitation's. A smaller
+    number refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
+
+    learn_goal: bool = False
+    """Learn the primitive's goal (end posture, 7 values) as well as its weights."""
+
+    seed: int = 0
+    """Seed of the run: update u draws its noise from (seed, u) alone."""
+
+    out_dir: Path = Path("runs/learn-swing")
+    """Output folder (created; an existing run there with the same settings is resumed)."""
+
+    imitation_dir: Path = Path("runs/imitation")
+    """Folder of the imitation (``primitive.npz``, ``summary.json``); the imitation is run first if
+    ``primitive.npz`` is missing."""
+
+    n_threads: int = 0
+    """Simulation threads; 0 uses every core. Results do not depend on it."""
+
+    record: bool = True
+    """Write ``episodes.rrd`` (every exploration episode, decimated, and per-episode scalars)."""
+
+    record_max_frames: int = 40
+    """Frames per episode kept in the recording (evenly spaced in time)."""
+
+    progress: bool = True
+    """Show a progress bar (update, episodes so far, current and best distance)."""
+
+    reward: SwingRewardWeights = field(default_factory=SwingRewardWeights)
+    """Weights of the reward terms (:class:`nac_robot.reward.SwingRewardWeights`)."""
+
+    def __post_init__(self) -> None:
+        def need(cond: bool, msg: str) -> None:
+            if not cond:
+                raise ConfigError(msg)
+
+        def is_int(v: object) -> bool:
+            return isinstance(v, int | np.integer) and not isinstance(v, bool)
+
+        need(
+            is_int(self.episodes) and self.episodes >= 0,
+            f"episodes must be an integer >= 0, got {self.episodes!r}",
+        )
+        need(
+            is_int(self.batch_size) and self.batch_size >= MIN_BATCH_SIZE,
+            f"batch_size must be an integer >= {MIN_BATCH_SIZE} (eNAC needs at least two "
+            f"rollouts per update), got {self.batch_size!r}",
+        )
+        need(
+            self.episodes == 0 or self.episodes >= self.batch_size,
+            f"episodes ({self.episodes}) must be 0 or at least batch_size ({self.batch_size})",
+        )
+        need(
+            self.exploration in ("per_step", "parameter"),
+            f"exploration must be 'per_step' or 'parameter', got {self.exploration!r}",
+        )
+        need(
+            self.step_rule in ("kl", "fixed"),
+            f"step_rule must be 'kl' or 'fixed', got {self.step_rule!r}",
+        )
+        for name in ("accel_sigma_radps2", "param_sigma", "step_size"):
+            v = getattr(self, name)
+            need(
+                isinstance(v, int | float) and math.isfinite(v) and v > 0,
+                f"{name} must be a finite number > 0, got {v!r}",
+            )
+        need(
+            isinstance(self.ridge, int | float) and math.isfinite(self.ridge) and self.ridge >= 0,
+            f"ridge must be a finite number >= 0, got {self.ridge!r}",
+        )
+        need(
+            is_int(self.n_basis) and self.n_basis >= 0,
+            f"n_basis must be an integer >= 0 (0: keep the imitation's), got {self.n_basis!r}",
+        )
+        need(
+            is_int(self.seed) and 0 <= self.seed < 2**63,
+            f"seed must be an integer in [0, 2^63), got {self.seed!r}",
+        )
+        need(
+            is_int(self.n_threads) and self.n_threads >= 0,
+            f"n_threads must be an integer >= 0 (0: all cores), got {self.n_threads!r}",
+        )
+        need(
+            is_int(self.record_max_frames) and self.record_max_frames >= 2,
+            f"record_max_frames must be an integer >= 2, got {self.record_max_frames!r}",
+        )
+        need(isinstance(self.reward, SwingRewardWeights), "reward must be a SwingRewardWeights")
+        object.__setattr__(self, "out_dir", Path(self.out_dir))
+        object.__setattr__(self, "imitation_dir", Path(self.imitation_dir))
+
+    @property
+    def n_updates(self) -> int:
+        """Number of updates the budget allows: ``episodes // batch_size``."""
+        return self.episodes // self.batch_size
+
+    def to_json(self) -> dict[str, Any]:
+        """The configuration as JSON-able values (paths as strings)."""
+        d = asdict(self)
+        d["out_dir"] = str(self.out_dir)
+        d["imitation_dir"] = str(self.imitation_dir)
+        return d
+
+    @classmethod
+    def from_json(cls, values: Mapping[str, Any]) -> LearnSwingConfig:
+        """Inverse of :meth:`to_json` (unknown keys are a ConfigError)."""
+        known = {f.name for f in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise ConfigError(f"unknown config keys {sorted(unknown)}; allowed: {sorted(known)}")
+        kwargs = dict(values)
+        if "reward" in kwargs and isinstance(kwargs["reward"], Mapping):
+            kwargs["reward"] = SwingRewardWeights(**kwargs["reward"])
+        return cls(**kwargs)
+
+    def fingerprint_values(self, initial_policy_digest: str) -> dict[str, Any]:
+        """What must be equal for a run to resume another: everything that changes the numbers.
+
+        Not included: the episode budget (a run stopped by its budget may be extended), the
+        folders, the thread count, recording and progress settings.
+        """
+        d = self.to_json()
+        for k in (
+            "episodes",
+            "out_dir",
+            "imitation_dir",
+            "n_threads",
+            "record",
+            "record_max_frames",
+            "progress",
+        ):
+            d.pop(k)
+        d["initial_policy_sha256"] = initial_policy_digest
+        return d
+
+
+# ------------------------------------------------------------------------------------------------
+# The task the generic loop drives
+# ------------------------------------------------------------------------------------------------
+
+
+class BatchResult(NamedTuple):
+    """What a :class:`SwingTask` returns for a batch of B rollouts."""
+
+    returns: np.ndarray  # (B,) episode returns (RewardTerms.total)
+    terms: list[RewardTerms]  # (B,) the reward terms of each rollout
+    outcomes: list[dict[str, Any]]  # (B,) JSON-able outcome of each rollout (must hold distance_m)
+    time_s: np.ndarray | None  # (N,) recorded frame times [s], if recording was asked for
+    qpos: np.ndarray | None  # (B, N, nq) recorded joint positions, if recording was asked for
+
+
+class SwingTask(Protocol):
+    """A batch simulator of parameterised swings with a reward (the real one: :class:`TBallSwingTask`)."""
+
+    n_params: int
+
+    def initial_params(self) -> np.ndarray: ...
+
+    def run(
+        self, params: np.ndarray, accel_noise: np.ndarray | None, record: bool
+    ) -> BatchResult: ...
+
+    def save_policy(self, path: Path, theta: np.ndarray) -> None: ...
+
+
+RecorderFactory = Callable[[Path, int], Any]
+"""``(part_path, update) -> recorder`` with ``log_episode`` / ``log_scalars`` / ``close``."""
+
+
+# ------------------------------------------------------------------------------------------------
+# JSON helpers
+# ------------------------------------------------------------------------------------------------
+
+
+def _jsonable(value: Any) -> Any:
+    """Plain JSON values: numpy scalars/arrays to Python, non-finite floats to None."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, Path):
+        return str(value)
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def outcome_dict(outcome: Any) -> dict[str, Any]:
+    """A simulator outcome (NamedTuple, dataclass or mapping) as a JSON-able dict."""
+    if hasattr(outcome, "as_dict"):
+        d = outcome.as_dict()
+    elif hasattr(outcome, "_asdict"):
+        d = outcome._asdict()
+    elif hasattr(outcome, "__dataclass_fields__"):
+        d = {f: getattr(outcome, f) for f in outcome.__dataclass_fields__}
+    else:
+        d = dict(outcome)
+    return _jsonable(d)
+
+
+def _write_json(path: Path, value: Any) -> None:
+    atomic_write_text(path, json.dumps(_jsonable(value), indent=1, allow_nan=False) + "\n")
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError as exc:
+        raise InvalidInputError(f"{path} does not exist") from exc
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"{path} is not valid JSON ({exc})") from exc
+
+
+# ------------------------------------------------------------------------------------------------
+# The generic learning loop
+# ------------------------------------------------------------------------------------------------
+
+
+def _update_name(update: int) -> str:
+    return f"update_{update:04d}"
+
+
+def _batch_inputs(proposal: Any) -> tuple[np.ndarray, np.ndarray | None]:
+    """Rollouts of one update: the M explorative ones, then the mean policy without exploration."""
+    params = np.vstack([proposal.params, proposal.theta[None, :]])
+    noise = proposal.accel_noise
+    if noise is not None:
+        noise = np.concatenate([noise, np.zeros_like(noise[:1])], axis=0)
+    return params, noise
+
+
+def _episode_records(
+    first_episode: int, seeds: np.ndarray, result: BatchResult, m: int
+) -> list[dict[str, Any]]:
+    return [
+        {
+            "episode": first_episode + i,
+            "noise_seed": int(seeds[i]),
+            "return": float(result.returns[i]),
+            "terms": result.terms[i].as_dict(),
+            "outcome": result.outcomes[i],
+        }
+        for i in range(m)
+    ]
+
+
+def run_learning(
+    config: LearnSwingConfig,
+    task: SwingTask,
+    learner: Learner,
+    *,
+    fingerprint: str,
+    recorder_factory: RecorderFactory | None = None,
+    reference_distance_m: float | None = None,
+    stop_after_updates: int | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) the updates of ``config`` on ``task`` with ``learner``; write every output.
+
+    Args:
+        config: the run's settings (budget, output folder, ...).
+        task: the batch simulator with its reward.
+        learner: the ask/tell learner, freshly constructed from the initial parameters.
+        fingerprint: :func:`nac_robot.checkpoint.config_fingerprint` of the run; a checkpoint in
+            ``config.out_dir`` written with another fingerprint is a CheckpointError.
+        recorder_factory: opens one recording part per update (None: no recording).
+        reference_distance_m: the imitation's own distance [m], drawn as the reference line.
+        stop_after_updates: stop (as if killed, after a completed update) once this many updates
+            exist; for tests of resumption. The summary is then not written.
+
+    Returns:
+        The summary (also written to ``summary.json``), or ``{"stopped_at_update": k}``.
+    """
+    from tqdm import tqdm  # progress bar; imported here to keep the module import light
+
+    out = config.out_dir
+    for sub in ("policies", "updates", "recording"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    ck_path = out / "checkpoint.npz"
+    state: dict[str, Any]
+    if ck_path.exists():
+        ck = load_checkpoint(ck_path, fingerprint=fingerprint)  # before anything is written
+        try:
+            learner_state = dict(ck.meta["learner"])
+            learner_state.update(
+                {k[len("learner.") :]: v for k, v in ck.arrays.items() if k.startswith("learner.")}
+            )
+            learner.load_state_dict(learner_state)
+        except (InvalidInputError, KeyError, ValueError) as exc:
+            raise CheckpointError(f"checkpoint {ck_path} does not fit this learner: {exc}") from exc
+        state = dict(ck.meta["run"])
+    else:
+        state = {
+            "history": [],
+            "episodes": 0,
+            "evaluation_episodes": 0,
+            "wall_seconds": 0.0,
+            "best": None,
+        }
+        task.save_policy(out / "policies" / "initial.npz", learner.mean())
+
+    _write_json(out / "config.json", {"config": config.to_json(), "fingerprint": fingerprint})
+    n_updates = config.n_updates
+    t0 = time.perf_counter()
+    wall_before = float(state["wall_seconds"])
+    best = state["best"]
+
+    def postfix() -> dict[str, str]:
+        cur = state["history"][-1]["mean_policy_distance_m"] if state["history"] else float("nan")
+        return {
+            "episodes": str(state["episodes"]),
+            "distance_m": f"{cur:.2f}",
+            "best_m": "nan" if best is None else f"{best['distance_m']:.2f}",
+        }
+
+    with tqdm(
+        total=n_updates,
+        initial=min(learner.update, n_updates),
+        desc="learn-swing",
+        unit="update",
+        disable=not config.progress,
+        dynamic_ncols=True,
+    ) as bar:
+        bar.set_postfix(postfix())
+        while learner.update < n_updates:
+            if stop_after_updates is not None and learner.update >= stop_after_updates:
+                return {"stopped_at_update": learner.update}
+            proposal = learner.ask()
+            u = proposal.update
+            m = len(proposal.noise_seeds)
+            params, noise = _batch_inputs(proposal)
+            result = task.run(params, noise, record=recorder_factory is not None)
+            info = learner.tell(proposal, result.returns[:m])
+
+            first = int(state["episodes"])
+            episodes = _episode_records(first, proposal.noise_seeds, result, m)
+            mean_rec = {
+                "return": float(result.returns[m]),
+                "terms": result.terms[m].as_dict(),
+                "outcome": result.outcomes[m],
+            }
+            _write_json(
+                out / "updates" / f"{_update_name(u)}.json",
+                {
+                    "update": u,
+                    "exploration": getattr(getattr(learner, "exploration", None), "kind", None),
+                    "theta": proposal.theta,
+                    "episodes": episodes,
+                    "mean_policy": mean_rec,
+                    "info": info._asdict(),
+                },
+            )
+            task.save_policy(out / "policies" / f"{_update_name(u)}.npz", learner.mean())
+            if recorder_factory is not None:
+                _record_update(recorder_factory, out, u, episodes, result, config.record_max_frames)
+
+            distances = np.array([e["outcome"]["distance_m"] or 0.0 for e in episodes])
+            hits = [bool(e["outcome"].get("hit", True)) for e in episodes]
+            for e in [*episodes, {**mean_rec, "episode": None, "mean_policy_of_update": u}]:
+                d = e["outcome"]["distance_m"]
+                if d is not None and (best is None or d > best["distance_m"]):
+                    best = {
+                        "distance_m": float(d),
+                        "episode": e["episode"],
+                        "update": u,
+                        "mean_policy": e["episode"] is None,
+                        "return": e["return"],
+                        "outcome": e["outcome"],
+                    }
+            state["history"].append(
+                {
+                    "update": u,
+                    "episodes": first + m,
+                    "mean_return": info.mean_return,
+                    "max_return": info.max_return,
+                    "mean_distance_m": float(np.mean(distances)),
+                    "max_distance_m": float(np.max(distances)),
+                    "hit_fraction": float(np.mean(hits)),
+                    "mean_policy_return": mean_rec["return"],
+                    "mean_policy_distance_m": float(mean_rec["outcome"]["distance_m"] or 0.0),
+                    "J": info.J,
+                    "gradient_norm": info.gradient_norm,
+                    "step_norm": info.step_norm,
+                    "kl_step": info.kl_step,
+                    "condition_number": info.condition_number
+                    if math.isfinite(info.condition_number)
+                    else None,
+                    "regularised": info.regularised,
+                }
+            )
+            state["episodes"] = first + m
+            state["evaluation_episodes"] = int(state["evaluation_episodes"]) + 1
+            state["best"] = best
+            state["wall_seconds"] = wall_before + (time.perf_counter() - t0)
+            learner_state = learner.state_dict()
+            arrays = {
+                f"learner.{k}": v for k, v in learner_state.items() if isinstance(v, np.ndarray)
+            }
+            meta_learner = {k: v for k, v in learner_state.items() if not isinstance(v, np.ndarray)}
+            save_checkpoint(
+                ck_path,
+                fingerprint=fingerprint,
+                arrays=arrays,
+                meta={"learner": _jsonable(meta_learner), "run": _jsonable(state)},
+            )
+            bar.update(1)
+            bar.set_postfix(postfix())
+
+    return _finish(
+        config, task, learner, state, reference_distance_m, recorder_factory, t0, wall_before
+    )
+
+
+def _record_update(
+    factory: RecorderFactory,
+    out: Path,
+    update: int,
+    episodes: list[dict[str, Any]],
+    result: BatchResult,
+    max_frames: int,
+) -> None:
+    """Write the recording part of one update (overwritten if the update is redone after a kill)."""
+    part = out / "recording" / f"{_update_name(update)}.rrd"
+    rec = factory(part, update)
+    try:
+        for i, e in enumerate(episodes):
+            if result.qpos is not None and result.time_s is not None:
+                ok = np.all(np.isfinite(result.qpos[i]))
+                if ok:
+                    rec.log_episode(
+                        e["episode"], result.time_s, result.qpos[i], max_frames=max_frames
+                    )
+            scalars = {"return": e["return"], "distance_m": e["outcome"]["distance_m"] or 0.0}
+            scalars.update({f"reward/{k}": v for k, v in e["terms"].items() if k != "total"})
+            rec.log_scalars(e["episode"], {k: float(v) for k, v in scalars.items()})
+    finally:
+        rec.close()
+
+
+def _finish(
+    config: LearnSwingConfig,
+    task: SwingTask,
+    learner: Learner,
+    state: dict[str, Any],
+    reference_distance_m: float | None,
+    recorder_factory: RecorderFactory | None,
+    t0: float,
+    wall_before: float,
+) -> dict[str, Any]:
+    out = config.out_dir
+    theta = learner.mean()
+    final = task.run(theta[None, :], None, record=False)
+    task.save_policy(out / "policy_final.npz", theta)
+    history = state["history"]
+    initial = (
+        _read_json(out / "updates" / f"{_update_name(0)}.json")["mean_policy"] if history else None
+    )
+    if initial is None:  # no update yet: the initial policy is the final one
+        initial = {
+            "return": float(final.returns[0]),
+            "terms": final.terms[0].as_dict(),
+            "outcome": final.outcomes[0],
+        }
+    final_rec = {
+        "return": float(final.returns[0]),
+        "terms": final.terms[0].as_dict(),
+        "outcome": final.outcomes[0],
+    }
+    best = state["best"]
+    fd = final_rec["outcome"]["distance_m"] or 0.0
+    if best is None or fd > best["distance_m"]:
+        best = {
+            "distance_m": float(fd),
+            "episode": None,
+            "update": learner.update,
+            "mean_policy": True,
+            "return": final_rec["return"],
+            "outcome": final_rec["outcome"],
+        }
+    wall = wall_before + (time.perf_counter() - t0)
+    init_d = float(initial["outcome"]["distance_m"] or 0.0)
+    summary = {
+        "initial_distance_m": init_d,
+        "imitation_distance_m": reference_distance_m,
+        "best_distance_m": float(best["distance_m"]),
+        "final_distance_m": float(fd),
+        "improvement_factor": (float(fd) / init_d) if init_d > 0 else None,
+        "episodes": int(state["episodes"]),
+        "evaluation_episodes": int(state["evaluation_episodes"]) + 1,
+        "updates": len(history),
+        "wall_seconds": wall,
+        "initial_return": initial["return"],
+        "final_return": final_rec["return"],
+        "final_reward_terms": final_rec["terms"],
+        "final_outcome": final_rec["outcome"],
+        "initial_outcome": initial["outcome"],
+        "best": best,
+        "config": config.to_json(),
+        "history": history,
+    }
+    if recorder_factory is not None:
+        summary["recording"] = str(_merge_parts(out))
+    _write_json(out / "summary.json", summary)
+    plot_learning_curve(out / "learning_curve.png", out, history, reference_distance_m, init_d)
+    return _jsonable(summary)
+
+
+def _merge_parts(out: Path) -> Path:
+    """Merge ``recording/update_*.rrd`` into ``episodes.rrd`` (atomically)."""
+    from nac_robot.recording import merge_recordings
+
+    parts = sorted((out / "recording").glob("update_*.rrd"))
+    target = out / "episodes.rrd"
+    if parts:
+        merge_recordings(parts, target)
+    return target
+
+
+def plot_learning_curve(
+    path: Path,
+    out: Path,
+    history: Sequence[Mapping[str, Any]],
+    reference_distance_m: float | None,
+    initial_distance_m: float,
+) -> None:
+    """Distance and return against episodes: every episode, the batch means and the mean policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep, dist, ret = [], [], []
+    for h in history:
+        rec = _read_json(out / "updates" / f"{_update_name(int(h['update']))}.json")
+        for e in rec["episodes"]:
+            ep.append(e["episode"] + 1)
+            dist.append(e["outcome"]["distance_m"] or 0.0)
+            ret.append(e["return"])
+    x_upd = [h["episodes"] for h in history]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    ax = axes[0]
+    ax.plot(ep, dist, ".", ms=3, alpha=0.35, color="tab:blue", label="exploration episodes")
+    ax.plot(
+        x_upd, [h["mean_distance_m"] for h in history], "-", color="tab:blue", label="batch mean"
+    )
+    ax.plot(
+        x_upd,
+        [h["mean_policy_distance_m"] for h in history],
+        "-o",
+        ms=3,
+        color="k",
+        label="mean policy (no exploration)",
+    )
+    ref = reference_distance_m if reference_distance_m is not None else initial_distance_m
+    ax.axhline(ref, ls="--", color="tab:red", label=f"imitation ({ref:.2f} m)")
+    ax.set_ylabel("distance along +x [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    ax.plot(ep, ret, ".", ms=3, alpha=0.35, color="tab:green", label="exploration episodes")
+    ax.plot(x_upd, [h["mean_return"] for h in history], "-", color="tab:green", label="batch mean")
+    ax.plot(
+        x_upd,
+        [h["mean_policy_return"] for h in history],
+        "-o",
+        ms=3,
+        color="k",
+        label="mean policy",
+    )
+    ax.set_xlabel("episodes")
+    ax.set_ylabel("return [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle("learn-swing: episodic NAC on the T-ball swing")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+__all__ = [
+    "MIN_BATCH_SIZE",
+    "BatchResult",
+    "LearnSwingConfig",
+    "SwingTask",
+    "outcome_dict",
+    "plot_learning_curve",
+    "run_learning",
+]

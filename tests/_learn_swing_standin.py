@@ -1,0 +1,98 @@
+"""A stand-in swing task for the generic learn-swing loop: a quadratic 'distance' of theta.
+
+distance(theta) = D_MAX - ||theta - THETA_STAR||^2 [m], so the optimum is known in closed form
+(D_MAX at THETA_STAR) and the initial policy theta = 0 flies D_MAX - ||THETA_STAR||^2 = 5 m.
+Used by tests/test_learn_swing.py in-process and as a subprocess (killed with SIGKILL).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from nac_robot.checkpoint import config_fingerprint
+from nac_robot.learn_swing import BatchResult, LearnSwingConfig, run_learning
+from nac_robot.learner import EpisodicNAC, GaussianParameterExploration
+from nac_robot.reward import swing_reward
+
+N_PARAMS = 5
+THETA_STAR = np.array([2.0, -2.0, 1.0, 1.5, -1.5])  # ||.||^2 = 13.5
+D_MAX = 18.5
+
+
+class _Outcome(NamedTuple):
+    distance_m: float
+    hit: bool
+    valid: bool
+    joint_limit_hits: int
+    torque_saturation_fraction: float
+    tee_or_ground_contact: bool
+    launch_speed_mps: float
+
+
+class QuadraticTask:
+    n_params = N_PARAMS
+
+    def __init__(self, delay_s: float = 0.0) -> None:
+        self.delay_s = delay_s
+        self.calls = 0
+
+    def initial_params(self) -> np.ndarray:
+        return np.zeros(N_PARAMS)
+
+    def run(self, params: np.ndarray, accel_noise: np.ndarray | None, record: bool) -> BatchResult:
+        self.calls += 1
+        if self.delay_s:
+            time.sleep(self.delay_s)
+        dist = D_MAX - np.sum((params - THETA_STAR) ** 2, axis=1)
+        outs = [_Outcome(float(d), True, True, 0, 0.0, False, 20.0 + float(d)) for d in dist]
+        terms = [swing_reward(o, effort=0.0) for o in outs]
+        t = np.linspace(0.0, 1.0, 11)
+        qpos = np.repeat(params[:, None, :], t.size, axis=1) if record else None
+        return BatchResult(
+            returns=np.array([tm.total for tm in terms]),
+            terms=terms,
+            outcomes=[o._asdict() for o in outs],
+            time_s=t if record else None,
+            qpos=qpos,
+        )
+
+    def save_policy(self, path: Path, theta: np.ndarray) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, theta=theta)
+
+
+def make(config: LearnSwingConfig) -> tuple[QuadraticTask, EpisodicNAC, str]:
+    task = QuadraticTask()
+    expl = GaussianParameterExploration(sigma=config.param_sigma, n_params=N_PARAMS)
+    learner = EpisodicNAC(
+        task.initial_params(),
+        expl,
+        batch_size=config.batch_size,
+        step_size=config.step_size,
+        step_rule=config.step_rule,
+        ridge=config.ridge,
+        seed=config.seed,
+    )
+    fp = config_fingerprint(config.fingerprint_values("standin"))
+    return task, learner, fp
+
+
+def standin_config(out_dir: Path, **kw: object) -> LearnSwingConfig:
+    base = dict(
+        episodes=60, batch_size=6, exploration="parameter", param_sigma=0.3, step_size=0.2,
+        seed=7, out_dir=out_dir, record=False, progress=False,
+    )  # fmt: skip
+    base.update(kw)
+    return LearnSwingConfig(**base)  # type: ignore[arg-type]
+
+
+if __name__ == "__main__":  # subprocess used by the SIGKILL test: a slow task, no progress bar
+    cfg = standin_config(Path(sys.argv[1]), episodes=int(sys.argv[2]))
+    task, learner, fp = make(cfg)
+    task.delay_s = float(sys.argv[3])
+    run_learning(cfg, task, learner, fingerprint=fp)

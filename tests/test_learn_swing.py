@@ -1,0 +1,201 @@
+"""learn-swing: the generic loop on a quadratic stand-in (outputs, resume, kill, errors) and,
+through the CLI, on the real T-ball world (tiny budget)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _learn_swing_standin import D_MAX, make, standin_config  # noqa: E402
+
+from nac_robot.checkpoint import load_checkpoint  # noqa: E402
+from nac_robot.errors import CheckpointError, ConfigError  # noqa: E402
+from nac_robot.learn_swing import LearnSwingConfig, run_learning  # noqa: E402
+
+STANDIN = Path(__file__).parent / "_learn_swing_standin.py"
+
+
+def _run(cfg: LearnSwingConfig, **kw: object) -> dict:
+    task, learner, fp = make(cfg)
+    return run_learning(cfg, task, learner, fingerprint=fp, **kw)  # type: ignore[arg-type]
+
+
+def _comparable(summary: dict) -> dict:
+    s = dict(summary)
+    s.pop("wall_seconds")
+    s.pop("config")
+    return s
+
+
+def test_standin_run_writes_every_output_and_learns(tmp_path: Path) -> None:
+    cfg = standin_config(tmp_path / "run")
+    summary = _run(cfg, reference_distance_m=5.0)
+    out = cfg.out_dir
+    assert summary["updates"] == cfg.n_updates == 10
+    assert summary["episodes"] == 60 and summary["evaluation_episodes"] == 11
+    assert summary["initial_distance_m"] == pytest.approx(5.0)
+    # closed form: the optimum is D_MAX; learning must close most of the gap
+    assert summary["final_distance_m"] > 5.0 + 0.8 * (D_MAX - 5.0)
+    assert summary["best_distance_m"] >= summary["final_distance_m"] - 1e-12
+    assert summary["best_distance_m"] <= D_MAX
+    assert set(summary["final_reward_terms"]) >= {"distance", "effort", "miss", "total"}
+    assert len(summary["history"]) == 10
+    for name in (
+        "summary.json",
+        "learning_curve.png",
+        "policy_final.npz",
+        "checkpoint.npz",
+        "policies/initial.npz",
+        "config.json",
+    ):
+        assert (out / name).is_file(), name
+    assert len(list((out / "policies").glob("update_*.npz"))) == 10
+    assert len(list((out / "updates").glob("update_*.json"))) == 10
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["final_distance_m"] == summary["final_distance_m"]
+    rec = json.loads((out / "updates" / "update_0003.json").read_text())
+    assert [e["episode"] for e in rec["episodes"]] == list(range(18, 24))
+    for e in rec["episodes"]:  # the terms sum to the stored return
+        assert sum(v for k, v in e["terms"].items() if k != "total") == pytest.approx(e["return"])
+        assert e["terms"]["total"] == e["return"]
+    assert (out / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_stop_and_resume_equals_uninterrupted(tmp_path: Path) -> None:
+    full = _run(standin_config(tmp_path / "full"))
+    cfg = standin_config(tmp_path / "resumed")
+    assert _run(cfg, stop_after_updates=4) == {"stopped_at_update": 4}
+    assert load_checkpoint(cfg.out_dir / "checkpoint.npz").meta["run"]["episodes"] == 24
+    resumed = _run(cfg)
+    assert _comparable(resumed) == _comparable(full)
+    a = np.load(tmp_path / "full" / "policy_final.npz")["theta"]
+    b = np.load(tmp_path / "resumed" / "policy_final.npz")["theta"]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_larger_budget_extends_a_finished_run(tmp_path: Path) -> None:
+    full = _run(standin_config(tmp_path / "full", episodes=60))
+    short = standin_config(tmp_path / "ext", episodes=30)
+    assert _run(short)["updates"] == 5
+    extended = _run(standin_config(tmp_path / "ext", episodes=60))
+    assert _comparable(extended) == _comparable(full)
+
+
+def test_sigkill_mid_run_then_resume_equals_uninterrupted(tmp_path: Path) -> None:
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent)}
+    proc = subprocess.Popen([sys.executable, str(STANDIN), str(out), "60", "0.15"], env=env)
+    try:
+        deadline = time.monotonic() + 60
+        ck = out / "checkpoint.npz"
+        while time.monotonic() < deadline:
+            if ck.exists():
+                try:
+                    if load_checkpoint(ck).meta["run"]["episodes"] >= 18:
+                        break
+                except CheckpointError:
+                    pass
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    done = load_checkpoint(out / "checkpoint.npz").meta["run"]["episodes"]
+    assert 18 <= done < 60  # killed mid-run, after >= 3 completed updates
+    resumed = _run(standin_config(out))
+    full = _run(standin_config(tmp_path / "full"))
+    assert _comparable(resumed) == _comparable(full)
+
+
+def test_corrupt_or_foreign_checkpoint_is_an_error_not_a_restart(tmp_path: Path) -> None:
+    cfg = standin_config(tmp_path / "run")
+    _run(cfg, stop_after_updates=2)
+    ck = cfg.out_dir / "checkpoint.npz"
+    good = ck.read_bytes()
+    ck.write_bytes(good[: len(good) // 2])
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        _run(cfg)
+    ck.write_bytes(good)
+    with pytest.raises(CheckpointError, match="different configuration"):
+        _run(standin_config(tmp_path / "run", step_size=0.3))  # other settings, same folder
+    assert ck.read_bytes() == good  # nothing was overwritten
+
+
+def test_progress_bar_shows_update_episodes_and_distances(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _run(standin_config(tmp_path / "run", episodes=12, progress=True))
+    err = capsys.readouterr().err
+    assert "learn-swing" in err and "2/2" in err
+    assert "episodes=12" in err and "distance_m=" in err and "best_m=" in err
+
+
+def test_recorder_gets_one_entry_per_episode(tmp_path: Path) -> None:
+    calls: list[tuple[str, int]] = []
+
+    class FakeRecorder:
+        def __init__(self, path: Path, update: int) -> None:
+            path.write_bytes(b"part")
+
+        def log_episode(self, episode: int, time_s, qpos, max_frames=None) -> int:  # noqa: ANN001
+            calls.append(("episode", episode))
+            assert qpos.shape == (time_s.size, 5) and max_frames == 40
+            return qpos.shape[0]
+
+        def log_scalars(self, episode: int, values: dict) -> None:
+            calls.append(("scalars", episode))
+            assert {"return", "distance_m", "reward/distance"} <= set(values)
+
+        def close(self) -> None:
+            pass
+
+    cfg = standin_config(tmp_path / "run", episodes=18)
+    import nac_robot.learn_swing as ls
+
+    orig = ls._merge_parts
+    ls._merge_parts = lambda out: out / "episodes.rrd"  # type: ignore[assignment]
+    try:
+        _run(cfg, recorder_factory=FakeRecorder)
+    finally:
+        ls._merge_parts = orig
+    assert sorted(e for k, e in calls if k == "episode") == list(range(18))
+    assert sorted(e for k, e in calls if k == "scalars") == list(range(18))
+    assert len(list((cfg.out_dir / "recording").glob("update_*.rrd"))) == 3
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"episodes": -1}, "episodes must be an integer >= 0"),
+        ({"batch_size": 1}, "batch_size must be an integer >= 2"),
+        ({"episodes": 5, "batch_size": 10}, "at least batch_size"),
+        ({"exploration": "random"}, "exploration must be"),
+        ({"step_size": 0.0}, "step_size must be a finite number > 0"),
+        ({"accel_sigma_radps2": float("nan")}, "accel_sigma_radps2"),
+        ({"step_rule": "adam"}, "step_rule"),
+        ({"seed": -3}, "seed"),
+        ({"n_basis": -1}, "n_basis"),
+        ({"record_max_frames": 1}, "record_max_frames"),
+    ],
+)
+def test_bad_config_values_raise_config_error(kwargs: dict, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        LearnSwingConfig(**kwargs)
+
+
+def test_config_json_roundtrip_and_unknown_key() -> None:
+    cfg = LearnSwingConfig(seed=3, batch_size=12)
+    assert LearnSwingConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
+    with pytest.raises(ConfigError, match="unknown config keys"):
+        LearnSwingConfig.from_json({"batchsize": 3})
+    fp = cfg.fingerprint_values("x")
+    assert "episodes" not in fp and "out_dir" not in fp and fp["seed"] == 3
