@@ -270,8 +270,20 @@ class SwingTask(Protocol):
     def save_policy(self, path: Path, theta: np.ndarray) -> None: ...
 
 
-RecorderFactory = Callable[[Path, int], Any]
-"""``(part_path, update) -> recorder`` with ``log_episode`` / ``log_scalars`` / ``close``."""
+class RecordingSink(Protocol):
+    """Where the loop records episodes: one part per update, merged into one file at the end.
+
+    ``open(update)`` returns a recorder (``log_episode``, ``log_scalars``, ``close``: the API of
+    :class:`nac_robot.recording.EpisodeRecorder`) writing the part of that update, truncating a
+    part left by a killed run; ``discard_from(update)`` drops parts of updates not yet completed;
+    ``merge()`` writes the merged recording and returns its path.
+    """
+
+    def open(self, update: int) -> Any: ...
+
+    def discard_from(self, update: int) -> None: ...
+
+    def merge(self) -> Path: ...
 
 
 # ------------------------------------------------------------------------------------------------
@@ -366,7 +378,7 @@ def run_learning(
     learner: Learner,
     *,
     fingerprint: str,
-    recorder_factory: RecorderFactory | None = None,
+    recording: RecordingSink | None = None,
     reference_distance_m: float | None = None,
     stop_after_updates: int | None = None,
 ) -> dict[str, Any]:
@@ -378,7 +390,7 @@ def run_learning(
         learner: the ask/tell learner, freshly constructed from the initial parameters.
         fingerprint: :func:`nac_robot.checkpoint.config_fingerprint` of the run; a checkpoint in
             ``config.out_dir`` written with another fingerprint is a CheckpointError.
-        recorder_factory: opens one recording part per update (None: no recording).
+        recording: where to record the episodes (None: no recording).
         reference_distance_m: the imitation's own distance [m], drawn as the reference line.
         stop_after_updates: stop (as if killed, after a completed update) once this many updates
             exist; for tests of resumption. The summary is then not written.
@@ -415,6 +427,8 @@ def run_learning(
         task.save_policy(out / "policies" / "initial.npz", learner.mean())
 
     _write_json(out / "config.json", {"config": config.to_json(), "fingerprint": fingerprint})
+    if recording is not None:
+        recording.discard_from(learner.update)  # parts of an update cut off by a kill
     n_updates = config.n_updates
     t0 = time.perf_counter()
     wall_before = float(state["wall_seconds"])
@@ -444,7 +458,7 @@ def run_learning(
             u = proposal.update
             m = len(proposal.noise_seeds)
             params, noise = _batch_inputs(proposal)
-            result = task.run(params, noise, record=recorder_factory is not None)
+            result = task.run(params, noise, record=recording is not None)
             info = learner.tell(proposal, result.returns[:m])
 
             first = int(state["episodes"])
@@ -466,8 +480,8 @@ def run_learning(
                 },
             )
             task.save_policy(out / "policies" / f"{_update_name(u)}.npz", learner.mean())
-            if recorder_factory is not None:
-                _record_update(recorder_factory, out, u, episodes, result, config.record_max_frames)
+            if recording is not None:
+                _record_update(recording, u, episodes, result, config.record_max_frames)
 
             distances = np.array([e["outcome"]["distance_m"] or 0.0 for e in episodes])
             hits = [bool(e["outcome"].get("hit", True)) for e in episodes]
@@ -522,21 +536,25 @@ def run_learning(
             bar.set_postfix(postfix())
 
     return _finish(
-        config, task, learner, state, reference_distance_m, recorder_factory, t0, wall_before
+        config,
+        task,
+        learner,
+        state,
+        reference_distance_m=reference_distance_m,
+        recording=recording,
+        wall_s=wall_before + (time.perf_counter() - t0),
     )
 
 
 def _record_update(
-    factory: RecorderFactory,
-    out: Path,
+    recording: RecordingSink,
     update: int,
     episodes: list[dict[str, Any]],
     result: BatchResult,
     max_frames: int,
 ) -> None:
-    """Write the recording part of one update (overwritten if the update is redone after a kill)."""
-    part = out / "recording" / f"{_update_name(update)}.rrd"
-    rec = factory(part, update)
+    """Write the recording part of one update (truncated and rewritten if the update is redone)."""
+    rec = recording.open(update)
     try:
         for i, e in enumerate(episodes):
             if result.qpos is not None and result.time_s is not None:
@@ -557,10 +575,10 @@ def _finish(
     task: SwingTask,
     learner: Learner,
     state: dict[str, Any],
+    *,
     reference_distance_m: float | None,
-    recorder_factory: RecorderFactory | None,
-    t0: float,
-    wall_before: float,
+    recording: RecordingSink | None,
+    wall_s: float,
 ) -> dict[str, Any]:
     out = config.out_dir
     theta = learner.mean()
@@ -592,7 +610,6 @@ def _finish(
             "return": final_rec["return"],
             "outcome": final_rec["outcome"],
         }
-    wall = wall_before + (time.perf_counter() - t0)
     init_d = float(initial["outcome"]["distance_m"] or 0.0)
     summary = {
         "initial_distance_m": init_d,
@@ -603,7 +620,7 @@ def _finish(
         "episodes": int(state["episodes"]),
         "evaluation_episodes": int(state["evaluation_episodes"]) + 1,
         "updates": len(history),
-        "wall_seconds": wall,
+        "wall_seconds": wall_s,
         "initial_return": initial["return"],
         "final_return": final_rec["return"],
         "final_reward_terms": final_rec["terms"],
@@ -613,22 +630,11 @@ def _finish(
         "config": config.to_json(),
         "history": history,
     }
-    if recorder_factory is not None:
-        summary["recording"] = str(_merge_parts(out))
+    if recording is not None:
+        summary["recording"] = str(recording.merge())
     _write_json(out / "summary.json", summary)
     plot_learning_curve(out / "learning_curve.png", out, history, reference_distance_m, init_d)
     return _jsonable(summary)
-
-
-def _merge_parts(out: Path) -> Path:
-    """Merge ``recording/update_*.rrd`` into ``episodes.rrd`` (atomically)."""
-    from nac_robot.recording import merge_recordings
-
-    parts = sorted((out / "recording").glob("update_*.rrd"))
-    target = out / "episodes.rrd"
-    if parts:
-        merge_recordings(parts, target)
-    return target
 
 
 def plot_learning_curve(

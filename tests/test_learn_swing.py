@@ -139,13 +139,10 @@ def test_progress_bar_shows_update_episodes_and_distances(
     assert "episodes=12" in err and "distance_m=" in err and "best_m=" in err
 
 
-def test_recorder_gets_one_entry_per_episode(tmp_path: Path) -> None:
+def test_recording_sink_gets_one_entry_per_episode(tmp_path: Path) -> None:
     calls: list[tuple[str, int]] = []
 
     class FakeRecorder:
-        def __init__(self, path: Path, update: int) -> None:
-            path.write_bytes(b"part")
-
         def log_episode(self, episode: int, time_s, qpos, max_frames=None) -> int:  # noqa: ANN001
             calls.append(("episode", episode))
             assert qpos.shape == (time_s.size, 5) and max_frames == 40
@@ -156,20 +153,28 @@ def test_recorder_gets_one_entry_per_episode(tmp_path: Path) -> None:
             assert {"return", "distance_m", "reward/distance"} <= set(values)
 
         def close(self) -> None:
-            pass
+            calls.append(("close", -1))
+
+    class FakeSink:
+        def open(self, update: int) -> FakeRecorder:
+            calls.append(("open", update))
+            return FakeRecorder()
+
+        def discard_from(self, update: int) -> None:
+            calls.append(("discard_from", update))
+
+        def merge(self) -> Path:
+            calls.append(("merge", -1))
+            return tmp_path / "episodes.rrd"
 
     cfg = standin_config(tmp_path / "run", episodes=18)
-    import nac_robot.learn_swing as ls
-
-    orig = ls._merge_parts
-    ls._merge_parts = lambda out: out / "episodes.rrd"  # type: ignore[assignment]
-    try:
-        _run(cfg, recorder_factory=FakeRecorder)
-    finally:
-        ls._merge_parts = orig
+    summary = _run(cfg, recording=FakeSink())
     assert sorted(e for k, e in calls if k == "episode") == list(range(18))
     assert sorted(e for k, e in calls if k == "scalars") == list(range(18))
-    assert len(list((cfg.out_dir / "recording").glob("update_*.rrd"))) == 3
+    assert [e for k, e in calls if k == "open"] == [0, 1, 2]
+    assert calls[0] == ("discard_from", 0) and calls[-1] == ("merge", -1)
+    assert sum(k == "close" for k, _ in calls) == 3
+    assert summary["recording"] == str(tmp_path / "episodes.rrd")
 
 
 @pytest.mark.parametrize(
