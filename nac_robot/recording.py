@@ -426,7 +426,9 @@ class EpisodeRecorder:
         for g in geoms:
             rec.log(
                 g.entity,
-                rr.Transform3D(translation=g.pos, quaternion=_xyzw(g.quat_wxyz)),
+                rr.Transform3D(
+                    translation=g.pos, quaternion=rr.Quaternion(xyzw=_xyzw(g.quat_wxyz))
+                ),
                 static=True,
             )
             rec.log(g.entity, g.archetype, static=True)
@@ -437,7 +439,9 @@ class EpisodeRecorder:
         for b in self.static_bodies:
             rec.log(
                 self.body_entities[b],
-                rr.Transform3D(translation=d.xpos[b], quaternion=_xyzw(d.xquat[b])),
+                rr.Transform3D(
+                    translation=d.xpos[b], quaternion=rr.Quaternion(xyzw=_xyzw(d.xquat[b]))
+                ),
                 static=True,
             )
         for name in self.scalar_joints:
@@ -690,8 +694,10 @@ class RecordingParts:
         """An :class:`EpisodeRecorder` writing part ``index`` (truncated if it exists)."""
         if "recording_id" in recorder_kwargs or "application_id" in recorder_kwargs:
             raise InvalidInputError("RecordingParts sets recording_id and application_id itself")
+        path = self.part_path(index)
+        path.unlink(missing_ok=True)  # a part cut off by a kill is rewritten from scratch
         return EpisodeRecorder(
-            self.part_path(index),
+            path,
             model,
             application_id=self.application_id,
             recording_id=self.recording_id,
