@@ -42,6 +42,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.tball.constants import BALL_REST_POSITION_M, SHOULDER_POSITION_M
 
 CSV_COLUMNS: tuple[str, ...] = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")
 """Columns a demonstration CSV must have (any order)."""
@@ -184,16 +185,27 @@ def _validated(
 class SwingDemoConfig:
     """Parameters of the generated demonstration swing (:func:`default_demonstration`).
 
-    The sweet spot moves on a horizontal circle of radius ``arc_radius_m`` about a vertical axis;
-    at ``contact_time_s`` it is at ``contact_point_m`` moving along +x (the field direction) at
-    ``contact_speed_mps``. The arc angle follows a minimum-jerk profile over ``duration_s``, so the
-    swing starts and ends at rest; the arc length swept follows from speed, radius and timing.
+    The sweet spot moves on a horizontal circle of radius ``arc_radius_m`` about a vertical axis
+    through ``arc_centre_xy_m``, at height ``height_m``. At ``contact_time_s`` it crosses the field
+    line on the far side of the centre (the contact point, :meth:`contact_point_m`), moving along
+    +x (the field direction) at ``contact_speed_mps``. The arc angle follows a minimum-jerk profile
+    over ``duration_s``, so the swing starts and ends at rest; the angle swept follows from speed,
+    radius and timing (:meth:`swept_angle_rad`).
+
+    Defaults fit the T-ball world (``nac_robot.tball.constants``): the arc is centred below the
+    shoulder, so the swing is mostly a rotation of the shoulder's yaw joint. The ball is exactly
+    one outstretched arm + bat (1.26 m) from the shoulder; the default radius of 1.19 m (3.3 cm
+    short of the ball centre, measured along the bat) keeps the elbow slightly bent at contact,
+    away from the fully stretched singular pose, and the ball meets the barrel 3.3 cm beyond the
+    sweet spot, still within the barrel (which reaches 0.16 m beyond it). With a moderate contact
+    speed this touches the ball without being the best possible hit, like the paper's imitated
+    swing (Fig. 5(c)).
     """
 
-    duration_s: float = 0.7
+    duration_s: float = 0.66
     """Swing duration from rest to rest [s]."""
 
-    contact_time_s: float = 0.35
+    contact_time_s: float = 0.33
     """Time of bat-ball contact, measured from the start of the swing [s]; in (0, duration_s).
     At ``duration_s / 2`` the contact is at the swing's peak speed."""
 
@@ -201,28 +213,29 @@ class SwingDemoConfig:
     """Speed of the sweet spot at contact [m/s] (directed along +x). Moderate on purpose: the
     imitation should touch the ball but leave learning clear room to improve (paper Fig. 5(c))."""
 
-    arc_radius_m: float = 1.0
+    arc_radius_m: float = 1.19
     """Radius of the sweet spot's circular arc [m]."""
 
-    contact_point_m: tuple[float, float, float] | None = None
-    """Where the sweet spot is at contact, world frame [m]; None = the ball's rest position on the
-    tee (``nac_robot.tball.constants.BALL_REST_POSITION_M``). Its z is the swing's height."""
+    arc_centre_xy_m: tuple[float, float] | None = None
+    """Horizontal position of the arc's vertical axis [m]; None = below the arm's shoulder
+    (``SHOULDER_POSITION_M[:2]``)."""
 
-    height_offset_m: float = 0.0
-    """Added to the contact point's z [m]: the height of the swing plane relative to the ball
-    centre (positive = the bat passes above the centre)."""
+    height_m: float | None = None
+    """Height of the swing plane (the sweet spot's z) [m]; None = the centre of the ball on the
+    tee (``BALL_REST_POSITION_M[2]``). Below the centre launches the ball upwards."""
 
     arc_side: int = +1
     """Side of the field line on which the arc centre lies: +1 = +y (the sweet spot then turns
-    counter-clockwise seen from above), -1 = -y. The arm should stand on this side."""
+    counter-clockwise seen from above), -1 = -y. The arm stands on this side."""
 
-    bat_tilt_deg: float = 0.0
-    """Tilt of the bat's axis below the horizontal towards the barrel [deg]: positive = the barrel
-    is lower than the hands (the bat stays radial to the arc)."""
+    bat_tilt_deg: float = 13.78
+    """Tilt of the bat's axis below the horizontal towards the barrel [deg] (positive = barrel
+    lower than the hands); the bat stays radial to the arc. Default: the direction from the
+    shoulder to the ball, atan(0.30 m / 1.223 m), so the arm and bat are nearly in line."""
 
     bat_roll_deg: float = 0.0
     """Fixed rotation of the site frame about the bat's axis [deg] (the bat is round, so this only
-    chooses a comfortable wrist; see :func:`bat_frame`)."""
+    chooses the wrist's twist; see :func:`bat_frame`)."""
 
     sample_rate_hz: float = 500.0
     """Samples per second of the generated demonstration [Hz]."""
@@ -249,32 +262,28 @@ class SwingDemoConfig:
             self.duration_s * self.sample_rate_hz >= MIN_SAMPLES,
             f"duration_s * sample_rate_hz must give at least {MIN_SAMPLES} samples",
         )
-        for name in ("height_offset_m", "bat_roll_deg"):
-            value = getattr(self, name)
-            need(math.isfinite(value), f"{name} must be finite, got {value!r}")
-        if self.contact_point_m is not None:
+        need(
+            math.isfinite(self.bat_roll_deg),
+            f"bat_roll_deg must be finite, got {self.bat_roll_deg!r}",
+        )
+        if self.height_m is not None:
+            need(math.isfinite(self.height_m), f"height_m must be finite, got {self.height_m!r}")
+        if self.arc_centre_xy_m is not None:
             need(
-                len(self.contact_point_m) == 3 and all(map(math.isfinite, self.contact_point_m)),
-                f"contact_point_m must be 3 finite numbers [m], got {self.contact_point_m!r}",
+                len(self.arc_centre_xy_m) == 2 and all(map(math.isfinite, self.arc_centre_xy_m)),
+                f"arc_centre_xy_m must be 2 finite numbers [m], got {self.arc_centre_xy_m!r}",
             )
 
-    def resolved_contact_point_m(self) -> np.ndarray:
-        """The contact point [m], height offset applied (the ball's rest position if None)."""
-        if self.contact_point_m is None:
-            from nac_robot.tball import constants  # plain numpy constants, no simulator
-
-            point = np.array(constants.BALL_REST_POSITION_M, dtype=float)
-        else:
-            point = np.array(self.contact_point_m, dtype=float)
-        point[2] += self.height_offset_m
-        return point
-
     def arc_centre_m(self) -> np.ndarray:
-        """The arc's centre [m] (at the swing's height): the contact point moved by the radius
-        across the field, on ``arc_side``."""
-        return self.resolved_contact_point_m() + self.arc_side * self.arc_radius_m * np.array(
-            [0.0, 1.0, 0.0]
-        )
+        """The arc's centre at the swing's height [m]. # (3,)"""
+        xy = SHOULDER_POSITION_M[:2] if self.arc_centre_xy_m is None else self.arc_centre_xy_m
+        z = BALL_REST_POSITION_M[2] if self.height_m is None else self.height_m
+        return np.array([xy[0], xy[1], z], dtype=float)
+
+    def contact_point_m(self) -> np.ndarray:
+        """Where the sweet spot is at contact [m]: the radius away from the centre across the
+        field, on the far side from ``arc_side``. # (3,)"""
+        return self.arc_centre_m() - self.arc_side * self.arc_radius_m * np.array([0.0, 1.0, 0.0])
 
     def swept_angle_rad(self) -> float:
         """Total arc angle the sweet spot sweeps over the swing [rad]: ``v T / (R s'(tau_c))``."""
@@ -287,7 +296,7 @@ def _min_jerk(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 
 
-def _min_jerk_d1(tau: float | np.ndarray) -> float | np.ndarray:
+def _min_jerk_d1(tau: float) -> float:
     """ds/dtau = 30 tau^2 (1 - tau)^2; its peak is 1.875 at tau = 1/2."""
     return 30.0 * tau**2 * (1.0 - tau) ** 2
 
@@ -297,9 +306,11 @@ def bat_frame(
 ) -> np.ndarray:
     """Orientation of the sweet-spot site frame for a bat lying along an arc's radius.
 
-    The site's z axis is the bat's long axis, pointing from knob to barrel: the outward radial
-    direction tilted down by ``tilt_rad``. Its x axis is the swing direction (the arc's tangent,
-    perpendicular to the bat), then both are turned about the bat's axis by ``roll_rad``.
+    The site frame of ``assets/bat.xml``: its x axis is the bat's long axis, from knob to barrel.
+    Here x is the outward radial direction tilted down by ``tilt_rad``; y is the swing direction
+    (the arc's tangent, perpendicular to the bat); z = x cross y (about "up" for a level bat);
+    then y and z are turned about the bat's axis by ``roll_rad``. With the arm's contact pose
+    (``CONTACT_POSE_RAD``) the site has exactly this frame with tilt 13.8 deg and roll 0.
 
     Args:
         radial: Unit horizontal outward radial directions. # (T, 3)
@@ -309,13 +320,13 @@ def bat_frame(
         Rotation matrices whose columns are the site's x, y, z axes in the world frame. # (T, 3, 3)
     """
     up = np.array([0.0, 0.0, 1.0])
-    z_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * up
-    x_axis = tangent
-    y_axis = np.cross(z_axis, x_axis)
+    x_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * up
+    y_axis = tangent
+    z_axis = np.cross(x_axis, y_axis)
     c, s = math.cos(roll_rad), math.sin(roll_rad)
-    x_rolled = c * x_axis + s * y_axis
-    y_rolled = -s * x_axis + c * y_axis
-    return np.stack([x_rolled, y_rolled, z_axis], axis=-1)
+    y_rolled = c * y_axis + s * z_axis
+    z_rolled = -s * y_axis + c * z_axis
+    return np.stack([x_axis, y_rolled, z_rolled], axis=-1)
 
 
 def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstration:

@@ -16,12 +16,15 @@ from nac_robot.demonstration import (
     save_demonstration,
 )
 from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.tball import constants as C
 
-CONTACT = (0.1, -0.2, 0.75)
+CENTRE_XY = (0.1, 0.9)
+HEIGHT = 0.75
 
 
 def _config(**kw) -> SwingDemoConfig:
-    kw.setdefault("contact_point_m", CONTACT)
+    kw.setdefault("arc_centre_xy_m", CENTRE_XY)
+    kw.setdefault("height_m", HEIGHT)
     return SwingDemoConfig(**kw)
 
 
@@ -34,19 +37,24 @@ def _contact_index(cfg: SwingDemoConfig, demo: Demonstration) -> int:
 @pytest.mark.parametrize("side", [+1, -1])
 @pytest.mark.parametrize("contact_time", [0.35, 0.25])
 def test_default_swing_meets_ball_along_field_at_speed(side: int, contact_time: float) -> None:
-    cfg = _config(arc_side=side, contact_time_s=contact_time, contact_speed_mps=12.0)
+    cfg = _config(
+        arc_side=side, contact_time_s=contact_time, contact_speed_mps=12.0, bat_tilt_deg=0.0
+    )
     demo = default_demonstration(cfg)
     i = _contact_index(cfg, demo)
     # At contact: at the ball, moving along +x at the chosen speed (finite differences of a
     # 500 Hz path: error O(dt^2 * v / R^2) ~ 1e-3 relative).
-    np.testing.assert_allclose(demo.position_m[i], CONTACT, atol=1e-12)
+    contact = np.array([CENTRE_XY[0], CENTRE_XY[1] - side * cfg.arc_radius_m, HEIGHT])
+    np.testing.assert_allclose(cfg.contact_point_m(), contact, atol=1e-15)
+    np.testing.assert_allclose(demo.position_m[i], contact, atol=1e-12)
     v = demo.velocity_mps()[i]
     assert v[0] == pytest.approx(12.0, rel=2e-3)
     assert abs(v[1]) < 0.05 and abs(v[2]) < 1e-9
-    # The bat lies across the field direction: its axis (site z) is horizontal and perpendicular
-    # to +x, pointing from the arc centre (the arm's side) outwards, i.e. along -side * y.
-    axis = demo.rotation_matrices()[i][:, 2]
-    np.testing.assert_allclose(axis, [0.0, -side, 0.0], atol=1e-12)
+    # The bat lies across the field direction: its axis (site x) is horizontal (tilt 0) and
+    # perpendicular to +x, pointing from the arc centre (the arm's side) outwards: -side * y.
+    rot = demo.rotation_matrices()[i]
+    np.testing.assert_allclose(rot[:, 0], [0.0, -side, 0.0], atol=1e-12)
+    np.testing.assert_allclose(rot[:, 1], [1.0, 0.0, 0.0], atol=1e-12)  # y: swing direction
 
 
 def test_swing_is_a_circle_at_constant_height_with_min_jerk_speed() -> None:
@@ -55,7 +63,7 @@ def test_swing_is_a_circle_at_constant_height_with_min_jerk_speed() -> None:
     centre = cfg.arc_centre_m()
     r = np.linalg.norm(demo.position_m[:, :2] - centre[:2], axis=1)
     np.testing.assert_allclose(r, 0.9, atol=1e-12)
-    np.testing.assert_allclose(demo.position_m[:, 2], CONTACT[2], atol=1e-12)
+    np.testing.assert_allclose(demo.position_m[:, 2], HEIGHT, atol=1e-12)
     # Closed form of the speed: R * Phi * s'(tau) / T with s'(tau) = 30 tau^2 (1 - tau)^2.
     tau = demo.t_s / cfg.duration_s
     speed = 0.9 * cfg.swept_angle_rad() * 30 * tau**2 * (1 - tau) ** 2 / cfg.duration_s
@@ -80,7 +88,7 @@ def test_bat_tilt_and_roll_give_orthonormal_frames() -> None:
     )
     np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
     # The barrel points 20 degrees below the horizontal.
-    assert np.degrees(np.arcsin(-rot[:, 2, 2])) == pytest.approx(np.full(len(rot), 20.0))
+    assert np.degrees(np.arcsin(-rot[:, 2, 0])) == pytest.approx(np.full(len(rot), 20.0))
     np.testing.assert_allclose(np.linalg.norm(demo.quat_wxyz, axis=1), 1.0, atol=1e-12)
     # Quaternions are sign-continuous (no jumps between q and -q).
     assert (np.einsum("ij,ij->i", demo.quat_wxyz[1:], demo.quat_wxyz[:-1]) > 0.99).all()
@@ -219,9 +227,29 @@ def test_resampling_keeps_the_path() -> None:
         ({"contact_time_s": 0.9}, r"contact_time_s must be in \(0, duration_s"),
         ({"arc_side": 0}, "arc_side must be"),
         ({"contact_speed_mps": math.nan}, "contact_speed_mps must be > 0"),
-        ({"contact_point_m": (0.0, 1.0)}, "contact_point_m must be 3 finite numbers"),
+        ({"arc_centre_xy_m": (0.0, 1.0, 2.0)}, "arc_centre_xy_m must be 2 finite numbers"),
+        ({"height_m": math.inf}, "height_m must be finite"),
     ],
 )
 def test_config_validation(kwargs, match) -> None:
     with pytest.raises(ConfigError, match=match):
         _config(**kwargs)
+
+
+def test_default_swing_meets_the_ball_on_the_tee_with_the_barrel() -> None:
+    """With the world's defaults the bat at contact passes through the ball: the ball centre is
+    closer to the bat's axis than ball radius + barrel radius, and beside the barrel."""
+    cfg = SwingDemoConfig()
+    demo = default_demonstration(cfg)
+    i = _contact_index(cfg, demo)
+    sweet, axis = demo.position_m[i], demo.rotation_matrices()[i][:, 0]
+    ball = C.BALL_REST_POSITION_M
+    along = float(np.dot(ball - sweet, axis))  # from the sweet spot towards the barrel end [m]
+    off_axis = np.linalg.norm(ball - sweet - along * axis)
+    assert off_axis < C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M
+    barrel_start = 0.40 - 0.60  # barrel geom from x = 0.40 m, sweet spot at x = 0.60 m (bat.xml)
+    assert barrel_start < along < C.SWEET_SPOT_FROM_BARREL_END_M
+    # moving along +x, at the chosen speed, with the bat across the field direction
+    v = demo.velocity_mps()[i]
+    assert v[0] == pytest.approx(cfg.contact_speed_mps, rel=2e-3)
+    assert abs(axis[0]) < 1e-12
