@@ -1,4 +1,4 @@
-"""learn-swing: episodic NAC improves the imitated T-ball swing (issue 5; paper Section 4.2, Fig. 5).
+"""learn-swing: episodic NAC improves the imitated T-ball swing (issue 5; paper Sec. 4.2, Fig. 5).
 
 The job, end to end::
 
@@ -6,7 +6,8 @@ The job, end to end::
       -> theta_0 = its flat DMP parameters
       -> for each update u:  M rollouts with exploration (one batch through the simulator,
          plus the mean policy without exploration in the same batch)
-         -> returns (nac_robot.reward) -> eNAC natural gradient + KL-bounded step (nac_robot.learner)
+         -> returns (nac_robot.reward)
+         -> eNAC natural gradient + KL-bounded step (nac_robot.learner)
          -> per-update record, policy file, recording parts, checkpoint (atomic)
       -> summary.json, learning_curve.png, policy_final.npz, episodes.rrd
 
@@ -38,7 +39,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Literal, NamedTuple, Protocol
@@ -48,13 +49,12 @@ import numpy as np
 from nac_robot.checkpoint import (
     atomic_write_text,
     config_fingerprint,
-    file_digest,
     load_checkpoint,
     save_checkpoint,
 )
 from nac_robot.errors import CheckpointError, ConfigError, InvalidInputError
-from nac_robot.learner import EpisodicNAC, GaussianParameterExploration, Learner, Perturbation
-from nac_robot.reward import TERM_NAMES, RewardTerms, SwingRewardWeights
+from nac_robot.learner import EpisodicNAC, Learner, Perturbation
+from nac_robot.reward import RewardTerms, SwingRewardWeights, acceleration_effort, swing_reward
 
 MIN_BATCH_SIZE = 2
 """eNAC regresses each return on ``[psi, 1]``: two rollouts are the least that separate the
@@ -257,7 +257,7 @@ class BatchResult(NamedTuple):
 
 
 class SwingTask(Protocol):
-    """A batch simulator of parameterised swings with a reward (the real one: :class:`TBallSwingTask`)."""
+    """A batch simulator of parameterised swings with a reward (see :class:`TBallSwingTask`)."""
 
     n_params: int
 
@@ -398,7 +398,7 @@ def run_learning(
     Returns:
         The summary (also written to ``summary.json``), or ``{"stopped_at_update": k}``.
     """
-    from tqdm import tqdm  # progress bar; imported here to keep the module import light
+    from tqdm import tqdm  # noqa: PLC0415 (kept out of the module import, like the simulator)
 
     out = config.out_dir
     for sub in ("policies", "updates", "recording"):
@@ -645,10 +645,10 @@ def plot_learning_curve(
     initial_distance_m: float,
 ) -> None:
     """Distance and return against episodes: every episode, the batch means and the mean policy."""
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 (only needed when plotting)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415
 
     ep, dist, ret = [], [], []
     for h in history:
@@ -700,12 +700,383 @@ def plot_learning_curve(
     os.replace(tmp, path)
 
 
+# ------------------------------------------------------------------------------------------------
+# The real task: DMP -> T-ball simulator -> reward
+# ------------------------------------------------------------------------------------------------
+
+
+class PrimitiveExploration:
+    """Adapter from a primitive policy (``nac_robot.policies.primitive``) to :class:`Exploration`.
+
+    Rollout ``m`` draws its noise from ``numpy.random.default_rng(noise_seeds[m])`` alone, so any
+    episode can be regenerated from its seed (replay). Per-step exploration returns the
+    acceleration noise ``(M, N, D)`` [rad/s^2] for the DMP rollout and ``psi = sum_k J_k^T
+    eps_k / sigma^2``; parameter exploration returns ``theta + eps`` and ``psi = Sigma^-1 eps``.
+
+    Args:
+        policy: a ``StepExplorationPolicy`` or a ``ParameterExplorationPolicy``.
+    """
+
+    def __init__(self, policy: Any) -> None:
+        from nac_robot.policies.primitive import StepExplorationPolicy  # noqa: PLC0415
+
+        self.policy = policy
+        self.kind = "per_step" if isinstance(policy, StepExplorationPolicy) else "parameter"
+
+    def perturb(self, theta: np.ndarray, noise_seeds: np.ndarray) -> Perturbation:
+        noise = np.concatenate(
+            [self.policy.sample_noise(1, np.random.default_rng(int(s))) for s in noise_seeds]
+        )
+        m = len(noise_seeds)
+        if self.kind == "per_step":
+            params = np.broadcast_to(theta, (m, theta.size)).copy()
+            return Perturbation(params=params, psi=self.policy.psi(noise), accel_noise=noise)
+        return Perturbation(
+            params=theta + noise, psi=noise @ self.policy.precision, accel_noise=None
+        )
+
+    def fisher(self) -> np.ndarray:
+        """Exact Fisher information of the exploration distribution, (n, n) (Appendix A)."""
+        return self.policy.fisher()
+
+
+def primitive_digest(dmp: Any) -> str:
+    """SHA-256 of a primitive's configuration and arrays (not of its file: npz bytes vary)."""
+    import hashlib  # noqa: PLC0415
+
+    h = hashlib.sha256()
+    for name in (
+        "n_dofs",
+        "n_basis",
+        "duration_s",
+        "dt_s",
+        "alpha_z",
+        "beta_z",
+        "alpha_x",
+        "learn_goal",
+    ):
+        h.update(f"{name}={getattr(dmp, name)!r};".encode())
+    for name in ("start", "goal", "weights"):
+        h.update(np.ascontiguousarray(getattr(dmp, name), dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def prepare_primitive(imitated: Any, n_basis: int, learn_goal: bool) -> Any:
+    """The primitive learning starts from: the imitation's, refitted to ``n_basis`` if asked.
+
+    A refit fits the imitated primitive's own noise-free joint paths (the DMP's rollout) with
+    ``n_basis`` basis functions per joint (:meth:`nac_robot.dmp.DMP.fit`), same duration, step,
+    gains, start and goal.
+    """
+    from nac_robot.dmp import DMP  # noqa: PLC0415
+
+    dmp = imitated
+    if n_basis and n_basis != imitated.n_basis:
+        r = imitated.rollout()
+        dmp = DMP.fit(
+            r.t_s,
+            r.q[0],
+            n_basis,
+            dt_s=imitated.dt_s,
+            qd=r.qd[0],
+            qdd=r.qdd[0],
+            alpha_z=imitated.alpha_z,
+            beta_z=imitated.beta_z,
+            alpha_x=imitated.alpha_x,
+        )
+    if bool(dmp.learn_goal) != bool(learn_goal):
+        dmp = dmp.replace(learn_goal=learn_goal)
+    return dmp
+
+
+class TBallSwingTask:
+    """The T-ball swing as a :class:`SwingTask`: DMP rollouts -> ``TBallSimulator`` -> reward.
+
+    Each row of a batch: the primitive with parameters ``params[b]`` (and acceleration noise
+    ``accel_noise[b]``) is integrated (:meth:`nac_robot.dmp.DMP.rollout`); its positions, clipped
+    to the joint limits, and velocities are the servo targets of one episode; the outcome and
+    :func:`nac_robot.reward.acceleration_effort` of the planned accelerations give the return
+    (:func:`nac_robot.reward.swing_reward`).
+
+    Args:
+        dmp: the primitive (its flat parameters are theta).
+        weights: reward weights.
+        n_threads: simulation threads (None or 0: every core).
+        record_every: physics steps between recorded states when recording is asked for.
+    """
+
+    def __init__(
+        self,
+        dmp: Any,
+        *,
+        weights: SwingRewardWeights,
+        n_threads: int | None = None,
+        record_every: int = 10,
+        simulator: Any = None,
+    ) -> None:
+        from nac_robot.tball import constants  # noqa: PLC0415
+        from nac_robot.tball.simulator import TBallSimulator  # noqa: PLC0415
+
+        self.dmp = dmp
+        self.n_params = int(dmp.n_params)
+        self.weights = weights
+        self.record_every = int(record_every)
+        self.sim = (
+            simulator if simulator is not None else TBallSimulator(n_threads=n_threads or None)
+        )
+        self.lower = np.asarray(constants.JOINT_LOWER_RAD, dtype=float)
+        self.upper = np.asarray(constants.JOINT_UPPER_RAD, dtype=float)
+
+    @property
+    def model(self) -> Any:
+        """The compiled MuJoCo model the episodes run in (for the recorder)."""
+        return self.sim.model
+
+    def initial_params(self) -> np.ndarray:
+        return self.dmp.get_params()
+
+    def targets(
+        self, params: np.ndarray, accel_noise: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Servo targets ``t_s (K,)``, ``q (B, K, 7)``, ``qd (B, K, 7)`` and the effort ``(B,)``."""
+        r = self.dmp.rollout(params, accel_noise)
+        q = np.clip(r.q, self.lower, self.upper)
+        effort = acceleration_effort(r.qdd[:, :-1], self.dmp.dt_s)
+        return r.t_s, q, r.qd, effort
+
+    def run(
+        self,
+        params: np.ndarray,
+        accel_noise: np.ndarray | None,
+        record: bool,
+        record_every: int | None = None,
+    ) -> BatchResult:
+        t_s, q, qd, effort = self.targets(params, accel_noise)
+        every = (self.record_every if record_every is None else int(record_every)) if record else 0
+        batch = self.sim.simulate(t_s, q, qd, record_every=every)
+        terms = [
+            swing_reward(o, float(e), self.weights)
+            for o, e in zip(batch.outcomes, effort, strict=True)
+        ]
+        return BatchResult(
+            returns=np.array([t.total for t in terms]),
+            terms=terms,
+            outcomes=[outcome_dict(o) for o in batch.outcomes],
+            time_s=getattr(batch, "time_s", None) if record else None,
+            qpos=getattr(batch, "qpos", None) if record else None,
+        )
+
+    def save_policy(self, path: Path, theta: np.ndarray) -> None:
+        self.dmp.with_params(theta).save(path)
+
+
+class _RecordingParts:
+    """:class:`RecordingSink` on :class:`nac_robot.recording.RecordingParts` (a part per update)."""
+
+    def __init__(self, out_dir: Path, model: Any, episode_period_s: float) -> None:
+        from nac_robot.recording import RecordingParts  # noqa: PLC0415
+
+        self.out_dir = out_dir
+        self.model = model
+        self.episode_period_s = episode_period_s
+        self.parts = RecordingParts(out_dir / "recording", application_id="nac_robot.learn_swing")
+
+    def open(self, update: int) -> Any:
+        return self.parts.open(update, self.model, episode_period_s=self.episode_period_s)
+
+    def discard_from(self, update: int) -> None:
+        self.parts.discard_from(update)
+
+    def merge(self) -> Path:
+        return self.parts.merge(self.out_dir / "episodes.rrd")
+
+
+def ensure_imitation(imitation_dir: Path, *, progress: bool = True) -> Path:
+    """Path of the imitated primitive; runs the imitation (issue 4) first if it is missing."""
+    primitive = Path(imitation_dir) / "primitive.npz"
+    if not primitive.is_file():
+        from nac_robot.imitation import run_imitation  # noqa: PLC0415
+
+        run_imitation(out_dir=Path(imitation_dir))
+        if not primitive.is_file():
+            raise CheckpointError(f"the imitation ran but wrote no {primitive}")
+    return primitive
+
+
+def _imitation_distance(imitation_dir: Path) -> float | None:
+    try:
+        d = json.loads((Path(imitation_dir) / "summary.json").read_text()).get("distance_m")
+    except (OSError, json.JSONDecodeError):
+        return None
+    return float(d) if isinstance(d, int | float) else None
+
+
+def build_learner(config: LearnSwingConfig, dmp: Any) -> EpisodicNAC:
+    """The episodic NAC of ``config`` on the primitive ``dmp``."""
+    from nac_robot.policies.primitive import (  # noqa: PLC0415
+        ParameterExplorationPolicy,
+        StepExplorationPolicy,
+    )
+
+    if config.exploration == "per_step":
+        policy: Any = StepExplorationPolicy(dmp, config.accel_sigma_radps2)
+    else:
+        policy = ParameterExplorationPolicy(dmp, config.param_sigma)
+    exploration = PrimitiveExploration(policy)
+    return EpisodicNAC(
+        dmp.get_params(),
+        exploration,
+        batch_size=config.batch_size,
+        step_size=config.step_size,
+        step_rule=config.step_rule,
+        ridge=config.ridge,
+        seed=config.seed,
+        fisher=exploration.fisher(),
+    )
+
+
+def learn_swing(config: LearnSwingConfig) -> dict[str, Any]:
+    """The learn-swing job (issue 5): imitation if needed, episodic NAC, every output.
+
+    Runs, or resumes from ``config.out_dir/checkpoint.npz``, ``config.n_updates`` updates and
+    returns the summary written to ``summary.json``.
+    """
+    from nac_robot.dmp import DMP  # noqa: PLC0415
+
+    out = config.out_dir
+    initial_file = out / "policies" / "initial.npz"
+    if (out / "checkpoint.npz").exists() and initial_file.is_file():
+        dmp = DMP.load(initial_file)  # resume from the run's own copy of its start
+    else:
+        primitive = ensure_imitation(config.imitation_dir, progress=config.progress)
+        dmp = prepare_primitive(DMP.load(primitive), config.n_basis, config.learn_goal)
+    task = TBallSwingTask(dmp, weights=config.reward, n_threads=config.n_threads or None)
+    learner = build_learner(config, dmp)
+    fingerprint = config_fingerprint(config.fingerprint_values(primitive_digest(dmp)))
+    recording = None
+    if config.record:
+        recording = _RecordingParts(out, task.model, _episode_period(task))
+    return run_learning(
+        config,
+        task,
+        learner,
+        fingerprint=fingerprint,
+        recording=recording,
+        reference_distance_m=_imitation_distance(config.imitation_dir),
+    )
+
+
+def _episode_period(task: TBallSwingTask) -> float:
+    """Slot of one episode on the recording's ``sim_time`` timeline [s]: longer than any episode."""
+    limit = getattr(task.sim, "max_episode_s", None) or getattr(task.sim, "time_limit_s", None)
+    if limit is None:
+        limit = task.dmp.duration_s + 5.0
+    return float(math.ceil(float(limit) + 0.5))
+
+
+# ------------------------------------------------------------------------------------------------
+# Replay
+# ------------------------------------------------------------------------------------------------
+
+
+class ReplayResult(NamedTuple):
+    """What :func:`replay_episode` found."""
+
+    episode: int  # the episode replayed
+    update: int  # the update it belongs to
+    outcome: dict[str, Any]  # the outcome of the re-simulation (JSON-able)
+    recorded_outcome: dict[str, Any]  # the outcome stored when the episode was first run
+    identical: bool  # outcome == recorded_outcome, every field bit for bit
+    differences: list[str]  # the fields that differ (empty when identical)
+    return_: float  # return of the re-simulation
+    recorded_return: float  # return stored for the episode
+    recording: Path | None  # the replay_N.rrd written (None if not recorded)
+
+
+def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> ReplayResult:
+    """Re-simulate episode ``episode`` of a learn-swing run from its stored theta and noise seed.
+
+    The episode is rebuilt from ``updates/update_U.json`` (the update's mean theta and the
+    episode's noise seed) and the run's ``policies/initial.npz`` and ``config.json``, simulated
+    alone, recorded at the full physics rate to ``replay_<episode>.rrd``, and its outcome is
+    compared with the recorded one field by field (through the same JSON conversion, so equal
+    means bit-identical floats).
+    """
+    from nac_robot.dmp import DMP  # noqa: PLC0415
+
+    run_dir = Path(run_dir)
+    if isinstance(episode, bool) or not isinstance(episode, int | np.integer) or episode < 0:
+        raise InvalidInputError(f"episode must be an integer >= 0, got {episode!r}")
+    conf = _read_json(run_dir / "config.json")
+    config = LearnSwingConfig.from_json(conf["config"])
+    update = int(episode) // config.batch_size
+    upd_file = run_dir / "updates" / f"{_update_name(update)}.json"
+    if not upd_file.is_file():
+        done = len(list((run_dir / "updates").glob("update_*.json")))
+        raise InvalidInputError(
+            f"episode {episode} is not in {run_dir}: the run holds episodes 0.."
+            f"{done * config.batch_size - 1} ({done} updates of {config.batch_size})"
+        )
+    rec = _read_json(upd_file)
+    by_episode = {int(e["episode"]): e for e in rec["episodes"]}
+    if episode not in by_episode:
+        raise InvalidInputError(f"episode {episode} is not recorded in {upd_file}")
+    stored = by_episode[int(episode)]
+    dmp = DMP.load(run_dir / "policies" / "initial.npz")
+    task = TBallSwingTask(dmp, weights=config.reward, n_threads=1)
+    exploration = build_learner(config, dmp).exploration
+    theta = np.asarray(rec["theta"], dtype=float)
+    pert = exploration.perturb(theta, np.array([stored["noise_seed"]], dtype=np.int64))
+    result = task.run(pert.params, pert.accel_noise, record=record, record_every=1)
+    outcome = result.outcomes[0]
+    recorded = stored["outcome"]
+    keys = sorted(set(outcome) | set(recorded))
+    diffs = [k for k in keys if json.dumps(outcome.get(k)) != json.dumps(recorded.get(k))]
+    path = None
+    if record and result.qpos is not None and result.time_s is not None:
+        from nac_robot.recording import EpisodeRecorder  # noqa: PLC0415
+
+        path = run_dir / f"replay_{episode}.rrd"
+        with EpisodeRecorder(
+            path,
+            task.model,
+            application_id="nac_robot.replay",
+            episode_period_s=_episode_period(task),
+        ) as recorder:
+            recorder.log_episode(int(episode), result.time_s, result.qpos[0])
+            recorder.log_scalars(
+                int(episode),
+                {"return": float(result.returns[0]), "distance_m": outcome["distance_m"] or 0.0},
+            )
+    return ReplayResult(
+        episode=int(episode),
+        update=update,
+        outcome=outcome,
+        recorded_outcome=recorded,
+        identical=not diffs and float(result.returns[0]) == float(stored["return"]),
+        differences=diffs,
+        return_=float(result.returns[0]),
+        recorded_return=float(stored["return"]),
+        recording=path,
+    )
+
+
 __all__ = [
     "MIN_BATCH_SIZE",
     "BatchResult",
     "LearnSwingConfig",
+    "PrimitiveExploration",
+    "RecordingSink",
+    "ReplayResult",
     "SwingTask",
+    "TBallSwingTask",
+    "build_learner",
+    "ensure_imitation",
+    "learn_swing",
     "outcome_dict",
     "plot_learning_curve",
+    "prepare_primitive",
+    "primitive_digest",
+    "replay_episode",
     "run_learning",
 ]
