@@ -74,13 +74,19 @@
          phase within a time step): 0.45-0.56, mean 0.49; tests/test_tball_physics.py checks it.
          The contact lasts ~1.5 ms (6 time steps); at 60 m/s the ball penetrates the barrel by
          ~29 mm at most, less than the ball's radius, so it cannot tunnel through.
-         Friction 0.5: leather on wood. Fluid: the ellipsoid model with its default coefficients
-         (blunt drag 0.5, ...) gives a drag coefficient ~0.5, see the tests. -->
+         Friction 0.5: leather on wood.
+         Fluid: the ellipsoid model. Its blunt-drag force is C_blunt rho pi r^2 |v| v, i.e. a drag
+         coefficient Cd = 2 C_blunt: fluidcoef[0] = 0.175 gives Cd = 0.35 (a baseball at
+         25-45 m/s: Cd ~ 0.3-0.4, Nathan, Am. J. Phys. 76, 2008). The Magnus coefficient 1.0
+         (default), measured: at spin parameter
+         r w / v = 0.18 a lift coefficient C_L ~ 0.24 (baseball data: ~0.2-0.25). Slender drag and
+         Kutta lift vanish for a sphere; angular drag 1.5 (default) slows the spin. -->
     <body name="ball" pos="0 0 0.8">
       <freejoint name="ball_free"/>
       <geom name="ball" type="sphere" size="0.0366" mass="0.145" priority="1" contype="4"
             conaffinity="7" condim="3" friction="0.5 0.005 0.0001" solref="0.0025 0.25"
-            solimp="0.95 0.99 0.001 0.5 2" fluidshape="ellipsoid" rgba="0.96 0.96 0.93 1"/>
+            solimp="0.95 0.99 0.001 0.5 2" fluidshape="ellipsoid"
+            fluidcoef="0.175 0.25 1.5 1.0 1.0" rgba="0.96 0.96 0.93 1"/>
     </body>
   </worldbody>
 </mujoco>

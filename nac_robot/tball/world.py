@@ -130,5 +130,30 @@ def build_flight_model(timestep_s: float = 0.002) -> mujoco.MjModel:
     return spec.compile()
 
 
-__all__ = ["SENSORS", "SensorSpec", "build_flight_model", "build_mjcf", "build_model",
-           "compile_mjcf"]
+FIXED_BAT_ORIGIN_M = (-0.6, 0.0, 1.0)
+"""Where :func:`build_fixed_bat_model` puts the bat's grip point [m]; its axis is +x."""
+
+
+def build_fixed_bat_model() -> mujoco.MjModel:
+    """The bat welded to the world, horizontal along +x with its grip at
+    :data:`FIXED_BAT_ORIGIN_M`, and the free ball (no tee, no arm): for restitution and
+    tunnelling checks. The ball's ``qpos``/``qvel`` are the model's first 7 / 6 entries; the bat's
+    sweet spot is at ``FIXED_BAT_ORIGIN_M + (0.60, 0, 0)``. Same options (time step, air) as the
+    scene."""
+    scene = mjcf.from_path(str(C.SCENE_XML))
+    scene.find("body", C.TEE_BODY).remove()
+    bat = mjcf.from_path(str(C.BAT_XML))
+    scene.worldbody.add("site", name="bat_mount", pos=list(FIXED_BAT_ORIGIN_M)).attach(bat)
+    return compile_mjcf(scene, add_sensors=False)
+
+
+__all__ = [
+    "FIXED_BAT_ORIGIN_M",
+    "SENSORS",
+    "SensorSpec",
+    "build_fixed_bat_model",
+    "build_flight_model",
+    "build_mjcf",
+    "build_model",
+    "compile_mjcf",
+]
