@@ -81,6 +81,7 @@ __all__ = [
     "RecordingContents",
     "RecordingParts",
     "ScalarSeries",
+    "StaticPose",
     "decimate_indices",
     "display_available",
     "merge_recordings",
@@ -144,6 +145,12 @@ def _entity_name(name: str, fallback: str) -> str:
     return clean or fallback
 
 
+def _entity_path(name: str, fallback: str) -> str:
+    """A MuJoCo name as an entity path, its '/' namespaces as levels ("arm/bat/bat" stays)."""
+    parts = [_entity_name(part, "") for part in name.split("/")]
+    return "/".join(p for p in parts if p) or fallback
+
+
 def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
     """MuJoCo quaternion(s) (w, x, y, z) -> rerun order (x, y, z, w). Shape (..., 4)."""
     return np.asarray(quat_wxyz, dtype=np.float64)[..., [1, 2, 3, 0]]
@@ -196,6 +203,7 @@ def _run_rerun_cli(args: Sequence[str], *, timeout_s: float = 300.0) -> subproce
 @dataclass(frozen=True)
 class _GeomVisual:
     entity: str
+    geom_id: int
     body_id: int
     pos: np.ndarray  # (3,) in the body frame [m]
     quat_wxyz: np.ndarray  # (4,)
@@ -258,6 +266,7 @@ class EpisodeRecorder:
         self.body_entities: dict[int, str] = {}  # body id -> entity path, for drawn bodies
         self.skipped_geoms: list[str] = []  # geoms of a type rerun cannot draw (hfield, sdf, ...)
         geoms = self._collect_geoms(body_filter, set(geom_groups), plane_half_size_m)
+        self.geom_entities: dict[int, str] = {g.geom_id: g.entity for g in geoms}  # geom id -> path
         drawn_bodies = sorted({g.body_id for g in geoms if g.body_id != 0})
         self.moving_bodies = [b for b in drawn_bodies if self._is_moving(b)]
         self.static_bodies = [b for b in drawn_bodies if not self._is_moving(b)]
@@ -301,39 +310,56 @@ class EpisodeRecorder:
                 )
             keep_body = names.__contains__
 
-        used: set[str] = set()
-
-        def unique(entity: str) -> str:
-            candidate, k = entity, 1
-            while candidate in used:
-                k += 1
-                candidate = f"{entity}_{k}"
-            used.add(candidate)
-            return candidate
-
-        for b in range(1, m.nbody):
-            if keep_body(m.body(b).name):
-                self.body_entities[b] = unique(f"world/{_entity_name(m.body(b).name, f'body_{b}')}")
-        self.body_entities[0] = unique("world/static")
-
-        visuals = []
+        # Drawn geoms first (group, alpha, a type rerun can draw), then names for their bodies.
+        drawn: list[tuple[int, np.ndarray, rr.AsComponents]] = []
         for g in range(m.ngeom):
             body = int(m.geom_bodyid[g])
-            if body not in self.body_entities or int(m.geom_group[g]) not in groups:
+            if not keep_body(m.body(body).name) or int(m.geom_group[g]) not in groups:
                 continue
             rgba = np.array(m.geom_rgba[g], dtype=np.float64)
             if m.geom_matid[g] >= 0 and np.allclose(rgba, _MUJOCO_DEFAULT_RGBA):
                 rgba = np.array(m.mat_rgba[m.geom_matid[g]], dtype=np.float64)
             if rgba[3] <= 0.0:
                 continue
-            name = _entity_name(m.geom(g).name, f"geom_{g}")
             archetype = self._geom_archetype(g, _rgba_u8(rgba), plane_half_size_m)
             if archetype is None:
-                self.skipped_geoms.append(name)
+                self.skipped_geoms.append(m.geom(g).name or f"geom_{g}")
                 continue
+            drawn.append((g, rgba, archetype))
+
+        # Body entities: MuJoCo's '/' namespaces (mjcf attachment, e.g. "arm/bat/bat") become entity
+        # levels, as long as no drawn body's entity is an ancestor of another's (rerun would chain
+        # their transforms, which are all world-frame here); otherwise flat names ("arm_bat_bat").
+        bodies = sorted({int(m.geom_bodyid[g]) for g, _, _ in drawn} - {0})
+        nested = {b: f"world/{_entity_path(m.body(b).name, f'body_{b}')}" for b in bodies}
+        paths = sorted(nested.values())
+        clash = len(set(paths)) < len(paths) or any(
+            q.startswith(p + "/") for p in paths for q in paths if p != q
+        )
+        for b in bodies:
+            name = _entity_name(m.body(b).name, f"body_{b}")
+            self.body_entities[b] = f"world/{name}" if clash else nested[b]
+        if clash and len(set(self.body_entities.values())) < len(bodies):
+            self.body_entities.update({b: f"world/body_{b}" for b in bodies})
+        static_root = "world/static"
+        while any(e == static_root or e.startswith(static_root + "/") for e in paths):
+            static_root += "_"
+        self.body_entities[0] = static_root
+
+        used: set[str] = set()
+        visuals = []
+        for g, _rgba, archetype in drawn:
+            body = int(m.geom_bodyid[g])
+            leaf = _entity_name(m.geom(g).name.split("/")[-1], f"geom_{g}")
+            entity, k = f"{self.body_entities[body]}/{leaf}", 1
+            while entity in used:
+                k += 1
+                entity = f"{self.body_entities[body]}/{leaf}_{k}"
+            used.add(entity)
             visuals.append(
                 _GeomVisual(
-                    entity=unique(f"{self.body_entities[body]}/{name}"),
+                    entity=entity,
+                    geom_id=g,
                     body_id=body,
                     pos=np.array(m.geom_pos[g], dtype=np.float64),
                     quat_wxyz=np.array(m.geom_quat[g], dtype=np.float64),
@@ -410,7 +436,12 @@ class EpisodeRecorder:
             rrb.Horizontal(
                 rrb.Spatial3DView(origin="world", name="world"),
                 rrb.Vertical(
-                    rrb.TimeSeriesView(origin="metrics", name="metrics per episode"),
+                    # metrics/*, and any other per-episode scalars (e.g. reward/<term>)
+                    rrb.TimeSeriesView(
+                        origin="/",
+                        contents=["+ /**", "- /world/**", "- /joints/**"],
+                        name="per episode",
+                    ),
                     rrb.TimeSeriesView(
                         origin="joints", name="joint angles [rad]", time_ranges=[joints_window]
                     ),
@@ -445,7 +476,7 @@ class EpisodeRecorder:
                 static=True,
             )
         for name in self.scalar_joints:
-            rec.log(f"joints/{_entity_name(name, name)}", rr.SeriesLines(names=name), static=True)
+            rec.log(f"joints/{_entity_path(name, name)}", rr.SeriesLines(names=name), static=True)
 
     # --- per-episode data ------------------------------------------------------------------------
 
@@ -553,7 +584,7 @@ class EpisodeRecorder:
             )
         for name, adr in zip(names, joint_adr, strict=True):
             self._rec.send_columns(
-                f"joints/{_entity_name(name, name)}",
+                f"joints/{_entity_path(name, name)}",
                 indexes=indexes,
                 columns=rr.Scalars.columns(scalars=qpos[idx, adr]),
             )
@@ -795,6 +826,13 @@ class BodyPoses(NamedTuple):
     quaternion_xyzw: np.ndarray  # (K, 4) float64, rerun's (x, y, z, w) order
 
 
+class StaticPose(NamedTuple):
+    """A static ``Transform3D``: a geom's pose in its body frame, or a fixed body's in the world."""
+
+    translation_m: np.ndarray  # (3,) float64
+    quaternion_xyzw: np.ndarray  # (4,) float64, rerun's (x, y, z, w) order
+
+
 @dataclass(frozen=True)
 class RecordingContents:
     """What a recording holds, as read back through the catalog server.
@@ -812,6 +850,7 @@ class RecordingContents:
     episodes: Mapping[str, np.ndarray]  # temporal entity -> sorted distinct episode values
     scalars: Mapping[str, ScalarSeries] = field(default_factory=dict)
     poses: Mapping[str, BodyPoses] = field(default_factory=dict)
+    static_poses: Mapping[str, StaticPose] = field(default_factory=dict)
     components: Mapping[str, tuple[str, ...]] = field(default_factory=dict)  # entity -> components
 
     def episode_count(self, entity: str) -> int:
@@ -918,6 +957,19 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
                 table.first_values(q_col, order, 4),
             )
 
+    static_poses: dict[str, StaticPose] = {}
+    if static_entities:
+        static = _IndexedTable(dataset.reader(index=None).to_arrow_table())
+        row = np.array([0])
+        for entity in sorted(static_entities):
+            t_col, q_col = f"/{entity}:Transform3D:translation", f"/{entity}:Transform3D:quaternion"
+            if t_col in static.table.column_names and static.table.num_rows:
+                translation = static.first_values(t_col, row, 3)[0]
+                quaternion = np.array([0.0, 0.0, 0.0, 1.0])
+                if q_col in static.table.column_names:
+                    quaternion = static.first_values(q_col, row, 4)[0]
+                static_poses[entity] = StaticPose(translation, quaternion)
+
     segment_ids = tuple(dataset.segment_ids())
     return RecordingContents(
         paths=files,
@@ -930,6 +982,7 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
         episodes=episodes,
         scalars=scalars,
         poses=poses,
+        static_poses=static_poses,
         components={k: tuple(v) for k, v in components.items()},
     )
 
@@ -1054,4 +1107,6 @@ def open_viewer(path: str | Path) -> int:
     if not display_available():
         print(serve_instructions(p))
         return 0
-    return subprocess.call([str(rerun_executable()), str(p)])
+    # The native viewer also starts a gRPC server (port 9876 unless taken): keep it on loopback.
+    cmd = [str(rerun_executable()), "--bind", _LOOPBACK, str(p)]
+    return subprocess.call(cmd, env=dict(os.environ, RERUN_ANALYTICS="false"))

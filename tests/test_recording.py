@@ -31,6 +31,8 @@ from nac_robot.recording import (
     serve_instructions,
     verify_recording,
 )
+from nac_robot.tball import constants as C
+from nac_robot.tball.world import build_model
 
 L1, L2, H = 0.4, 0.3, 0.5  # planar arm: link lengths [m], shoulder height [m]
 
@@ -398,3 +400,67 @@ def test_viewer_without_display_prints_how_to_serve(tmp_path, model, monkeypatch
     assert "--serve-web" in capsys.readouterr().out
     with pytest.raises(InvalidInputError, match="does not exist"):
         open_viewer(tmp_path / "none.rrd")
+
+
+def _rotate(quat_xyzw: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vector(s) v (..., 3) by unit quaternion(s) (x, y, z, w) (..., 4)."""
+    xyz, w = quat_xyzw[..., :3], quat_xyzw[..., 3:]
+    t = 2.0 * np.cross(xyz, v)
+    return v + w * t + np.cross(xyz, t)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions in (x, y, z, w) order."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
+
+
+def test_tball_world_geoms_compose_to_mujoco_geom_poses(tmp_path):
+    """On the real arm + bat + ball world: body pose (per frame) composed with the geom's static
+    local pose, as read back, is where MuJoCo puts each geom (geom_xpos, geom_xmat)."""
+    m = build_model()
+    d = mujoco.MjData(m)
+    arm = [int(m.joint(j).qposadr[0]) for j in C.ARM_JOINTS]
+    s = np.linspace(0.0, 1.0, 7)
+    qpos = np.tile(m.qpos0, (s.size, 1))
+    qpos[:, arm] = (1 - s)[:, None] * C.READY_POSE_RAD + s[:, None] * C.CONTACT_POSE_RAD
+    ball = int(m.joint(C.BALL_JOINT).qposadr[0])
+    qpos[:, ball : ball + 3] = C.BALL_REST_POSITION_M + np.outer(s, [1.0, 0.2, 0.5])
+    path = tmp_path / "tball.rrd"
+    with EpisodeRecorder(path, m) as rec:
+        rec.log_episode(0, 0.1 * np.arange(s.size), qpos)
+        geom_entities, body_entities = rec.geom_entities, rec.body_entities
+    contents = read_recording(path)
+
+    for name in (*C.BAT_GEOMS, *C.ARM_GEOMS, *C.TEE_GEOMS, C.BALL_GEOM, C.GROUND_GEOM):
+        assert int(m.geom(name).id) in geom_entities, f"geom {name} not drawn"
+    assert {f"joints/{j}" for j in C.ARM_JOINTS} <= contents.temporal_entities
+    for k in range(s.size):
+        d.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(m, d)
+        for g, entity in geom_entities.items():
+            body_entity = body_entities[int(m.geom_bodyid[g])]
+            if body_entity in contents.poses:
+                body = contents.poses[body_entity]
+                p_body, q_body = body.translation_m[k], body.quaternion_xyzw[k]
+            elif body_entity in contents.static_poses:
+                p_body, q_body = contents.static_poses[body_entity]
+            else:  # the world body
+                p_body, q_body = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
+            local = contents.static_poses[entity]
+            pos = p_body + _rotate(q_body, local.translation_m)
+            np.testing.assert_allclose(pos, d.geom_xpos[g], atol=2e-6, err_msg=entity)
+            quat = _quat_mul(q_body, local.quaternion_xyzw)
+            xmat = d.geom_xmat[g].reshape(3, 3)
+            for axis in range(3):
+                np.testing.assert_allclose(
+                    _rotate(quat, np.eye(3)[axis]), xmat[:, axis], atol=2e-6, err_msg=entity
+                )
