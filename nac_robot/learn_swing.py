@@ -252,8 +252,9 @@ class BatchResult(NamedTuple):
     returns: np.ndarray  # (B,) episode returns (RewardTerms.total)
     terms: list[RewardTerms]  # (B,) the reward terms of each rollout
     outcomes: list[dict[str, Any]]  # (B,) JSON-able outcome of each rollout (must hold distance_m)
-    time_s: np.ndarray | None  # (N,) recorded frame times [s], if recording was asked for
-    qpos: np.ndarray | None  # (B, N, nq) recorded joint positions, if recording was asked for
+    frames: list[tuple[np.ndarray, np.ndarray]] | None
+    """Per rollout, if recording was asked for: frame times ``(N_b,)`` [s] since the episode's
+    start and the model's ``qpos`` ``(N_b, nq)`` at those times."""
 
 
 class SwingTask(Protocol):
@@ -315,7 +316,9 @@ def _jsonable(value: Any) -> Any:
 
 def outcome_dict(outcome: Any) -> dict[str, Any]:
     """A simulator outcome (NamedTuple, dataclass or mapping) as a JSON-able dict."""
-    if hasattr(outcome, "as_dict"):
+    if hasattr(outcome, "to_dict"):
+        d = outcome.to_dict()
+    elif hasattr(outcome, "as_dict"):
         d = outcome.as_dict()
     elif hasattr(outcome, "_asdict"):
         d = outcome._asdict()
@@ -557,12 +560,10 @@ def _record_update(
     rec = recording.open(update)
     try:
         for i, e in enumerate(episodes):
-            if result.qpos is not None and result.time_s is not None:
-                ok = np.all(np.isfinite(result.qpos[i]))
-                if ok:
-                    rec.log_episode(
-                        e["episode"], result.time_s, result.qpos[i], max_frames=max_frames
-                    )
+            if result.frames is not None:
+                time_s, qpos = result.frames[i]
+                if np.all(np.isfinite(qpos)):  # an unstable episode has only its scalars
+                    rec.log_episode(e["episode"], time_s, qpos, max_frames=max_frames)
             scalars = {"return": e["return"], "distance_m": e["outcome"]["distance_m"] or 0.0}
             scalars.update({f"reward/{k}": v for k, v in e["terms"].items() if k != "total"})
             rec.log_scalars(e["episode"], {k: float(v) for k, v in scalars.items()})
@@ -862,9 +863,28 @@ class TBallSwingTask:
             returns=np.array([t.total for t in terms]),
             terms=terms,
             outcomes=[outcome_dict(o) for o in batch.outcomes],
-            time_s=getattr(batch, "time_s", None) if record else None,
-            qpos=getattr(batch, "qpos", None) if record else None,
+            frames=self._frames(batch) if record else None,
         )
+
+    def _frames(self, batch: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Swing-phase states, then the ball's flight (arm holding its last recorded pose)."""
+        from nac_robot.tball import constants  # noqa: PLC0415
+
+        model = self.sim.model
+        ball_adr = int(model.jnt_qposadr[model.joint(constants.BALL_JOINT).id])
+        frames = []
+        for b in range(batch.qpos.shape[0]):
+            t, qpos = batch.time_s, batch.qpos[b]
+            if b < len(batch.ball_time_s) and len(batch.ball_time_s[b]):
+                bt = np.asarray(batch.ball_time_s[b], dtype=float)
+                bp = np.asarray(batch.ball_pos_m[b], dtype=float)
+                keep = bt > t[-1]
+                flight = np.repeat(qpos[-1:], int(keep.sum()), axis=0)
+                flight[:, ball_adr : ball_adr + 3] = bp[keep]
+                t = np.concatenate([t, bt[keep]])
+                qpos = np.concatenate([qpos, flight])
+            frames.append((t, qpos))
+        return frames
 
     def save_policy(self, path: Path, theta: np.ndarray) -> None:
         self.dmp.with_params(theta).save(path)
@@ -879,7 +899,7 @@ class _RecordingParts:
         self.out_dir = out_dir
         self.model = model
         self.episode_period_s = episode_period_s
-        self.parts = RecordingParts(out_dir / "recording", application_id="nac_robot.learn_swing")
+        self.parts = RecordingParts(out_dir / "recording", application_id="nac_robot_learn_swing")
 
     def open(self, update: int) -> Any:
         return self.parts.open(update, self.model, episode_period_s=self.episode_period_s)
@@ -1033,17 +1053,17 @@ def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> Repla
     keys = sorted(set(outcome) | set(recorded))
     diffs = [k for k in keys if json.dumps(outcome.get(k)) != json.dumps(recorded.get(k))]
     path = None
-    if record and result.qpos is not None and result.time_s is not None:
+    if record and result.frames is not None:
         from nac_robot.recording import EpisodeRecorder  # noqa: PLC0415
 
         path = run_dir / f"replay_{episode}.rrd"
         with EpisodeRecorder(
             path,
             task.model,
-            application_id="nac_robot.replay",
+            application_id="nac_robot_replay",
             episode_period_s=_episode_period(task),
         ) as recorder:
-            recorder.log_episode(int(episode), result.time_s, result.qpos[0])
+            recorder.log_episode(int(episode), *result.frames[0])
             recorder.log_scalars(
                 int(episode),
                 {"return": float(result.returns[0]), "distance_m": outcome["distance_m"] or 0.0},

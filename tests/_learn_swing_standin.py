@@ -52,13 +52,12 @@ class QuadraticTask:
         outs = [_Outcome(float(d), True, True, 0, 0.0, False, 20.0 + float(d)) for d in dist]
         terms = [swing_reward(o, effort=0.0) for o in outs]
         t = np.linspace(0.0, 1.0, 11)
-        qpos = np.repeat(params[:, None, :], t.size, axis=1) if record else None
+        frames = [(t, np.repeat(p[None, :], t.size, axis=0)) for p in params] if record else None
         return BatchResult(
             returns=np.array([tm.total for tm in terms]),
             terms=terms,
             outcomes=[o._asdict() for o in outs],
-            time_s=t if record else None,
-            qpos=qpos,
+            frames=frames,
         )
 
     def save_policy(self, path: Path, theta: np.ndarray) -> None:
