@@ -1,0 +1,145 @@
+"""The Fig. 4 toy task: closed-form costs and optima, and eNAC vs GPOMDP against them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nac_robot.enac import enac_gradient
+from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.tasks.motor_toy import MotorToyTask
+from nac_robot.vanilla import gpomdp_gradient
+
+SIGMA = 10.0  # [rad/s^2], the experiment's default exploration
+
+
+@pytest.fixture(scope="module")
+def task() -> MotorToyTask:
+    return MotorToyTask()
+
+
+def test_zero_parameters_do_not_move_and_cost_c2_g_squared(task):
+    """Fig. 4(a) starts at an expected cost of 1000 = c2 g^2: zero parameters, no movement."""
+    r = task.dmp().rollout(np.zeros(task.n_params))
+    np.testing.assert_array_equal(r.q, 0.0)
+    assert task.cost(r.q, r.qd)[0] == pytest.approx(1000.0)
+    assert task.deterministic_cost(np.zeros(task.n_params)) == pytest.approx(1000.0)
+
+
+def test_closed_form_costs_equal_simulated_costs(task):
+    rng = np.random.default_rng(0)
+    theta = rng.normal(size=(3, task.n_params))
+    r = task.dmp().rollout(theta)
+    np.testing.assert_allclose(task.deterministic_cost(theta), task.cost(r.q, r.qd), rtol=1e-10)
+    # per-step costs sum to the rollout cost
+    np.testing.assert_allclose(task.step_costs(r.q, r.qd).sum(1), task.cost(r.q, r.qd))
+    # expected cost under noise: Monte Carlo within 4 standard errors
+    policy = task.policy(SIGMA)
+    ro = policy.sample(theta[0], 20000, rng)
+    c = task.cost(ro.q, ro.qd)
+    se = c.std() / np.sqrt(c.size)
+    assert abs(c.mean() - task.expected_cost(theta[0], SIGMA)) < 4 * se
+    assert task.noise_cost(SIGMA) > 0
+
+
+def test_primitive_optimum_is_a_stationary_point_of_the_simulated_cost(task):
+    opt = task.primitive_optimum()
+    dmp = task.dmp()
+
+    def sim_cost(th):
+        r = dmp.rollout(th)
+        return task.cost(r.q, r.qd)[0]
+
+    eps = 1e-4
+    grad = np.array(
+        [
+            (sim_cost(opt.theta + eps * e) - sim_cost(opt.theta - eps * e)) / (2 * eps)
+            for e in np.eye(task.n_params)
+        ]
+    )
+    assert np.max(np.abs(grad)) < 1e-6 * np.abs(task.hessian()).max()
+    # a strict minimum: random directions all increase the cost
+    rng = np.random.default_rng(1)
+    for d in rng.normal(size=(20, task.n_params)):
+        assert sim_cost(opt.theta + 1e-2 * d) > opt.cost
+    # close to, but above, the best trajectory of any shape ("nicely approximated")
+    free = task.unconstrained_optimum()
+    assert free.cost < opt.cost < 1.02 * free.cost
+    assert opt.q[-1] == pytest.approx(free.q[-1], abs=0.01)
+
+
+def test_unconstrained_optimum_matches_numerical_least_squares(task):
+    """Free velocities v_1..v_N, q_N = dt * sum v: minimise c1 |v|^2 + c2 (q_N - g)^2."""
+    n, dt = task.n_steps, task.dt_s
+    rows = np.vstack([np.sqrt(task.c1) * np.eye(n), np.sqrt(task.c2) * dt * np.ones((1, n))])
+    rhs = np.r_[np.zeros(n), np.sqrt(task.c2) * task.goal_rad]
+    v, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
+    free = task.unconstrained_optimum()
+    np.testing.assert_allclose(free.qd[1:], v, rtol=1e-10)
+    assert free.cost == pytest.approx(float(np.sum((rows @ v - rhs) ** 2)), rel=1e-10)
+    assert task.cost(free.q[None], free.qd[None])[0] == pytest.approx(free.cost, rel=1e-10)
+
+
+def test_enac_and_gpomdp_estimate_the_exact_natural_and_vanilla_gradients(task):
+    """With the per-step rewards aligned to the actions, both estimators are unbiased."""
+    rng = np.random.default_rng(2)
+    theta = 0.5 * task.primitive_optimum().theta
+    policy = task.policy(SIGMA)
+    grad = -task.hessian() @ (theta - task.primitive_optimum().theta)  # d(-J)/d theta, exact
+    natural = np.linalg.solve(policy.fisher(), grad)
+    errors = []
+    for m in (500, 8000):
+        ro = policy.sample(theta, m, rng, per_step=True)
+        rewards = -task.step_costs(ro.q, ro.qd)
+        w = enac_gradient(ro.psi, rewards.sum(1)).w
+        g = gpomdp_gradient(ro.grad_log_pi, rewards).w
+        errors.append(
+            (
+                np.linalg.norm(w - natural) / np.linalg.norm(natural),
+                np.linalg.norm(g - grad) / np.linalg.norm(grad),
+            )
+        )
+    # relative errors ~ 1/sqrt(M): about 3-4% at M = 8000 for both estimators
+    assert errors[1][0] < 0.1 and errors[1][1] < 0.12, errors
+    assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1], errors
+
+
+def _learn(task, kind, *, alpha, episodes, batch, seed):
+    """Fixed-step learning from theta = 0; returns the exact expected cost after each update."""
+    rng = np.random.default_rng(seed)
+    policy = task.policy(SIGMA)
+    theta = np.zeros(task.n_params)
+    costs = []
+    for _ in range(episodes // batch):
+        ro = policy.sample(theta, batch, rng, per_step=kind == "gpomdp")
+        rewards = -task.step_costs(ro.q, ro.qd)
+        if kind == "enac":
+            w = enac_gradient(ro.psi, rewards.sum(1)).w
+        else:
+            w = gpomdp_gradient(ro.grad_log_pi, rewards).w
+        theta = theta + alpha * w
+        costs.append(float(task.expected_cost(theta, SIGMA)))
+    return np.array(costs)
+
+
+def test_enac_reaches_the_optimum_with_far_fewer_episodes_than_gpomdp(task):
+    j_star = float(task.expected_cost(task.primitive_optimum().theta, SIGMA))
+    for seed in range(3):
+        enac = _learn(task, "enac", alpha=3.0, episodes=660, batch=22, seed=seed)
+        assert enac[-5:].max() < 1.02 * j_star, enac[-5:]
+    # GPOMDP with its best fixed step in a small grid: far from the optimum after 10x the episodes
+    best = min(
+        _learn(task, "gpomdp", alpha=a, episodes=6600, batch=22, seed=0)[-20:].mean()
+        for a in (1e-4, 3e-4, 5e-4)
+    )
+    assert best > 1.08 * j_star
+    assert best < 0.2 * 1000.0  # but it does learn: the cost fell from 1000
+
+
+def test_bad_configuration_and_inputs_are_refused(task):
+    with pytest.raises(ConfigError, match="dt_s"):
+        MotorToyTask(dt_s=0.0)
+    with pytest.raises(ConfigError, match="n_basis"):
+        MotorToyTask(n_basis=0)
+    with pytest.raises(InvalidInputError, match=r"\(M, 101"):
+        task.step_costs(np.zeros((2, 50)), np.zeros((2, 50)))
