@@ -90,6 +90,7 @@ __all__ = [
     "rerun_executable",
     "serve_instructions",
     "serve_web",
+    "serve_web_command",
     "verify_recording",
 ]
 
@@ -184,13 +185,11 @@ def rerun_executable() -> Path:
 
 
 def _run_rerun_cli(args: Sequence[str], *, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
-    env = dict(os.environ, RERUN_ANALYTICS="false")
     return subprocess.run(
         [str(rerun_executable()), *args],
         capture_output=True,
         text=True,
         timeout=timeout_s,
-        env=env,
         check=False,
     )
 
@@ -1054,20 +1053,41 @@ def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def _rerun_command_name() -> str:
+    """``rerun`` as the user would type it: the venv's console script if there is one."""
+    script = Path(sys.executable).parent / "rerun"
+    return str(script) if script.exists() else str(rerun_executable())
+
+
+def serve_web_command(
+    path: str | Path, *, web_port: int = 9090, grpc_port: int = 9876
+) -> list[str]:
+    """The command serving a recording with rerun's bundled web viewer, bound to 127.0.0.1 only
+    (``0`` for a port lets the OS choose; rerun then prints the ports it took)."""
+    return [
+        _rerun_command_name(),
+        "--serve-web",
+        "--bind",
+        _LOOPBACK,
+        "--web-viewer-port",
+        str(web_port),
+        "--port",
+        str(grpc_port),
+        str(Path(path).resolve()),
+    ]
+
+
 def serve_instructions(path: str | Path, *, web_port: int = 9090, grpc_port: int = 9876) -> str:
     """How to look at a recording from a machine without a display, in a browser.
 
     rerun's bundled web viewer is served on this machine's loopback interface only; from your
-    own computer an SSH tunnel forwards both ports.
+    own computer an SSH tunnel forwards both ports (web page and gRPC data).
     """
-    p = shlex.quote(str(Path(path).resolve()))
-    exe = shlex.quote(str(rerun_executable()))
+    cmd = shlex.join(serve_web_command(path, web_port=web_port, grpc_port=grpc_port))
     url = f"http://localhost:{web_port}/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"
     return (
         "No display here: serve the recording to a browser with rerun's web viewer.\n"
-        f"  1. On this machine:  {exe} --serve-web --bind 127.0.0.1 "
-        f"--web-viewer-port {web_port} --port {grpc_port} {p}\n"
-        f"     (or: nac-robot replay --serve, which runs the same)\n"
+        f"  1. On this machine:  {cmd}\n"
         f"  2. On your computer: ssh -N -L {web_port}:localhost:{web_port} "
         f"-L {grpc_port}:localhost:{grpc_port} USER@THIS_HOST\n"
         f"  3. Open {url}\n"
@@ -1076,24 +1096,22 @@ def serve_instructions(path: str | Path, *, web_port: int = 9090, grpc_port: int
 
 
 def serve_web(path: str | Path, *, web_port: int = 9090, grpc_port: int = 9876) -> int:
-    """Serve a recording with rerun's web viewer on 127.0.0.1 until interrupted; the exit code."""
+    """Serve a recording with rerun's web viewer on 127.0.0.1 until interrupted (Ctrl-C).
+
+    Returns the viewer's exit code (0 after Ctrl-C).
+    """
     p = Path(path)
     if not p.is_file():
         raise InvalidInputError(f"recording {p} does not exist")
-    print(serve_instructions(p, web_port=web_port, grpc_port=grpc_port), flush=True)
-    cmd = [
-        str(rerun_executable()),
-        "--serve-web",
-        "--bind",
-        _LOOPBACK,
-        "--web-viewer-port",
-        str(web_port),
-        "--port",
-        str(grpc_port),
-        str(p),
-    ]
+    url = f"http://localhost:{web_port}/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"
+    print(
+        f"Serving {p} on 127.0.0.1 (Ctrl-C stops). Open {url}\n"
+        f"From another computer: ssh -N -L {web_port}:localhost:{web_port} "
+        f"-L {grpc_port}:localhost:{grpc_port} USER@THIS_HOST, then open the same address.",
+        flush=True,
+    )
     try:
-        return subprocess.call(cmd, env=dict(os.environ, RERUN_ANALYTICS="false"))
+        return subprocess.call(serve_web_command(p, web_port=web_port, grpc_port=grpc_port))
     except KeyboardInterrupt:
         return 0
 
@@ -1109,4 +1127,4 @@ def open_viewer(path: str | Path) -> int:
         return 0
     # The native viewer also starts a gRPC server (port 9876 unless taken): keep it on loopback.
     cmd = [str(rerun_executable()), "--bind", _LOOPBACK, str(p)]
-    return subprocess.call(cmd, env=dict(os.environ, RERUN_ANALYTICS="false"))
+    return subprocess.call(cmd)

@@ -8,11 +8,13 @@ arm's closed-form forward kinematics, not only against MuJoCo.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
 import textwrap
 import time
+import urllib.request
 from pathlib import Path
 
 import mujoco
@@ -29,6 +31,7 @@ from nac_robot.recording import (
     read_recording,
     rerun_executable,
     serve_instructions,
+    serve_web_command,
     verify_recording,
 )
 from nac_robot.tball import constants as C
@@ -105,7 +108,6 @@ def rerun_cli(*args: str) -> subprocess.CompletedProcess:
         text=True,
         timeout=60,
         check=False,
-        env=dict(os.environ, RERUN_ANALYTICS="false"),
     )
 
 
@@ -464,3 +466,30 @@ def test_tball_world_geoms_compose_to_mujoco_geom_poses(tmp_path):
                 np.testing.assert_allclose(
                     _rotate(quat, np.eye(3)[axis]), xmat[:, axis], atol=2e-6, err_msg=entity
                 )
+
+
+def test_web_viewer_serves_the_recording_on_loopback_only(tmp_path, model):
+    """What `make replay` tells a user without a display to run does serve a page, on 127.0.0.1."""
+    path = tmp_path / "served.rrd"
+    write_episodes(path, model, [0], max_frames=10)
+    cmd = serve_web_command(path, web_port=0, grpc_port=0)  # OS-chosen free ports
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        grpc = web = None
+        deadline = time.monotonic() + 30.0
+        while (grpc is None or web is None) and time.monotonic() < deadline:
+            line = proc.stdout.readline()  # type: ignore[union-attr]
+            if not line:
+                break
+            if m := re.search(r"gRPC connections on ([\d.]+):(\d+)", line):
+                grpc = m.groups()
+            if m := re.search(r"Hosting a web-viewer at http://([\d.]+):(\d+)", line):
+                web = m.groups()
+        assert grpc is not None and web is not None, "rerun did not report its servers"
+        assert grpc[0] == "127.0.0.1" and web[0] == "127.0.0.1"
+        with urllib.request.urlopen(f"http://127.0.0.1:{web[1]}/", timeout=10) as response:
+            assert response.status == 200
+            assert "rerun" in response.read().decode("utf-8", "replace").lower()
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
