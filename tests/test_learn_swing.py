@@ -9,17 +9,22 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _learn_swing_standin import D_MAX, make, standin_config  # noqa: E402
+from _learn_swing_standin import D_MAX, make, make_scripted_imitation, standin_config  # noqa: E402
 
 from nac_robot.checkpoint import load_checkpoint  # noqa: E402
+from nac_robot.cli import main  # noqa: E402
+from nac_robot.dmp import DMP  # noqa: E402
 from nac_robot.errors import CheckpointError, ConfigError  # noqa: E402
 from nac_robot.learn_swing import LearnSwingConfig, run_learning  # noqa: E402
+from nac_robot.recording import read_recording  # noqa: E402
+from nac_robot.reward import SwingRewardWeights  # noqa: E402
 
 STANDIN = Path(__file__).parent / "_learn_swing_standin.py"
 
@@ -204,3 +209,106 @@ def test_config_json_roundtrip_and_unknown_key() -> None:
         LearnSwingConfig.from_json({"batchsize": 3})
     fp = cfg.fingerprint_values("x")
     assert "episodes" not in fp and "out_dir" not in fp and fp["seed"] == 3
+
+
+# ------------------------------------------------------------------------------------------------
+# The real thing, through the CLI, on a tiny budget
+# ------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cli_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    root = tmp_path_factory.mktemp("learn_swing_cli")
+    make_scripted_imitation(root / "imitation")
+    args = ["learn-swing", "--episodes", "6", "--batch-size", "3", "--seed", "1",
+            "--out-dir", str(root / "run"), "--imitation-dir", str(root / "imitation"),
+            "--n-threads", "2", "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    return {"root": root, "out": root / "run", "args": args}
+
+
+def test_cli_smoke_run_writes_every_output(cli_run: dict) -> None:
+    out = cli_run["out"]
+    for name in ("summary.json", "learning_curve.png", "episodes.rrd", "policy_final.npz",
+                 "checkpoint.npz", "config.json", "policies/initial.npz",
+                 "policies/update_0000.npz", "policies/update_0001.npz",
+                 "updates/update_0000.json", "updates/update_0001.json"):  # fmt: skip
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("initial_distance_m", "best_distance_m", "final_distance_m", "episodes",
+                "updates", "wall_seconds", "final_reward_terms", "history"):  # fmt: skip
+        assert key in s, key
+    assert s["episodes"] == 6 and s["updates"] == 2 and len(s["history"]) == 2
+    assert s["imitation_distance_m"] == 30.0
+    terms = s["final_reward_terms"]
+    assert sum(v for k, v in terms.items() if k != "total") == pytest.approx(terms["total"])
+    assert terms["total"] == s["final_return"]
+    # the learned policy file is a DMP the rest of the package can load and run
+    final = DMP.load(out / "policy_final.npz")
+    assert final.rollout().q.shape[-1] == 7
+    # physics sanity of the recorded outcomes: a hit ball flies forward at a plausible speed
+    fo = s["final_outcome"]
+    assert fo["valid"] and fo["hit"]
+    assert 5.0 < fo["launch_speed_mps"] < 60.0 and fo["distance_m"] > 5.0
+
+
+def test_cli_recording_reads_back_one_entry_per_episode(cli_run: dict) -> None:
+    c = read_recording(cli_run["out"] / "episodes.rrd")
+    assert {"world/ball", "world/arm/bat/bat", "metrics/return", "metrics/distance_m"} <= set(
+        c.entity_paths
+    )
+    assert any(e.startswith("joints/") for e in c.entity_paths)
+    assert "world/static/ground" in c.static_entities
+    for entity in ("world/ball", "world/arm/bat/bat", "metrics/return", "metrics/distance_m"):
+        np.testing.assert_array_equal(c.episodes[entity], np.arange(6))
+    # the scalars are the recorded returns, episode by episode
+    recorded = []
+    for u in range(2):
+        rec = json.loads((cli_run["out"] / "updates" / f"update_{u:04d}.json").read_text())
+        recorded += [e["return"] for e in rec["episodes"]]
+    series = c.scalars["metrics/return"]
+    np.testing.assert_array_equal(series.values[np.argsort(series.episode)], recorded)
+
+
+def test_cli_rerun_of_a_finished_run_resumes_and_changes_nothing(cli_run: dict) -> None:
+    out = cli_run["out"]
+    before = json.loads((out / "summary.json").read_text())
+    assert main(cli_run["args"]) == 0
+    after = json.loads((out / "summary.json").read_text())
+    assert _comparable(after) == _comparable(before)
+
+
+def test_cli_bad_values_are_one_line_errors(tmp_path: Path) -> None:
+    cases = [
+        (["--episodes", "-5"], "episodes must be an integer >= 0"),
+        (["--batch-size", "1"], "batch_size must be an integer >= 2"),
+        (["--batch-size", "ten"], "invalid int value"),
+        (["--exploration", "random"], "invalid choice"),
+    ]
+    for extra, match in cases:
+        proc = subprocess.run(
+            [sys.executable, "-m", "nac_robot.cli", "learn-swing", "--out-dir",
+             str(tmp_path / "x"), *extra],
+            capture_output=True, text=True, timeout=60, check=False,
+        )  # fmt: skip
+        assert proc.returncode == 2, (extra, proc.stderr)
+        assert match in proc.stderr and "Traceback" not in proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    proc = subprocess.run(
+        [sys.executable, "-m", "nac_robot.cli", "learn-swing", "--no-such-option"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "--no-such-option" in proc.stderr
+
+
+def test_cli_help_lists_every_config_field() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "nac_robot.cli", "learn-swing", "--help"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0
+    for f in fields(LearnSwingConfig):
+        if f.name != "reward":
+            assert "--" + f.name.replace("_", "-") in proc.stdout, f.name
+    for f in fields(SwingRewardWeights):
+        assert "--reward-" + f.name.replace("_", "-") in proc.stdout, f.name
