@@ -9,12 +9,15 @@ Entity tree
 -----------
 ``world``                   view coordinates (MuJoCo is right-handed, z up), static
 ``world/<body>``            the body's pose in the world frame (``Transform3D``); static for bodies
-                            welded to the world, else one row per logged frame
-``world/<body>/<geom>``     the geom's pose in its body's frame (static) and its shape (static)
-``world/static/<geom>``     geoms of MuJoCo's world body (ground, tee, ...), static
+                            welded to the world, else one row per logged frame. MuJoCo's '/'
+                            namespaces stay levels: ``world/arm/upper_arm``, ``world/arm/bat/bat``
+``world/<body>/<geom>``     the geom's pose in its body's frame and its shape, both static
+``world/static/<geom>``     geoms of MuJoCo's world body (e.g. the ground), static
 ``joints/<joint>``          hinge/slide joint positions [rad] or [m] per logged frame (``Scalars``)
-``metrics/<name>``          one scalar per episode (return, distance, reward terms, ...)
-``paths/<name>``            line strips, e.g. a demonstrated sweet-spot path (static or per episode)
+``metrics/<name>``          one scalar per episode (return, distance, ...); other per-episode
+                            scalars may use their own root, e.g. ``reward/<term>``
+``world/<path name>``       line strips from :meth:`EpisodeRecorder.log_path`, e.g. the
+                            demonstrated sweet-spot path (static or per episode)
 
 Timelines
 ---------
@@ -233,6 +236,9 @@ class EpisodeRecorder:
         plane_half_size_m: half side [m] used to draw an infinite MuJoCo plane.
         flush_each: flush to disk after every ``log_*`` call (what makes a killed writer's file keep
             every completed episode).
+        write_static: write the static data (geometry, fixed bodies' poses, joint series names)
+            and the blueprint. :class:`RecordingParts` writes them into the first part only, so a
+            merged recording holds them once.
     """
 
     def __init__(
@@ -248,6 +254,7 @@ class EpisodeRecorder:
         episode_period_s: float = 5.0,
         plane_half_size_m: float = 5.0,
         flush_each: bool = True,
+        write_static: bool = True,
     ) -> None:
         if not (math.isfinite(episode_period_s) and episode_period_s > 0.0):
             raise InvalidInputError(f"episode_period_s must be > 0 [s], got {episode_period_s}")
@@ -272,8 +279,10 @@ class EpisodeRecorder:
         self.scalar_joints = self._scalar_joint_names()
 
         self._rec = rr.RecordingStream(application_id, recording_id=self.recording_id)
-        self._rec.save(self.path, default_blueprint=self._blueprint() if blueprint else None)
-        self._log_static(geoms)
+        layout = self._blueprint() if blueprint and write_static else None
+        self._rec.save(self.path, default_blueprint=layout)
+        if write_static:
+            self._log_static(geoms)
         self.flush()
 
     # --- model inspection ------------------------------------------------------------------------
@@ -721,16 +730,24 @@ class RecordingParts:
         return self.directory / self.PATTERN.format(index=index)
 
     def open(self, index: int, model: mujoco.MjModel, **recorder_kwargs: object) -> EpisodeRecorder:
-        """An :class:`EpisodeRecorder` writing part ``index`` (truncated if it exists)."""
-        if "recording_id" in recorder_kwargs or "application_id" in recorder_kwargs:
-            raise InvalidInputError("RecordingParts sets recording_id and application_id itself")
+        """An :class:`EpisodeRecorder` writing part ``index`` (truncated if it exists).
+
+        The static geometry and the blueprint go into a part only when no part with a lower index
+        exists (normally part 0), so the merged recording holds them once; open the parts together
+        (or merged), not one later part alone.
+        """
+        reserved = {"recording_id", "application_id", "write_static"} & set(recorder_kwargs)
+        if reserved:
+            raise InvalidInputError(f"RecordingParts sets {sorted(reserved)} itself")
         path = self.part_path(index)
         path.unlink(missing_ok=True)  # a part cut off by a kill is rewritten from scratch
+        first = not any(i < index for i in self.indices())
         return EpisodeRecorder(
             path,
             model,
             application_id=self.application_id,
             recording_id=self.recording_id,
+            write_static=first,
             **recorder_kwargs,  # type: ignore[arg-type]
         )
 
@@ -773,9 +790,7 @@ def merge_recordings(paths: Sequence[str | Path], out_path: str | Path) -> Path:
             raise InvalidInputError(f"recording {p} does not exist")
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".rrd", dir=out.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex[:8]}.tmp")  # same folder: atomic rename
     try:
         proc = _run_rerun_cli(
             ["rrd", "merge", "--continue-on-error", *map(str, sources), "-o", str(tmp)]

@@ -355,6 +355,11 @@ def test_parts_resume_keeps_each_episode_once(tmp_path, model):
     np.testing.assert_allclose(contents.scalars["metrics/return"].values, np.arange(6.0))
     # reading the folder of parts directly gives the same
     assert read_recording(folder).rows == contents.rows
+    # the geometry and the layout are in the merged file once (written by the first part only)
+    assert "world/hand/palm" in contents.static_entities
+    printed = rerun_cli("rrd", "print", str(merged)).stdout
+    assert printed.count("- /world/hand/palm - ") == 2  # its local pose and its shape
+    assert printed.count("BlueprintActivationCommand") == 1
 
 
 def test_file_size_per_episode(tmp_path):
