@@ -256,15 +256,16 @@ def test_body_filter_and_paths(tmp_path, model):
 
 WRITER = textwrap.dedent(
     """
-    import sys, time
+    import time
     import mujoco
-    sys.path.insert(0, {tests!r})
-    from test_recording import ARM_XML, episode_path
+    import numpy as np
     from nac_robot.recording import EpisodeRecorder
-    model = mujoco.MjModel.from_xml_string(ARM_XML)
+    model = mujoco.MjModel.from_xml_string({xml!r})
     rec = EpisodeRecorder({path!r}, model)
+    t = np.arange(301) * 0.01
     for e in range(1000):
-        t, q = episode_path(model, e)
+        q = np.tile(model.qpos0, (t.size, 1))
+        q[:, 0] = 0.8 * np.sin(2.0 * t + e)
         rec.log_episode(e, t, q, max_frames=30)
         rec.log_scalars(e, {{"return": float(e)}})
         print("done", e, flush=True)
@@ -277,7 +278,7 @@ WRITER = textwrap.dedent(
 def test_killed_writer_leaves_a_readable_file_with_the_completed_episodes(tmp_path):
     path = tmp_path / "killed.rrd"
     last = 2
-    script = WRITER.format(tests=str(Path(__file__).parent), path=str(path), last=last)
+    script = WRITER.format(xml=ARM_XML, path=str(path), last=last)
     proc = subprocess.Popen(
         [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
