@@ -50,6 +50,10 @@ CSV_COLUMNS: tuple[str, ...] = ("t", "x", "y", "z", "qw", "qx", "qy", "qz")
 MIN_SAMPLES = 10
 """Fewest samples a demonstration may have (the DMP fit needs a path, not a handful of points)."""
 
+AIM_BELOW_BALL_M = 0.05
+"""Default height of the demonstrated swing plane below the ball's centre [m] (see
+:class:`SwingDemoConfig`)."""
+
 QUAT_NORM_TOLERANCE = 1e-3
 """Largest allowed | ||q|| - 1 | of a quaternion in a file (it is then normalised exactly)."""
 
@@ -195,11 +199,13 @@ class SwingDemoConfig:
     Defaults fit the T-ball world (``nac_robot.tball.constants``): the arc is centred below the
     shoulder, so the swing is mostly a rotation of the shoulder's yaw joint. The ball is exactly
     one outstretched arm + bat (1.26 m) from the shoulder; the default radius of 1.19 m (3.3 cm
-    short of the ball centre, measured along the bat) keeps the elbow slightly bent at contact,
-    away from the fully stretched singular pose, and the ball meets the barrel 3.3 cm beyond the
-    sweet spot, still within the barrel (which reaches 0.16 m beyond it). With a moderate contact
-    speed this touches the ball without being the best possible hit, like the paper's imitated
-    swing (Fig. 5(c)).
+    short of the ball centre, measured along the bat) keeps the elbow bent at contact, away from
+    the fully stretched singular pose, and the ball meets the barrel 3.3 cm beyond the sweet spot.
+    The swing plane is 5 cm below the ball's centre (the bat still overlaps the ball: barrel and
+    ball radii add up to 7 cm) because the executed swing rises: at speed, the centrifugal pull
+    on arm and bat lifts them against the shoulder-pitch and wrist servos by 3-5 cm (measured in
+    the imitation's ``closest_approach`` output). With a moderate contact speed this touches the
+    ball without being the best possible hit, like the paper's imitated swing (Fig. 5(c)).
     """
 
     duration_s: float = 0.66
@@ -221,17 +227,18 @@ class SwingDemoConfig:
     (``SHOULDER_POSITION_M[:2]``)."""
 
     height_m: float | None = None
-    """Height of the swing plane (the sweet spot's z) [m]; None = the centre of the ball on the
-    tee (``BALL_REST_POSITION_M[2]``). Below the centre launches the ball upwards."""
+    """Height of the swing plane (the sweet spot's z) [m]; None = :data:`AIM_BELOW_BALL_M` below
+    the centre of the ball on the tee (``BALL_REST_POSITION_M[2]``)."""
 
     arc_side: int = +1
     """Side of the field line on which the arc centre lies: +1 = +y (the sweet spot then turns
     counter-clockwise seen from above), -1 = -y. The arm stands on this side."""
 
-    bat_tilt_deg: float = 13.78
+    bat_tilt_deg: float = 8.0
     """Tilt of the bat's axis below the horizontal towards the barrel [deg] (positive = barrel
-    lower than the hands); the bat stays radial to the arc. Default: the direction from the
-    shoulder to the ball, atan(0.30 m / 1.223 m), so the arm and bat are nearly in line."""
+    lower than the hands); the bat stays radial to the arc. The line from the shoulder to the
+    ball is tilted 13.8 deg; a flatter bat is lifted less by the centrifugal pull, a level one
+    cannot be reached 1.19 m out with the hands 0.30 m below the shoulder."""
 
     bat_roll_deg: float = 0.0
     """Fixed rotation of the site frame about the bat's axis [deg] (the bat is round, so this only
@@ -277,7 +284,7 @@ class SwingDemoConfig:
     def arc_centre_m(self) -> np.ndarray:
         """The arc's centre at the swing's height [m]. # (3,)"""
         xy = SHOULDER_POSITION_M[:2] if self.arc_centre_xy_m is None else self.arc_centre_xy_m
-        z = BALL_REST_POSITION_M[2] if self.height_m is None else self.height_m
+        z = BALL_REST_POSITION_M[2] - AIM_BELOW_BALL_M if self.height_m is None else self.height_m
         return np.array([xy[0], xy[1], z], dtype=float)
 
     def contact_point_m(self) -> np.ndarray:
@@ -474,6 +481,7 @@ def _load_csv(path: Path) -> Demonstration:
 
 
 __all__ = [
+    "AIM_BELOW_BALL_M",
     "CSV_COLUMNS",
     "Demonstration",
     "MIN_SAMPLES",
