@@ -803,7 +803,10 @@ class TBallSwingTask:
         dmp: the primitive (its flat parameters are theta).
         weights: reward weights.
         n_threads: simulation threads (None or 0: every core).
-        record_every: physics steps between recorded states when recording is asked for.
+        record_every: physics steps between the recorded states the task reads (closest
+            approach) and records.
+        record_max_frames: frames per episode handed to the recorder (None: all).
+        simulator: a ``TBallSimulator`` to reuse (default: a new one).
     """
 
     def __init__(
@@ -812,7 +815,8 @@ class TBallSwingTask:
         *,
         weights: SwingRewardWeights,
         n_threads: int | None = None,
-        record_every: int = 10,
+        record_every: int = 4,
+        record_max_frames: int | None = 40,
         simulator: Any = None,
     ) -> None:
         from nac_robot.tball import constants  # noqa: PLC0415
@@ -822,6 +826,7 @@ class TBallSwingTask:
         self.n_params = int(dmp.n_params)
         self.weights = weights
         self.record_every = int(record_every)
+        self.record_max_frames = record_max_frames
         self.sim = (
             simulator if simulator is not None else TBallSimulator(n_threads=n_threads or None)
         )
@@ -852,42 +857,121 @@ class TBallSwingTask:
         record: bool,
         record_every: int | None = None,
     ) -> BatchResult:
+        """Simulate B swings; ``record_every`` (physics steps) overrides the task's for replay."""
         t_s, q, qd, effort = self.targets(params, accel_noise)
-        every = (self.record_every if record_every is None else int(record_every)) if record else 0
+        every = self.record_every if record_every is None else int(record_every)
+        if every < 1 or self.record_every % every:
+            raise InvalidInputError(
+                f"record_every={every} must divide the task's record_every={self.record_every}"
+            )
         batch = self.sim.simulate(t_s, q, qd, record_every=every)
+        outcomes = [outcome_dict(o) for o in batch.outcomes]
+        if outcomes and "min_bat_ball_distance_m" not in outcomes[0]:
+            stride = self.record_every // every  # the same states whatever the recording rate
+            for o, d in zip(outcomes, self.closest_approach(batch, stride), strict=True):
+                o["min_bat_ball_distance_m"] = d
         terms = [
-            swing_reward(o, float(e), self.weights)
-            for o, e in zip(batch.outcomes, effort, strict=True)
+            swing_reward(_Outcome(o), float(e), self.weights)
+            for o, e in zip(outcomes, effort, strict=True)
         ]
+        frames = None
+        if record:
+            frames = self._frames(batch, None if record_every else self.record_max_frames)
         return BatchResult(
             returns=np.array([t.total for t in terms]),
             terms=terms,
-            outcomes=[outcome_dict(o) for o in batch.outcomes],
-            frames=self._frames(batch) if record else None,
+            outcomes=outcomes,
+            frames=frames,
         )
 
-    def _frames(self, batch: Any) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Swing-phase states, then the ball's flight (arm holding its last recorded pose)."""
+    def closest_approach(self, batch: Any, stride: int = 1) -> list[float | None]:
+        """Closest distance [m] between the ball's surface and the bat's barrel and taper during
+        the swing phase (0 for a hit), from the recorded states (one frame every
+        ``record_every`` physics steps, 1 ms by default: the bat moves ~2 cm per frame at
+        20 m/s). ``None`` for an invalid episode. Gives the reward's miss shaping
+        (:attr:`nac_robot.reward.SwingRewardWeights.miss_distance_per_m`) where the simulator's
+        outcome does not report the distance itself."""
+        import mujoco  # noqa: PLC0415
+
+        from nac_robot.tball import constants  # noqa: PLC0415
+
+        model = self.sim.model
+        data = mujoco.MjData(model)
+        ball_adr = int(model.jnt_qposadr[model.joint(constants.BALL_JOINT).id])
+        r_ball = float(model.geom(constants.BALL_GEOM).size[0])
+        caps = [model.geom(constants.BAT_PREFIX + g).id for g in ("taper", "barrel")]
+        out: list[float | None] = []
+        for b, o in enumerate(batch.outcomes):
+            if not o.valid:
+                out.append(None)
+                continue
+            if o.hit:
+                out.append(0.0)
+                continue
+            best = math.inf
+            for qpos in batch.qpos[b][::stride]:
+                data.qpos[:] = qpos
+                mujoco.mj_kinematics(model, data)
+                ball = qpos[ball_adr : ball_adr + 3]
+                for g in caps:
+                    centre = data.geom_xpos[g]
+                    axis = data.geom_xmat[g].reshape(3, 3)[:, 2]  # a capsule's axis is local z
+                    half, radius = model.geom_size[g, 1], model.geom_size[g, 0]
+                    along = float(np.clip((ball - centre) @ axis, -half, half))
+                    gap = float(np.linalg.norm(ball - (centre + along * axis))) - radius - r_ball
+                    best = min(best, gap)
+            out.append(max(0.0, best))
+        return out
+
+    def _frames(self, batch: Any, max_frames: int | None) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Swing-phase states, then the ball's flight (arm holding its last recorded pose).
+
+        With ``max_frames``, at most 60 % of them are spent on the swing phase and the rest on
+        the flight, each evenly spaced (the swing is short and fast, the flight long and slow)."""
         from nac_robot.tball import constants  # noqa: PLC0415
 
         model = self.sim.model
         ball_adr = int(model.jnt_qposadr[model.joint(constants.BALL_JOINT).id])
+
+        def pick(n: int, budget: int | None) -> np.ndarray:
+            if budget is None or n <= budget:
+                return np.arange(n)
+            return np.unique(np.round(np.linspace(0, n - 1, max(budget, 2))).astype(int))
+
+        swing_budget = None if max_frames is None else max(2, int(0.6 * max_frames))
         frames = []
         for b in range(batch.qpos.shape[0]):
-            t, qpos = batch.time_s, batch.qpos[b]
+            keep_s = pick(batch.time_s.size, swing_budget)
+            t, qpos = batch.time_s[keep_s], batch.qpos[b][keep_s]
             if b < len(batch.ball_time_s) and len(batch.ball_time_s[b]):
                 bt = np.asarray(batch.ball_time_s[b], dtype=float)
                 bp = np.asarray(batch.ball_pos_m[b], dtype=float)
-                keep = bt > t[-1]
-                flight = np.repeat(qpos[-1:], int(keep.sum()), axis=0)
-                flight[:, ball_adr : ball_adr + 3] = bp[keep]
-                t = np.concatenate([t, bt[keep]])
+                after = np.nonzero(bt > t[-1])[0]
+                budget = None if max_frames is None else max(2, max_frames - keep_s.size)
+                after = after[pick(after.size, budget)]
+                flight = np.repeat(qpos[-1:], after.size, axis=0)
+                flight[:, ball_adr : ball_adr + 3] = bp[after]
+                t = np.concatenate([t, bt[after]])
                 qpos = np.concatenate([qpos, flight])
             frames.append((t, qpos))
         return frames
 
     def save_policy(self, path: Path, theta: np.ndarray) -> None:
         self.dmp.with_params(theta).save(path)
+
+
+class _Outcome:
+    """Attribute view of an outcome dict for :func:`nac_robot.reward.swing_reward` (None -> NaN)."""
+
+    def __init__(self, d: Mapping[str, Any]) -> None:
+        self._d = d
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            v = self._d[name]
+        except KeyError as exc:
+            raise AttributeError(name) from exc
+        return math.nan if v is None and name != "min_bat_ball_distance_m" else v
 
 
 class _RecordingParts:
@@ -970,7 +1054,12 @@ def learn_swing(config: LearnSwingConfig) -> dict[str, Any]:
     else:
         primitive = ensure_imitation(config.imitation_dir, progress=config.progress)
         dmp = prepare_primitive(DMP.load(primitive), config.n_basis, config.learn_goal)
-    task = TBallSwingTask(dmp, weights=config.reward, n_threads=config.n_threads or None)
+    task = TBallSwingTask(
+        dmp,
+        weights=config.reward,
+        n_threads=config.n_threads or None,
+        record_max_frames=config.record_max_frames,
+    )
     learner = build_learner(config, dmp)
     fingerprint = config_fingerprint(config.fingerprint_values(primitive_digest(dmp)))
     recording = None
