@@ -17,13 +17,17 @@ The paper: "for GPOMDP, this requires approximately 10^6 learning steps while th
 than 10^3 to converge to the optimal solution".
 
 Default budget (CI, a few seconds): 2 seeds, eNAC 1,000 and GPOMDP 20,000 episodes. ``--full``:
-5 seeds, eNAC 2,000 and GPOMDP 1,000,000 episodes per seed (a few minutes). Seeds run side by side
-in one batched DMP integration; each seed has its own random stream, so a seed's result does not
-depend on how many seeds run with it.
+3 seeds, eNAC 2,000 and GPOMDP 1,000,000 episodes per seed (about 5 minutes on one core). Seeds
+run side by side in one batched DMP integration; each seed has its own random stream, so a seed's
+result does not depend on how many seeds run with it.
 
-Step sizes (fixed, chosen by a sweep on this task, see ``summary.json['config']``): eNAC
-alpha = 3 with 22 = 2(n+1) rollouts per update; GPOMDP alpha = 5e-4 with 22 rollouts per update
-(alpha must stay below 2/lambda_max(Hessian) ~ 9e-4; larger steps diverge, smaller ones are slower).
+Step sizes (fixed; each learner's best from a sweep on this task, 3-5 seeds, see the report in
+``summary.json['config']``): eNAC alpha = 3 with 22 = 2(n+1) rollouts per update (alpha 1..5,
+batch 22/33/44 swept; batch n+1 = 12 makes the regression exactly determined and diverges);
+GPOMDP alpha = 5e-4 with 11 rollouts per update (alpha 2e-4/5e-4/8e-4, batch 11/22 swept). GPOMDP
+is limited by the number of updates: alpha must stay below 2/lambda_max of the Hessian (~9e-4),
+while the Hessian's smallest eigenvalues are 1e-4..1e-2 of the largest, so a smaller batch is
+better per episode; alpha = 8e-4 first reaches low costs sooner but then hovers ~5% above J*.
 
 Usage::
 
@@ -74,13 +78,13 @@ class ToyConfig:
     sigma: float = 10.0
     """Exploration std on the acceleration [rad/s^2] (noise adds 2.35 to the expected cost)."""
     enac: LearnerConfig = LearnerConfig("enac", alpha=3.0, batch=22, episodes=1000)
-    gpomdp: LearnerConfig = LearnerConfig("gpomdp", alpha=5e-4, batch=22, episodes=20_000)
+    gpomdp: LearnerConfig = LearnerConfig("gpomdp", alpha=5e-4, batch=11, episodes=20_000)
 
 
 FULL = ToyConfig(
-    n_seeds=5,
+    n_seeds=3,
     enac=LearnerConfig("enac", alpha=3.0, batch=22, episodes=2000),
-    gpomdp=LearnerConfig("gpomdp", alpha=5e-4, batch=22, episodes=1_000_000),
+    gpomdp=LearnerConfig("gpomdp", alpha=5e-4, batch=11, episodes=1_000_000),
 )
 
 
@@ -129,6 +133,31 @@ def episodes_to_reach(costs: np.ndarray, batch: int, level: float) -> list[int |
     return out
 
 
+def episodes_to_stay(costs: np.ndarray, batch: int, level: float) -> list[int | None]:
+    """Per seed, the episodes after which J stays <= level until the end of the budget."""
+    out: list[int | None] = []
+    for row in costs:
+        above = np.nonzero(row > level)[0]
+        if above.size == 0:
+            out.append(batch)
+        elif above[-1] == row.size - 1:
+            out.append(None)
+        else:
+            out.append(int((above[-1] + 2) * batch))
+    return out
+
+
+def _curve(costs: np.ndarray, batch: int, n_points: int = 200) -> dict[str, list]:
+    """Median and range of J over seeds at up to n_points log-spaced update counts."""
+    idx = np.unique(np.geomspace(1, costs.shape[1], n_points).astype(int)) - 1
+    return {
+        "episodes": ((idx + 1) * batch).tolist(),
+        "median": np.median(costs[:, idx], axis=0).tolist(),
+        "min": costs[:, idx].min(axis=0).tolist(),
+        "max": costs[:, idx].max(axis=0).tolist(),
+    }
+
+
 def _mean_or_none(values: list[int | None]) -> float | None:
     return float(np.mean(values)) if values and all(v is not None for v in values) else None
 
@@ -161,15 +190,22 @@ def summarise(
             f"{int(round(100 * f))}%": episodes_to_reach(costs, learner.batch, (1 + f) * j_star)
             for f in THRESHOLDS
         }
+        stay = {
+            f"{int(round(100 * f))}%": episodes_to_stay(costs, learner.batch, (1 + f) * j_star)
+            for f in THRESHOLDS
+        }
         summary["learners"][learner.name] = {
             "episodes_budget": learner.episodes,
             "batch": learner.batch,
             "alpha": learner.alpha,
             "episodes_to_reach": reach,
             "mean_episodes_to_reach": {k: _mean_or_none(v) for k, v in reach.items()},
+            "episodes_to_stay": stay,
+            "mean_episodes_to_stay": {k: _mean_or_none(v) for k, v in stay.items()},
             "final_expected_cost": costs[:, -1].tolist(),
             "final_relative_excess": (costs[:, -1] / j_star - 1).tolist(),
             "final_theta": res["theta"].tolist(),
+            "curve": _curve(costs, learner.batch),
             "wall_s": wall[learner.name],
         }
     return summary
@@ -255,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--full",
         action="store_true",
-        help="paper budget: 5 seeds, eNAC 2000 and GPOMDP 1e6 episodes per seed (minutes)",
+        help="paper budget: 3 seeds, eNAC 2000 and GPOMDP 1e6 episodes per seed (~5 min)",
     )
     parser.add_argument("--seeds", type=int, default=None, help="number of seeds (override)")
     parser.add_argument(

@@ -450,23 +450,27 @@ class DMP:
         phase = np.exp(-self.alpha_x * t_s / tau)
         kp, kd = self._gains(tau)
         # Inputs that do not depend on the state: forcing minus the start-cancelling goal term.
+        # Everything that does not depend on the state, time-major (K, B, D): the spring's goal
+        # pull, the forcing term, the start-cancelling goal term and the exploration noise.
         drive = kp * (
-            np.einsum("bdn,kn->bkd", w, self.basis(phase)) - (g - y0)[:, None, :] * phase[:, None]
-        )  # (B, K, D)
-        q = np.empty((batch, n + 1, self.n_dofs))
+            g[None]
+            + np.einsum("bdn,kn->kbd", w, self.basis(phase))
+            - (g - y0)[None] * phase[:, None, None]
+        )
+        if noise is not None:
+            drive[:n] += noise.transpose(1, 0, 2)
+        q = np.empty((n + 1, batch, self.n_dofs))
         qd = np.empty_like(q)
         qdd = np.empty_like(q)
         y = y0.copy()
         v = np.zeros_like(y)
         for k in range(n + 1):
-            q[:, k] = y
-            qd[:, k] = v
-            a = kp * (g - y) - kd * v + drive[:, k]
-            if noise is not None and k < n:
-                a = a + noise[:, k]
-            qdd[:, k] = a
+            q[k] = y
+            qd[k] = v
+            a = qdd[k] = drive[k] - kp * y - kd * v
             v = v + self.dt_s * a
             y = y + self.dt_s * v
+        q, qd, qdd = (np.ascontiguousarray(a.transpose(1, 0, 2)) for a in (q, qd, qdd))
         return DMPRollout(t_s=t_s, q=q, qd=qd, qdd=qdd, phase=phase)
 
     def acceleration_jacobian(self, duration_s: float | None = None) -> np.ndarray:

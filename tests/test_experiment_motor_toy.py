@@ -58,8 +58,8 @@ def test_enac_beats_gpomdp_by_orders_of_magnitude(summary):
     # eNAC: within 2% of the optimum in well under 1000 episodes, for every seed
     assert all(e is not None and e < 1000 for e in enac["episodes_to_reach"]["2%"])
     assert max(enac["final_expected_cost"]) < 1.02 * j_star
-    # GPOMDP: 20x the episodes and still not within 5%; it needed >10x eNAC's episodes for 10%
-    assert all(e is None for e in gpomdp["episodes_to_reach"]["5%"])
+    # GPOMDP: 20x the episodes and still not within 2%; it needed >10x eNAC's episodes for 10%
+    assert all(e is None for e in gpomdp["episodes_to_reach"]["2%"])
     ten = gpomdp["episodes_to_reach"]["10%"]
     for g, e in zip(ten, enac["episodes_to_reach"]["10%"], strict=True):
         assert g is None or g > 10 * e
