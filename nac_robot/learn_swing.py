@@ -1001,7 +1001,7 @@ def ensure_imitation(imitation_dir: Path, *, progress: bool = True) -> Path:
     if not primitive.is_file():
         from nac_robot.imitation import run_imitation  # noqa: PLC0415
 
-        run_imitation(out_dir=Path(imitation_dir))
+        run_imitation(out_dir=Path(imitation_dir), progress=progress)
         if not primitive.is_file():
             raise CheckpointError(f"the imitation ran but wrote no {primitive}")
     return primitive
