@@ -360,35 +360,60 @@ class DMP:
         w, g, y0 = self._resolve(params, start, goal)
         kp, kd = self._gains(tau)
         x = np.atleast_1d(np.asarray(phase, dtype=float))
-        f = np.einsum("bdn,bn->bd", w, np.broadcast_to(self.basis(x), (w.shape[0], self.n_basis)))
+        f = np.sum(w * self.basis(x)[:, None, :], axis=-1)  # (B, D), broadcast over B
         return kp * (g - q) - kd * qd + kp * (f - (g - y0) * x[:, None])
 
     def _resolve(
-        self, params: np.ndarray | None, start: np.ndarray | None, goal: np.ndarray | None
+        self,
+        params: np.ndarray | None,
+        start: np.ndarray | None,
+        goal: np.ndarray | None,
+        other_batch: int = 1,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Weights (B, D, nb), goals (B, D), starts (B, D), broadcast to one batch size B.
+
+        B is the largest leading size among params, start, goal and ``other_batch`` (the noise);
+        each of them must have that size or 1.
+        """
         w, g = self.unpack_params(params)
+        assert self.start is not None
+        y0 = self._as_rows(self.start if start is None else start, "start")
+        g_arg = None
         if goal is not None:
             if self.learn_goal:
                 raise InvalidInputError(
                     "goal is part of the learned parameters (learn_goal=True); set it in params"
                 )
-            g = self._batch_dofs(goal, "goal", w.shape[0])
-        assert self.start is not None
-        y0 = self._batch_dofs(self.start if start is None else start, "start", w.shape[0])
-        return w, g, y0
+            g_arg = self._as_rows(goal, "goal")
+        sizes = {"params": w.shape[0], "start": y0.shape[0], "noise": other_batch}
+        if g_arg is not None:
+            sizes["goal"] = g_arg.shape[0]
+            g = g_arg
+        batch = max(sizes.values())
+        bad = {k: v for k, v in sizes.items() if v not in (1, batch)}
+        if bad:
+            raise InvalidInputError(
+                f"batch sizes must be equal or 1, got {sizes} (leading dimension of each)"
+            )
+        return (
+            np.broadcast_to(w, (batch, *w.shape[1:])),
+            np.broadcast_to(g, (batch, self.n_dofs)),
+            np.broadcast_to(y0, (batch, self.n_dofs)),
+        )
 
-    def _batch_dofs(self, value: np.ndarray, name: str, batch: int) -> np.ndarray:
+    def _as_rows(self, value: np.ndarray, name: str) -> np.ndarray:
+        """A (D,) or (B, D) array as (B, D), validated."""
         arr = np.asarray(value, dtype=float)
         if arr.ndim == 1:
             arr = arr[None]
-        if arr.ndim != 2 or arr.shape[1] != self.n_dofs or arr.shape[0] not in (1, batch):
+        if arr.ndim != 2 or arr.shape[1] != self.n_dofs:
             raise InvalidInputError(
-                f"{name} must have shape ({self.n_dofs},) or ({batch}, {self.n_dofs}), "
+                f"{name} must have shape ({self.n_dofs},) or (B, {self.n_dofs}), "
                 f"got {np.shape(value)}"
             )
         if not np.all(np.isfinite(arr)):
             raise InvalidInputError(f"{name} must be finite")
-        return np.broadcast_to(arr, (batch, self.n_dofs)).copy()
+        return arr
 
     def rollout(
         self,
@@ -423,7 +448,6 @@ class DMP:
             raise ConfigError(f"duration_s must be positive, got {duration_s}")
         self._check_step(tau)
         n = self.n_steps(tau, horizon_s)
-        w, g, y0 = self._resolve(params, start, goal)
         noise = None
         if accel_noise is not None:
             noise = np.asarray(accel_noise, dtype=float)
@@ -436,15 +460,10 @@ class DMP:
                 )
             if not np.all(np.isfinite(noise)):
                 raise InvalidInputError("accel_noise must be finite")
+        w, g, y0 = self._resolve(params, start, goal, 1 if noise is None else noise.shape[0])
         batch = w.shape[0]
         if noise is not None and noise.shape[0] != batch:
-            if batch == 1:
-                batch = noise.shape[0]
-                w, g, y0 = (np.broadcast_to(a, (batch, *a.shape[1:])) for a in (w, g, y0))
-            elif noise.shape[0] != 1:
-                raise InvalidInputError(
-                    f"accel_noise batch {noise.shape[0]} does not match params batch {batch}"
-                )
+            noise = np.broadcast_to(noise, (batch, n, self.n_dofs))
         assert self.alpha_x is not None
         t_s = np.arange(n + 1) * self.dt_s
         phase = np.exp(-self.alpha_x * t_s / tau)

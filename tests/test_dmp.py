@@ -305,3 +305,17 @@ def test_save_load_round_trip_and_corrupt_files(tmp_path):
         DMP.load(other)
     with pytest.raises(CheckpointError, match="does not exist"):
         DMP.load(tmp_path / "missing.npz")
+
+
+def test_batches_of_starts_and_goals_broadcast_against_one_parameter_vector():
+    dmp = DMP(n_dofs=2, n_basis=4, duration_s=1.0, dt_s=0.01, goal=[1.0, 2.0])
+    theta = np.arange(8.0) / 8
+    starts = np.array([[0.0, 0.0], [0.5, -0.5], [1.0, 1.0]])
+    goals = np.array([[1.0, 2.0], [0.0, 0.0], [-1.0, 3.0]])
+    batch = dmp.rollout(theta, start=starts, goal=goals)
+    assert batch.q.shape == (3, 101, 2)
+    for b in range(3):
+        one = dmp.rollout(theta, start=starts[b], goal=goals[b])
+        np.testing.assert_array_equal(batch.q[b], one.q[0])
+    with pytest.raises(InvalidInputError, match="batch sizes must be equal or 1"):
+        dmp.rollout(np.zeros((2, 8)), start=starts)
