@@ -39,13 +39,40 @@ def test_every_name_in_constants_exists(model):
     checks = (
         [(O.mjOBJ_JOINT, n) for n in (*C.ARM_JOINTS, C.BALL_JOINT)]
         + [(O.mjOBJ_ACTUATOR, n) for n in C.ARM_ACTUATORS]
-        + [(O.mjOBJ_BODY, n) for n in (*C.ARM_BODIES, C.HAND_BODY, C.ARM_BASE_BODY, C.BAT_BODY,
-                                        C.TEE_BODY, C.PEDESTAL_BODY, C.BALL_BODY)]
-        + [(O.mjOBJ_SITE, n) for n in (C.SWEET_SPOT_SITE, C.BARREL_END_SITE, C.GRIP_SITE,
-                                        C.TEE_TOP_SITE, C.ARM_MOUNT_SITE)]
-        + [(O.mjOBJ_GEOM, n) for n in (*C.ARM_GEOMS, *C.BAT_GEOMS, C.BAT_BARREL_GEOM,
-                                        *C.TEE_GEOMS, C.TEE_POST_GEOM, C.GROUND_GEOM,
-                                        C.BALL_GEOM)]
+        + [
+            (O.mjOBJ_BODY, n)
+            for n in (
+                *C.ARM_BODIES,
+                C.HAND_BODY,
+                C.ARM_BASE_BODY,
+                C.BAT_BODY,
+                C.TEE_BODY,
+                C.PEDESTAL_BODY,
+                C.BALL_BODY,
+            )
+        ]
+        + [
+            (O.mjOBJ_SITE, n)
+            for n in (
+                C.SWEET_SPOT_SITE,
+                C.BARREL_END_SITE,
+                C.GRIP_SITE,
+                C.TEE_TOP_SITE,
+                C.ARM_MOUNT_SITE,
+            )
+        ]
+        + [
+            (O.mjOBJ_GEOM, n)
+            for n in (
+                *C.ARM_GEOMS,
+                *C.BAT_GEOMS,
+                C.BAT_BARREL_GEOM,
+                *C.TEE_GEOMS,
+                C.TEE_POST_GEOM,
+                C.GROUND_GEOM,
+                C.BALL_GEOM,
+            )
+        ]
     )
     missing = [name for objtype, name in checks if not _exists(model, objtype, name)]
     assert not missing
@@ -128,8 +155,9 @@ def test_ball_and_air(model):
     d = mujoco.MjData(model)
     mujoco.mj_kinematics(model, d)
     np.testing.assert_allclose(d.body(C.BALL_BODY).xpos, C.BALL_REST_POSITION_M)
-    np.testing.assert_allclose(d.site(C.TEE_TOP_SITE).xpos[2] + C.BALL_RADIUS_M,
-                               C.BALL_REST_POSITION_M[2])
+    np.testing.assert_allclose(
+        d.site(C.TEE_TOP_SITE).xpos[2] + C.BALL_RADIUS_M, C.BALL_REST_POSITION_M[2]
+    )
 
 
 def _set_arm(model, d, q):

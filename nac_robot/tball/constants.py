@@ -87,6 +87,8 @@ BAT_GEOMS: tuple[str, ...] = tuple(BAT_PREFIX + n for n in ("knob", "handle", "t
 BAT_BARREL_GEOM = BAT_PREFIX + "barrel"
 SWEET_SPOT_SITE = BAT_PREFIX + "sweet_spot"
 BARREL_END_SITE = BAT_PREFIX + "barrel_end"
+SWEET_SPOT_X_ON_BAT_M = 0.60
+"""Sweet spot along the bat's axis from the grip point [m] (bat.xml)."""
 BAT_LENGTH_M = 0.84
 BAT_MASS_KG = 0.90
 BAT_GRIP_FROM_KNOB_M = 0.08
@@ -124,8 +126,18 @@ READY_POSE_RAD: np.ndarray = np.array([-1.45, 0.2403, 0.0, 0.35, 0.0, 0.0, 0.8])
 CONTACT_POSE_RAD: np.ndarray = np.array([0.0, 0.2403, 0.0, 0.0, 0.0, 0.0, 0.0])
 """Arm and bat in one straight line with the sweet spot at the ball's centre (scene.xml)."""
 
-for _a in (JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM, SERVO_KP_NM_PER_RAD,
-           SERVO_KV_NMS_PER_RAD, READY_POSE_RAD, CONTACT_POSE_RAD, BALL_REST_POSITION_M,
-           SHOULDER_POSITION_M, FIELD_DIRECTION, TEE_POSITION_M):
+for _a in (
+    JOINT_LOWER_RAD,
+    JOINT_UPPER_RAD,
+    TORQUE_LIMIT_NM,
+    SERVO_KP_NM_PER_RAD,
+    SERVO_KV_NMS_PER_RAD,
+    READY_POSE_RAD,
+    CONTACT_POSE_RAD,
+    BALL_REST_POSITION_M,
+    SHOULDER_POSITION_M,
+    FIELD_DIRECTION,
+    TEE_POSITION_M,
+):
     _a.flags.writeable = False
 del _a

@@ -8,8 +8,9 @@ precomputed control sequence, never a Python loop per step:
 2. **Flight** (ball-only model, :func:`~nac_robot.tball.world.build_flight_model`): once the ball
    is out of the arm's reach (farther from the shoulder than arm + bat can ever get), nothing but
    gravity, air, the tee and the ground can act on it, so its remaining flight is integrated in the
-   scene without the robot (RK4, 2 ms steps) until it first touches the ground or the time limit.
-   ``tests/test_tball_simulator.py`` shows it lands where the full model lands, within 1 cm.
+   scene without the robot (same integrator and time step, ~5x cheaper per step) until it first
+   touches the ground or the time limit. ``tests/test_tball_simulator.py`` shows it lands where
+   the full model lands, within 1 cm (in fact within micrometres).
 3. **Continuation** (full model, servos holding the last target): for a ball still within reach
    at the end of the swing (a dribble, a ball falling off the tee), until landing or time limit.
 
@@ -46,12 +47,24 @@ _CTRL_SPEC = mujoco.mjtState.mjSTATE_CTRL
 # The ball cannot be touched again once it is farther from the shoulder than the arm's reach:
 # upper arm + forearm + hand + bat from grip to barrel end + barrel and ball radii + margin [m].
 ARM_REACH_M = (
-    C.UPPER_ARM_LENGTH_M + C.FOREARM_LENGTH_M + C.HAND_LENGTH_M
-    + (C.BAT_LENGTH_M - C.BAT_GRIP_FROM_KNOB_M) + C.BAT_BARREL_RADIUS_M + C.BALL_RADIUS_M + 0.05
+    C.UPPER_ARM_LENGTH_M
+    + C.FOREARM_LENGTH_M
+    + C.HAND_LENGTH_M
+    + (C.BAT_LENGTH_M - C.BAT_GRIP_FROM_KNOB_M)
+    + C.BAT_BARREL_RADIUS_M
+    + C.BALL_RADIUS_M
+    + 0.05
 )
 # Episodes whose states exceed these are flagged unstable (invalid) [m/s], [rad/s].
 MAX_PLAUSIBLE_BALL_SPEED_MPS = 150.0
 MAX_PLAUSIBLE_JOINT_SPEED_RADPS = 200.0
+# MuJoCo warnings that mean the episode's physics cannot be trusted (MuJoCo zeroes a bad
+# control and, with auto-reset disabled, lets a bad state propagate).
+_FATAL_WARNINGS = ("mjWARN_BADQACC", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADCTRL")
+
+
+def _fatal(warnings: tuple[str, ...] | list[str]) -> bool:
+    return any(f in w for w in warnings for f in _FATAL_WARNINGS)
 
 
 class SwingOutcome(NamedTuple):
@@ -169,7 +182,7 @@ def _first_crossing(z: np.ndarray, level: float) -> np.ndarray:
     """Per row of ``z`` (B, M): first index k >= 1 with z[k] <= level < z[k-1]; -1 if none."""
     below = z[:, 1:] <= level
     above_before = z[:, :-1] > level
-    hit = below & above_before
+    hit: np.ndarray = below & above_before
     any_hit = hit.any(axis=1)
     k = np.argmax(hit, axis=1) + 1
     return np.where(any_hit, k, -1)
@@ -253,7 +266,8 @@ class TBallSimulator:
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.
         flight_model: use the ball-only flight model once the ball is out of reach (default);
             False simulates the whole flight with the full model (slower; for tests).
-        flight_timestep_s: RK4 step of the ball-only flight model [s].
+        flight_timestep_s: time step of the ball-only flight model [s] (default: the full
+            model's, which makes the flight identical to the full model's).
         max_batch: episodes simulated together (bounds memory: ~B * steps * 50 doubles).
     """
 
@@ -261,10 +275,11 @@ class TBallSimulator:
         self,
         model: mujoco.MjModel | None = None,
         n_threads: int | None = None,
+        *,
         post_swing_s: float = 0.1,
         time_limit_s: float = 6.0,
         flight_model: bool = True,
-        flight_timestep_s: float = 0.002,
+        flight_timestep_s: float | None = None,
         max_batch: int = 64,
     ) -> None:
         if n_threads is not None and n_threads < 1:
@@ -285,6 +300,9 @@ class TBallSimulator:
         self._datas = [mujoco.MjData(self.model) for _ in range(self.n_threads)]
         self._nstate = mujoco.mj_stateSize(self.model, _STATE_SPEC)
         self.flight_model = world.build_flight_model(flight_timestep_s)
+        self.flight_model.opt.integrator = self.model.opt.integrator
+        if flight_timestep_s is None:
+            self.flight_model.opt.timestep = self.model.opt.timestep
         self.flight_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self._flight_datas = [mujoco.MjData(self.flight_model) for _ in range(self.n_threads)]
         self._runner = rollout.Rollout(nthread=self.n_threads if self.n_threads > 1 else 0)
@@ -325,13 +343,15 @@ class TBallSimulator:
         q = np.asarray(q_des_rad, dtype=float)
         if t.ndim != 1 or t.shape[0] < 2:
             raise InvalidInputError(
-                f"time grid t must be 1-D with at least 2 samples, got shape {t.shape}")
+                f"time grid t must be 1-D with at least 2 samples, got shape {t.shape}"
+            )
         if q.ndim == 2:
             q = q[None]
         if q.ndim != 3 or q.shape[1:] != (t.shape[0], C.N_ARM_JOINTS):
             raise InvalidInputError(
                 f"joint targets q must have shape (B, T, 7) or (T, 7) with T = len(t) = "
-                f"{t.shape[0]}, got {np.shape(q_des_rad)}")
+                f"{t.shape[0]}, got {np.shape(q_des_rad)}"
+            )
         if q.shape[0] == 0:
             raise InvalidInputError("the batch is empty (B = 0)")
         if not np.all(np.isfinite(t)):
@@ -340,13 +360,15 @@ class TBallSimulator:
             k = int(np.argmax(np.diff(t) <= 0))
             raise InvalidInputError(
                 f"time grid t must be strictly increasing; t[{k + 1}] = {t[k + 1]} <= "
-                f"t[{k}] = {t[k]}")
+                f"t[{k}] = {t[k]}"
+            )
         if t[0] < 0:
             raise InvalidInputError(f"time grid must start at t >= 0 s, got t[0] = {t[0]}")
         if t[-1] + self.post_swing_s >= self.time_limit_s:
             raise InvalidInputError(
                 f"the swing lasts until t = {t[-1]:.3f} s; with post_swing_s it must end "
-                f"before the time limit {self.time_limit_s} s")
+                f"before the time limit {self.time_limit_s} s"
+            )
         if not np.all(np.isfinite(q)):
             raise InvalidInputError("joint targets q contain NaN or inf")
         lo, hi = C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD
@@ -355,7 +377,8 @@ class TBallSimulator:
             b, k, j = (int(x[0]) for x in np.nonzero(bad))
             raise InvalidInputError(
                 f"joint target outside its limits: episode {b}, sample {k}, joint "
-                f"{C.ARM_JOINTS[j]} = {q[b, k, j]:.4f} rad, allowed [{lo[j]}, {hi[j]}] rad")
+                f"{C.ARM_JOINTS[j]} = {q[b, k, j]:.4f} rad, allowed [{lo[j]}, {hi[j]}] rad"
+            )
         if qd_des_radps is None:
             qd = np.gradient(q, t, axis=1)
         else:
@@ -365,7 +388,8 @@ class TBallSimulator:
             if qd.shape != q.shape:
                 raise InvalidInputError(
                     f"desired velocities qd must have the shape of q {q.shape}, got "
-                    f"{np.shape(qd_des_radps)}")
+                    f"{np.shape(qd_des_radps)}"
+                )
             if not np.all(np.isfinite(qd)):
                 raise InvalidInputError("desired velocities qd contain NaN or inf")
         return t, q, qd
@@ -402,8 +426,12 @@ class TBallSimulator:
         return out
 
     def _rollout(
-        self, model: mujoco.MjModel, datas: list[mujoco.MjData], init: np.ndarray,
-        control: np.ndarray, backend: str,
+        self,
+        model: mujoco.MjModel,
+        datas: list[mujoco.MjData],
+        init: np.ndarray,
+        control: np.ndarray,
+        backend: str,
     ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
         """One rollout chunk; returns states, sensordata and per-episode MuJoCo warnings."""
         for d in datas:
@@ -414,8 +442,8 @@ class TBallSimulator:
         else:
             warm = np.zeros((init.shape[0], model.nv))
             state, sens = self._runner.rollout(
-                model, datas, init, control,
-                control_spec=_CTRL_SPEC, initial_warmstart=warm)
+                model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
+            )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
         if any(w.number for d in datas for w in d.warning):
             warns = self._attribute_warnings(model, init, control)
@@ -424,14 +452,25 @@ class TBallSimulator:
     def _attribute_warnings(
         self, model: mujoco.MjModel, init: np.ndarray, control: np.ndarray
     ) -> list[tuple[str, ...]]:
-        """Rare path: rerun episode by episode on one MjData to know whose step warned."""
+        """Rare path: rerun episode by episode on one MjData to know whose step warned.
+
+        ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so
+        after a batch they show only the last episode each thread ran: a warning seen there
+        triggers this rerun, but one raised earlier on the same thread is not seen. The
+        per-episode checks that do not depend on the counters are in ``_simulate_chunk``:
+        non-finite or implausibly fast states (auto-reset is off, so a diverged episode keeps
+        its bad state) and controls beyond ``mujoco.mjMAXVAL`` (which MuJoCo would zero)."""
         d = mujoco.MjData(model)
         out = []
         for b in range(init.shape[0]):
             python_rollout(model, d, init[b : b + 1], control[b : b + 1])
-            out.append(tuple(
-                f"MuJoCo {mujoco.mjtWarning(i).name} x{w.number}"
-                for i, w in enumerate(d.warning) if w.number))
+            out.append(
+                tuple(
+                    f"MuJoCo {mujoco.mjtWarning(i).name} x{w.number}"
+                    for i, w in enumerate(d.warning)
+                    if w.number
+                )
+            )
             for w in d.warning:
                 w.number = 0
         return out
@@ -464,15 +503,23 @@ class TBallSimulator:
         t, q, qd = self.validate(t_s, q_des_rad, qd_des_radps)
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
         parts = [
-            self._simulate_chunk(t, q[s : s + self.max_batch], qd[s : s + self.max_batch],
-                                 n_swing, record_every, backend)
+            self._simulate_chunk(
+                t,
+                q[s : s + self.max_batch],
+                qd[s : s + self.max_batch],
+                n_swing=n_swing,
+                record_every=record_every,
+                backend=backend,
+            )
             for s in range(0, q.shape[0], self.max_batch)
         ]
         outcomes = [o for p in parts for o in p[0]]
         if record_every > 0:
             rec = [p[1] for p in parts]
             return SwingBatch(
-                outcomes=outcomes, timestep_s=self.dt, n_swing_steps=n_swing,
+                outcomes=outcomes,
+                timestep_s=self.dt,
+                n_swing_steps=n_swing,
                 time_s=rec[0]["time_s"],
                 qpos=np.concatenate([r["qpos"] for r in rec]),
                 q_arm_rad=np.concatenate([r["q_arm"] for r in rec]),
@@ -483,7 +530,13 @@ class TBallSimulator:
         return SwingBatch(outcomes=outcomes, timestep_s=self.dt, n_swing_steps=n_swing)
 
     def _simulate_chunk(
-        self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_swing: int, record_every: int,
+        self,
+        t: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+        *,
+        n_swing: int,
+        record_every: int,
         backend: str,
     ) -> tuple[list[SwingOutcome], dict[str, Any]]:
         L = self._layout
@@ -493,37 +546,49 @@ class TBallSimulator:
         init = self.initial_states(q[:, 0])
         state, sens, warns = self._rollout(self.model, self._datas, init, ctrl, backend)
         warnings: list[list[str]] = [list(w) for w in warns]
+        bad_ctrl = np.asarray(
+            ~np.all(np.isfinite(ctrl) & (np.abs(ctrl) < mujoco.mjMAXVAL), axis=(1, 2))
+        )
+        for b_bad in np.nonzero(bad_ctrl)[0]:
+            warnings[int(b_bad)].append(
+                f"servo control beyond {mujoco.mjMAXVAL:g} (MuJoCo mjWARN_BADCTRL: it zeroes it); "
+                "desired velocities too large"
+            )
 
         # ---- swing-phase read-outs -----------------------------------------------------------
         qpos_i = 1  # full-physics state = (time, qpos, qvel, act, ...)
         qvel_i = 1 + self.model.nq
         bq = qpos_i + L.ball_qpos
         bv = qvel_i + L.ball_qvel
-        finite = np.all(np.isfinite(state), axis=(1, 2)) & np.all(np.isfinite(sens), axis=(1, 2))
+        finite: np.ndarray = np.all(np.isfinite(state), axis=(1, 2)) & np.all(
+            np.isfinite(sens), axis=(1, 2)
+        )
         ball_speed = np.linalg.norm(state[:, :, bv : bv + 3], axis=2)
         joint_speed = np.abs(state[:, :, qvel_i + L.arm_qvel])
-        fast = (np.nanmax(ball_speed, axis=1) > MAX_PLAUSIBLE_BALL_SPEED_MPS) | (
-            np.nanmax(joint_speed, axis=(1, 2)) > MAX_PLAUSIBLE_JOINT_SPEED_RADPS)
+        fast: np.ndarray = (np.nanmax(ball_speed, axis=1) > MAX_PLAUSIBLE_BALL_SPEED_MPS) | (
+            np.nanmax(joint_speed, axis=(1, 2)) > MAX_PLAUSIBLE_JOINT_SPEED_RADPS
+        )
         sweet = np.linalg.norm(sens[:, :, L.s_sweet : L.s_sweet + 3], axis=2)
         peak_sweet = np.nanmax(sweet, axis=1)
         torque = np.abs(sens[:, :, L.s_torque : L.s_torque + 7])
         saturation = np.mean(torque >= self._torque_limit * (1 - 1e-9), axis=(1, 2))
         limit_active = sens[:, :, L.s_limit : L.s_limit + 7] != 0
-        onsets = limit_active[:, 0].sum(axis=1) + (
-            limit_active[:, 1:] & ~limit_active[:, :-1]).sum(axis=(1, 2))
+        onsets = limit_active[:, 0].sum(axis=1) + (limit_active[:, 1:] & ~limit_active[:, :-1]).sum(
+            axis=(1, 2)
+        )
         ball_bat = sens[:, :, L.s_ball_bat] > 0
-        hit = ball_bat.any(axis=1)
+        hit: np.ndarray = np.asarray(ball_bat.any(axis=1))
         # the arm sensor matches the whole arm subtree, bat included: more matches than the bat
         # sensor means the ball touches the arm itself
-        ball_arm = (sens[:, :, L.s_ball_arm] > sens[:, :, L.s_ball_bat]).any(axis=1)
-        robot_tee = (sens[:, :, L.s_robot_tee] > 0).any(axis=1)
-        robot_ground = (sens[:, :, L.s_robot_ground] > 0).any(axis=1)
+        ball_arm = np.asarray((sens[:, :, L.s_ball_arm] > sens[:, :, L.s_ball_bat]).any(axis=1))
+        robot_tee = np.asarray((sens[:, :, L.s_robot_tee] > 0).any(axis=1))
+        robot_ground = np.asarray((sens[:, :, L.s_robot_ground] > 0).any(axis=1))
         # launch: the state after the step of the last bat-ball contact (sensordata[k] reads the
         # state before step k, state[k] is after it)
         last_contact = np.where(hit, n_swing - 1 - np.argmax(ball_bat[:, ::-1], axis=1), -1)
 
         # ---- landing within the swing phase, or hand over -------------------------------------
-        z0 = np.full((B, 1), init[0, bq + 2])
+        z0 = init[:, None, bq + 2]
         z_swing = np.concatenate([z0, state[:, :, bq + 2]], axis=1)  # (B, n_swing + 1)
         k_land = _first_crossing(z_swing, r)
         times_swing = np.concatenate([[0.0], (np.arange(n_swing) + 1) * self.dt])
@@ -538,31 +603,55 @@ class TBallSimulator:
         for b in range(B):
             if k_land[b] > 0:
                 landing[b], land_time[b] = self._interpolate_landing(
-                    times_swing, pos_swing[b], k_land[b])
+                    times_swing, pos_swing[b], k_land[b]
+                )
                 final_pos[b] = landing[b]
                 end_time[b] = land_time[b]
 
         last = state[:, -1]
         ball_pos = last[:, bq : bq + 3]
         ball_vel = last[:, bv : bv + 3]
-        out_of_reach = np.linalg.norm(ball_pos - self._shoulder, axis=1) > ARM_REACH_M
-        at_rest = (np.linalg.norm(ball_vel, axis=1) < 1e-3) & (
-            np.linalg.norm(ball_pos - C.BALL_REST_POSITION_M, axis=1) < 0.01)
-        valid = finite & ~fast
+        out_of_reach: np.ndarray = np.linalg.norm(ball_pos - self._shoulder, axis=1) > ARM_REACH_M
+        at_rest: np.ndarray = (np.linalg.norm(ball_vel, axis=1) < 1e-3) & (
+            np.linalg.norm(ball_pos - C.BALL_REST_POSITION_M, axis=1) < 0.01
+        )
+        valid: np.ndarray = finite & ~fast & ~np.array([_fatal(w) for w in warnings], dtype=bool)
         pending = valid & (k_land < 0) & ~at_rest
         fly = pending & out_of_reach & self.use_flight_model
         cont = pending & ~fly
 
         if fly.any():
-            self._continue(np.nonzero(fly)[0], last, flight=True, backend=backend,
-                           landing=landing, land_time=land_time, final_pos=final_pos,
-                           end_time=end_time, ball_t=ball_t, ball_p=ball_p, warnings=warnings,
-                           valid=valid, ctrl_hold=None)
+            self._continue(
+                np.nonzero(fly)[0],
+                last,
+                flight=True,
+                backend=backend,
+                landing=landing,
+                land_time=land_time,
+                final_pos=final_pos,
+                end_time=end_time,
+                ball_t=ball_t,
+                ball_p=ball_p,
+                warnings=warnings,
+                valid=valid,
+                ctrl_hold=None,
+            )
         if cont.any():
-            self._continue(np.nonzero(cont)[0], last, flight=False, backend=backend,
-                           landing=landing, land_time=land_time, final_pos=final_pos,
-                           end_time=end_time, ball_t=ball_t, ball_p=ball_p, warnings=warnings,
-                           valid=valid, ctrl_hold=ctrl[:, -1])
+            self._continue(
+                np.nonzero(cont)[0],
+                last,
+                flight=False,
+                backend=backend,
+                landing=landing,
+                land_time=land_time,
+                final_pos=final_pos,
+                end_time=end_time,
+                ball_t=ball_t,
+                ball_p=ball_p,
+                warnings=warnings,
+                valid=valid,
+                ctrl_hold=ctrl[:, -1],
+            )
 
         # ---- outcome records ---------------------------------------------------------------
         outcomes = []
@@ -586,39 +675,46 @@ class TBallSimulator:
             landed = bool(np.isfinite(land_time[b]))
             dist_point = landing[b] if landed else final_pos[b]
             distance = float((dist_point - C.TEE_POSITION_M) @ C.FIELD_DIRECTION)
-            outcomes.append(SwingOutcome(
-                valid=bool(valid[b]),
-                hit=bool(hit[b]),
-                landed=landed,
-                landing_point_m=tuple(float(x) for x in landing[b]),  # type: ignore[arg-type]
-                distance_m=distance if valid[b] else math.nan,
-                flight_time_s=flight_time,
-                launch_speed_mps=speed,
-                launch_angle_deg=angle,
-                launch_direction_deg=direction,
-                peak_sweet_spot_speed_mps=float(peak_sweet[b]),
-                torque_saturation_fraction=float(saturation[b]),
-                joint_limit_hits=int(onsets[b]),
-                tee_or_ground_contact=bool(robot_tee[b] or robot_ground[b]),
-                robot_tee_contact=bool(robot_tee[b]),
-                robot_ground_contact=bool(robot_ground[b]),
-                ball_arm_contact=bool(ball_arm[b]),
-                final_ball_position_m=tuple(float(x) for x in final_pos[b]),  # type: ignore[arg-type]
-                sim_time_s=float(end_time[b]),
-                warnings=tuple(w),
-            ))
+            outcomes.append(
+                SwingOutcome(
+                    valid=bool(valid[b]),
+                    hit=bool(hit[b]),
+                    landed=landed,
+                    landing_point_m=tuple(float(x) for x in landing[b]),  # type: ignore[arg-type]
+                    distance_m=distance if valid[b] else math.nan,
+                    flight_time_s=flight_time,
+                    launch_speed_mps=speed,
+                    launch_angle_deg=angle,
+                    launch_direction_deg=direction,
+                    peak_sweet_spot_speed_mps=float(peak_sweet[b]),
+                    torque_saturation_fraction=float(saturation[b]),
+                    joint_limit_hits=int(onsets[b]),
+                    tee_or_ground_contact=bool(robot_tee[b] or robot_ground[b]),
+                    robot_tee_contact=bool(robot_tee[b]),
+                    robot_ground_contact=bool(robot_ground[b]),
+                    ball_arm_contact=bool(ball_arm[b]),
+                    final_ball_position_m=tuple(float(x) for x in final_pos[b]),  # type: ignore[arg-type]
+                    sim_time_s=float(end_time[b]),
+                    warnings=tuple(w),
+                )
+            )
 
         rec: dict[str, Any] = {}
         if record_every > 0:
             idx = np.arange(record_every - 1, n_swing, record_every)
             rec["time_s"] = np.concatenate([[0.0], (idx + 1) * self.dt])
             qpos_all = np.concatenate(
-                [init[:, None, qpos_i : qpos_i + self.model.nq],
-                 state[:, idx, qpos_i : qpos_i + self.model.nq]], axis=1)
+                [
+                    init[:, None, qpos_i : qpos_i + self.model.nq],
+                    state[:, idx, qpos_i : qpos_i + self.model.nq],
+                ],
+                axis=1,
+            )
             rec["qpos"] = qpos_all
             rec["q_arm"] = qpos_all[:, :, L.arm_qpos]
-            q_targets = np.concatenate([q_at_steps[:, :1], q_at_steps[:, np.minimum(
-                idx + 1, n_swing - 1)]], axis=1)
+            q_targets = np.concatenate(
+                [q_at_steps[:, :1], q_at_steps[:, np.minimum(idx + 1, n_swing - 1)]], axis=1
+            )
             rec["q_des"] = q_targets
             rec["ball_t"] = ball_t
             rec["ball_p"] = ball_p
@@ -631,13 +727,26 @@ class TBallSimulator:
         """Linear interpolation of the ground touch (z = r) between samples k-1 and k."""
         z1, z2 = pos[k - 1, 2] - C.BALL_RADIUS_M, pos[k, 2] - C.BALL_RADIUS_M
         a = z1 / (z1 - z2)
-        return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(times[k - 1] + a * (times[k] - times[k - 1]))
+        return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(
+            times[k - 1] + a * (times[k] - times[k - 1])
+        )
 
     def _continue(
-        self, idx: np.ndarray, last: np.ndarray, *, flight: bool, backend: str,
-        landing: np.ndarray, land_time: np.ndarray, final_pos: np.ndarray,
-        end_time: np.ndarray, ball_t: list[np.ndarray], ball_p: list[np.ndarray],
-        warnings: list[list[str]], valid: np.ndarray, ctrl_hold: np.ndarray | None,
+        self,
+        idx: np.ndarray,
+        last: np.ndarray,
+        *,
+        flight: bool,
+        backend: str,
+        landing: np.ndarray,
+        land_time: np.ndarray,
+        final_pos: np.ndarray,
+        end_time: np.ndarray,
+        ball_t: list[np.ndarray],
+        ball_p: list[np.ndarray],
+        warnings: list[list[str]],
+        valid: np.ndarray,
+        ctrl_hold: np.ndarray | None,
         chunk_s: float = 1.0,
     ) -> None:
         """Continue episodes ``idx`` from their last swing state until landing or time limit.
@@ -679,6 +788,8 @@ class TBallSimulator:
             for a_i, a in enumerate(active):
                 b = int(idx[a])
                 warnings[b].extend(warns[a_i])
+                if _fatal(warns[a_i]):
+                    valid[b] = False
                 times = np.concatenate([[cur[a, 0]], st[a_i, :, 0]])
                 pos = np.concatenate([cur[a, None, mbq : mbq + 3], st[a_i, :, mbq : mbq + 3]])
                 if not np.all(np.isfinite(st[a_i])):
@@ -699,14 +810,16 @@ class TBallSimulator:
                     still.append(a)
                 cur[a] = st[a_i, -1]
             active = np.array(still, dtype=int)
-        for b in paths_t:
-            if paths_t[b]:
-                ball_t[b] = np.concatenate(paths_t[b])
+        for b, pieces in paths_t.items():
+            if pieces:
+                ball_t[b] = np.concatenate(pieces)
                 ball_p[b] = np.concatenate(paths_p[b])
 
 
 def simulate_one(
-    t_s: np.ndarray, q_des_rad: np.ndarray, qd_des_radps: np.ndarray | None = None,
+    t_s: np.ndarray,
+    q_des_rad: np.ndarray,
+    qd_des_radps: np.ndarray | None = None,
     simulator: TBallSimulator | None = None,
 ) -> SwingOutcome:
     """Simulate one swing (targets (T, 7)) and return its outcome."""

@@ -52,30 +52,74 @@ class SensorSpec(NamedTuple):
 
 def _sensor_specs() -> tuple[SensorSpec, ...]:
     specs = [
-        SensorSpec("sweet_spot_linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-                   mujoco.mjtObj.mjOBJ_SITE, C.SWEET_SPOT_SITE, 3),
+        SensorSpec(
+            "sweet_spot_linvel",
+            mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+            mujoco.mjtObj.mjOBJ_SITE,
+            C.SWEET_SPOT_SITE,
+            3,
+        ),
     ]
     for j in C.ARM_JOINTS:
         short = j.split("/")[-1]
-        specs.append(SensorSpec(f"torque_{short}", mujoco.mjtSensor.mjSENS_JOINTACTFRC,
-                                mujoco.mjtObj.mjOBJ_JOINT, j, 1))
+        specs.append(
+            SensorSpec(
+                f"torque_{short}",
+                mujoco.mjtSensor.mjSENS_JOINTACTFRC,
+                mujoco.mjtObj.mjOBJ_JOINT,
+                j,
+                1,
+            )
+        )
     for j in C.ARM_JOINTS:
         short = j.split("/")[-1]
-        specs.append(SensorSpec(f"limit_{short}", mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
-                                mujoco.mjtObj.mjOBJ_JOINT, j, 1))
+        specs.append(
+            SensorSpec(
+                f"limit_{short}",
+                mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
+                mujoco.mjtObj.mjOBJ_JOINT,
+                j,
+                1,
+            )
+        )
     # contact sensors, data = "found" (number of matching contacts, 0 if none)
     specs += [
-        SensorSpec("contact_ball_bat", mujoco.mjtSensor.mjSENS_CONTACT,
-                   mujoco.mjtObj.mjOBJ_BODY, C.BAT_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM, C.BALL_GEOM),
-        SensorSpec("contact_ball_arm", mujoco.mjtSensor.mjSENS_CONTACT,
-                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM,
-                   C.BALL_GEOM),
-        SensorSpec("contact_robot_tee", mujoco.mjtSensor.mjSENS_CONTACT,
-                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_BODY,
-                   C.TEE_BODY),
-        SensorSpec("contact_robot_ground", mujoco.mjtSensor.mjSENS_CONTACT,
-                   mujoco.mjtObj.mjOBJ_XBODY, C.ARM_BASE_BODY, 1, mujoco.mjtObj.mjOBJ_GEOM,
-                   C.GROUND_GEOM),
+        SensorSpec(
+            "contact_ball_bat",
+            mujoco.mjtSensor.mjSENS_CONTACT,
+            mujoco.mjtObj.mjOBJ_BODY,
+            C.BAT_BODY,
+            1,
+            mujoco.mjtObj.mjOBJ_GEOM,
+            C.BALL_GEOM,
+        ),
+        SensorSpec(
+            "contact_ball_arm",
+            mujoco.mjtSensor.mjSENS_CONTACT,
+            mujoco.mjtObj.mjOBJ_XBODY,
+            C.ARM_BASE_BODY,
+            1,
+            mujoco.mjtObj.mjOBJ_GEOM,
+            C.BALL_GEOM,
+        ),
+        SensorSpec(
+            "contact_robot_tee",
+            mujoco.mjtSensor.mjSENS_CONTACT,
+            mujoco.mjtObj.mjOBJ_XBODY,
+            C.ARM_BASE_BODY,
+            1,
+            mujoco.mjtObj.mjOBJ_BODY,
+            C.TEE_BODY,
+        ),
+        SensorSpec(
+            "contact_robot_ground",
+            mujoco.mjtSensor.mjSENS_CONTACT,
+            mujoco.mjtObj.mjOBJ_XBODY,
+            C.ARM_BASE_BODY,
+            1,
+            mujoco.mjtObj.mjOBJ_GEOM,
+            C.GROUND_GEOM,
+        ),
     ]
     return tuple(specs)
 
@@ -114,19 +158,22 @@ def build_model() -> mujoco.MjModel:
     return compile_mjcf(build_mjcf())
 
 
-def build_flight_model(timestep_s: float = 0.002) -> mujoco.MjModel:
+def build_flight_model(timestep_s: float | None = None) -> mujoco.MjModel:
     """The ball-only world for the flight after the bat has left the ball.
 
-    The scene (ground, tee, ball, air) without arm and bat, integrated with RK4 at ``timestep_s``
-    [s] (the drag and gravity forces are smooth, so RK4 at 2 ms is far more accurate than the full
-    model's implicit Euler at 0.25 ms). Its ``qpos``/``qvel`` are the ball's free joint only:
-    ``qpos = (x, y, z, qw, qx, qy, qz)``, ``qvel = (vx, vy, vz, wx, wy, wz)`` (world frame).
+    The scene (ground, tee, pedestal, ball, air) without arm and bat. By default it keeps the
+    scene's integrator and time step, so that the ball's flight is integrated exactly as in the
+    full model (the ball's dynamics do not couple to the robot's once they cannot touch) at a
+    fraction of the cost per step; ``timestep_s`` [s] overrides the step (then the landing point
+    differs from the full model's by the integrator's O(dt) error: ~1 cm over 40 m at 0.25 ms).
+    Its ``qpos``/``qvel`` are the ball's free joint only: ``qpos = (x, y, z, qw, qx, qy, qz)``,
+    ``qvel = (vx, vy, vz, wx, wy, wz)`` (linear velocity in the world frame).
     """
     if not C.SCENE_XML.is_file():
         raise SimulationError(f"asset file {C.SCENE_XML} is missing; reinstall the package")
     spec = mujoco.MjSpec.from_file(str(C.SCENE_XML))
-    spec.option.timestep = timestep_s
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    if timestep_s is not None:
+        spec.option.timestep = timestep_s
     return spec.compile()
 
 

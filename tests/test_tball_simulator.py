@@ -1,0 +1,153 @@
+"""The batch simulator: native rollout equals a plain mj_step loop bit for bit, determinism, the
+ball-only flight model lands where the full model lands, invalid episodes are flagged without
+crashing the batch, input validation, recording and JSON records."""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+from tball_swings import ABOVE_AIM, HIT_AIM, min_jerk_swing
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.tball import constants as C
+from nac_robot.tball import world
+from nac_robot.tball.simulator import SwingOutcome, TBallSimulator, python_rollout
+
+
+@pytest.fixture(scope="module")
+def sim() -> TBallSimulator:
+    s = TBallSimulator(n_threads=2)
+    yield s
+    s.close()
+
+
+@pytest.fixture(scope="module")
+def batch_inputs():
+    """Three different episodes on one grid: a hit, a perturbed hit, a swing over the ball."""
+    t, q_hit, qd_hit = min_jerk_swing(0.3, HIT_AIM)
+    _, q_hi, qd_hi = min_jerk_swing(0.3, ABOVE_AIM)
+    _, q_mis, qd_mis = min_jerk_swing(0.3, (0.13, 0.22, 0.0, 0.05))
+    return t, np.stack([q_hit, q_mis, q_hi]), np.stack([qd_hit, qd_mis, qd_hi])
+
+
+def _same(a: SwingOutcome, b: SwingOutcome) -> bool:
+    return json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+
+
+def test_native_rollout_equals_a_plain_mj_step_loop_bit_for_bit(sim, batch_inputs):
+    t, q, qd = batch_inputs
+    n = int(np.ceil((t[-1] + sim.post_swing_s) / sim.dt))
+    ctrl, _ = sim.control_sequence(t, q, qd, n)
+    init = sim.initial_states(q[:, 0])
+    native, sens_native, _ = sim._rollout(sim.model, sim._datas, init, ctrl, "rollout")
+    loop, sens_loop = python_rollout(sim.model, mujoco.MjData(sim.model), init, ctrl)
+    assert np.array_equal(native, loop) and np.array_equal(sens_native, sens_loop)
+    # and the whole outcome pipeline, both backends
+    a = sim.simulate(t, q, qd)
+    b = sim.simulate(t, q, qd, backend="python")
+    assert all(_same(x, y) for x, y in zip(a.outcomes, b.outcomes, strict=True))
+    assert a.outcomes[0].hit and not a.outcomes[2].hit
+
+
+def test_deterministic_across_calls_threads_and_batch_splits(sim, batch_inputs):
+    t, q, qd = batch_inputs
+    ref = sim.simulate(t, q, qd).outcomes
+    again = sim.simulate(t, q, qd).outcomes
+    with TBallSimulator(n_threads=1, max_batch=2) as one:
+        split = one.simulate(t, q, qd).outcomes
+    alone = [sim.simulate(t, q[b], qd[b]).outcomes[0] for b in range(3)]
+    for outs in (again, split, alone):
+        assert all(_same(x, y) for x, y in zip(ref, outs, strict=True))
+
+
+def test_ball_only_flight_lands_where_the_full_model_lands(batch_inputs):
+    t, q, qd = batch_inputs
+    with (
+        TBallSimulator(n_threads=2) as fast,
+        TBallSimulator(n_threads=2, flight_model=False) as full,
+    ):
+        a, b = fast.simulate(t, q[:2], qd[:2]), full.simulate(t, q[:2], qd[:2])
+    for x, y in zip(a.outcomes, b.outcomes, strict=True):
+        assert x.hit and x.landed and y.landed and x.distance_m > 5.0
+        gap = np.linalg.norm(np.array(x.landing_point_m) - np.array(y.landing_point_m))
+        assert gap < 0.01, gap  # within 1 cm
+        assert x.launch_speed_mps == y.launch_speed_mps  # same swing phase, bit for bit
+        assert abs(x.flight_time_s - y.flight_time_s) < 1e-3
+
+
+@pytest.mark.parametrize(("qd_bad", "warning"), [(1e6, "unstable"), (1e12, "BADCTRL")])
+def test_unstable_episode_is_flagged_and_does_not_spoil_the_batch(batch_inputs, qd_bad, warning):
+    t, q, qd = batch_inputs
+    # a model without torque limits, where an absurd velocity target blows the arm up
+    model = world.build_model()
+    model.jnt_actfrclimited[:] = 0
+    with TBallSimulator(model, n_threads=2) as wild:
+        bad_qd = qd.copy()
+        bad_qd[1] = qd_bad
+        out = wild.simulate(t, q, bad_qd).outcomes
+        ref = [wild.simulate(t, q[b], qd[b]).outcomes[0] for b in (0, 2)]
+    assert not out[1].valid and any(warning in w for w in out[1].warnings), out[1].warnings
+    assert np.isnan(out[1].distance_m)
+    assert out[0].valid and out[2].valid
+    assert _same(out[0], ref[0]) and _same(out[2], ref[1])
+    json.dumps(out[1].to_dict(), allow_nan=False)
+
+
+def test_recording(sim, batch_inputs):
+    t, q, qd = batch_inputs
+    rec = sim.simulate(t, q, qd, record_every=20)
+    n = rec.time_s.shape[0]
+    assert rec.qpos.shape == (3, n, sim.model.nq)
+    assert rec.q_arm_rad.shape == rec.q_des_rad.shape == (3, n, 7)
+    assert rec.time_s[0] == 0.0 and np.allclose(np.diff(rec.time_s), 20 * sim.dt)
+    np.testing.assert_array_equal(rec.q_arm_rad[:, 0], q[:, 0])  # starts at the first target
+    np.testing.assert_allclose(rec.q_des_rad[:, -1], q[:, -1])  # holds the last target
+    # the hit's recorded ball path ends at its landing point; the untouched ball has none
+    np.testing.assert_allclose(
+        rec.ball_pos_m[0][-1, :2], rec.outcomes[0].landing_point_m[:2], atol=0.2
+    )
+    assert rec.ball_pos_m[2].shape == (0, 3)
+    # recording does not change outcomes
+    plain = sim.simulate(t, q, qd)
+    assert all(_same(x, y) for x, y in zip(rec.outcomes, plain.outcomes, strict=True))
+
+
+def test_outcome_record_is_json_ready(sim, batch_inputs):
+    t, q, qd = batch_inputs
+    for o in sim.simulate(t, q, qd).outcomes:
+        d = o.to_dict()
+        assert set(d) == set(SwingOutcome._fields)
+        json.dumps(d, allow_nan=False)
+    miss = sim.simulate(t, q[2], qd[2]).outcomes[0].to_dict()
+    assert miss["launch_speed_mps"] is None and miss["landing_point_m"] == [None] * 3
+
+
+@pytest.mark.parametrize(
+    ("t", "q", "qd", "match"),
+    [
+        (np.array([0.0]), np.zeros((1, 7)), None, "at least 2 samples"),
+        (np.linspace(0, 1, 5), np.zeros((5, 6)), None, r"shape \(B, T, 7\)"),
+        (np.linspace(0, 1, 5), np.zeros((4, 7)), None, "T = len"),
+        (np.array([0.0, 0.5, 0.5]), np.zeros((3, 7)), None, "strictly increasing"),
+        (np.array([0.0, np.nan]), np.zeros((2, 7)), None, "NaN"),
+        (np.linspace(0, 1, 3), np.full((3, 7), np.nan), None, "NaN"),
+        (np.linspace(0, 1, 3), np.full((3, 7), 3.0), None, "outside its limits"),
+        (np.linspace(0, 1, 3), np.zeros((3, 7)), np.zeros((3, 6)), "shape of q"),
+        (np.linspace(0, 1, 3), np.zeros((3, 7)), np.full((3, 7), np.inf), "NaN or inf"),
+        (np.linspace(-1, 1, 3), np.zeros((3, 7)), None, "t >= 0"),
+        (np.linspace(0, 10, 3), np.zeros((3, 7)), None, "time limit"),
+    ],
+)
+def test_bad_inputs_raise_invalid_input_error(sim, t, q, qd, match):
+    with pytest.raises(InvalidInputError, match=match):
+        sim.simulate(t, q, qd)
+
+
+def test_targets_out_of_limits_name_the_joint(sim):
+    q = np.repeat(np.array(C.READY_POSE_RAD)[None], 3, axis=0)
+    q[1, 3] = C.JOINT_UPPER_RAD[3] + 0.1
+    with pytest.raises(InvalidInputError, match="arm/elbow"):
+        sim.simulate(np.linspace(0, 1, 3), q)
