@@ -394,6 +394,21 @@ def test_file_size_per_episode(tmp_path):
     print(f"\nrecording size: {mb_per_500:.1f} MB per 500 episodes (12 bodies, {frames} frames)")
     assert 5.0 < mb_per_500 < 80.0  # "tens of MB"
 
+    # The T-ball world itself: 7 moving bodies (arm links, bat, ball), 7 arm joints.
+    tball = build_model()
+    arm = [int(tball.joint(j).qposadr[0]) for j in C.ARM_JOINTS]
+    s = np.linspace(0.0, 1.0, t.size)[:, None]
+    q = np.tile(tball.qpos0, (t.size, 1))
+    q[:, arm] = (1 - s) * C.READY_POSE_RAD + s * C.CONTACT_POSE_RAD
+    path = tmp_path / "tball.rrd"
+    with EpisodeRecorder(path, tball) as rec:
+        for e in range(n_episodes):
+            rec.log_episode(e, t, q, max_frames=frames)
+            rec.log_scalars(e, {k: rng.random() for k in ("return", "distance_m", "effort")})
+    mb_per_500 = path.stat().st_size / n_episodes * 500 / 1e6
+    print(f"recording size: {mb_per_500:.1f} MB per 500 episodes (T-ball world, {frames} frames)")
+    assert 5.0 < mb_per_500 < 80.0
+
 
 def test_viewer_without_display_prints_how_to_serve(tmp_path, model, monkeypatch, capsys):
     path = tmp_path / "v.rrd"
