@@ -275,6 +275,12 @@ class SwingDemoConfig:
         )
         if self.height_m is not None:
             need(math.isfinite(self.height_m), f"height_m must be finite, got {self.height_m!r}")
+        swept = self.swept_angle_rad()
+        need(
+            swept < 2.0 * math.pi,
+            f"the swing would sweep {math.degrees(swept):.0f} deg around the arc (more than a "
+            "full turn); lower contact_speed_mps or duration_s, or raise arc_radius_m",
+        )
         if self.arc_centre_xy_m is not None:
             need(
                 len(self.arc_centre_xy_m) == 2 and all(map(math.isfinite, self.arc_centre_xy_m)),

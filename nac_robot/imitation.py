@@ -329,13 +329,29 @@ def solve_ik(
         )
         if bad.any():
             k = int(np.argmax(bad))
-            why = "reach" if k == 0 else "reach or follow within its joint and velocity limits"
+            names = [name.split("/")[-1] for name in joint_names]
+            step = np.abs(q_path[k] - q_path[k - 1]) / dt_samples[k] if k > 0 else 0.0 * v_max
+            at_speed = [
+                f"{names[j]} at its {v_max[j]:g} rad/s limit"
+                for j in np.flatnonzero(step >= 0.999 * v_max)
+            ]
+            at_limit = [
+                f"{names[j]} at its limit"
+                for j in np.flatnonzero(np.minimum(q_path[k] - lower, upper - q_path[k]) < 1e-3)
+            ]
+            if at_speed:
+                why = f"follow this pose fast enough ({', '.join(at_speed)})"
+            elif at_limit:
+                why = f"reach this pose within its joint limits ({', '.join(at_limit)})"
+            else:
+                why = "reach this pose"
             raise InvalidInputError(
-                f"{demo.row_label(k)} (t = {demo.t_s[k]:.4f} s): the arm cannot {why} this pose: "
-                f"the closest solution leaves the sweet spot {1e3 * pos_err[k]:.1f} mm and "
-                f"{math.degrees(ori_err[k]):.1f} deg from it (allowed: "
-                f"{1e3 * REACH_POSITION_TOLERANCE_M:.0f} mm, {REACH_ORIENTATION_TOLERANCE_DEG:g} "
-                f"deg); sweet spot demanded at {np.round(demo.position_m[k], 3).tolist()} m"
+                f"{demo.row_label(k)} (t = {demo.t_s[k]:.4f} s): the arm cannot {why}: the "
+                f"closest solution leaves the sweet spot {1e3 * pos_err[k]:.1f} mm and "
+                f"{math.degrees(ori_err[k]):.1f} deg from the demonstrated "
+                f"{np.round(demo.position_m[k], 3).tolist()} m (allowed: "
+                f"{1e3 * REACH_POSITION_TOLERANCE_M:.0f} mm, "
+                f"{REACH_ORIENTATION_TOLERANCE_DEG:g} deg)"
             )
     return IKResult(
         t_s=demo.t_s.copy(),
