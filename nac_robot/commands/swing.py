@@ -1,0 +1,136 @@
+"""``nac-robot swing TRAJ.npz [--json OUT]``: simulate a user's joint trajectory (T-ball world).
+
+``TRAJ.npz`` holds ``t`` [s], shape (T,), strictly increasing from t >= 0, and ``q`` [rad], shape
+(T, 7), the desired angles of the 7 arm joints (shoulder to wrist, see
+``nac_robot.tball.constants.ARM_JOINTS``), within the joint limits; optionally ``qd`` [rad/s],
+shape (T, 7), the desired velocities (default: the finite-difference derivative of ``q``). The arm
+starts at rest at ``q[0]``; the servos track the targets, hold the last one, and the ball is
+followed until it lands. The outcome is printed; ``--json OUT`` also writes it as JSON.
+
+Example (from Python)::
+
+    np.savez("swing.npz", t=t, q=q)          # t (T,), q (T, 7)
+    $ nac-robot swing swing.npz --json outcome.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import zipfile
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from nac_robot.errors import InvalidInputError
+
+HELP = (
+    "simulate a joint trajectory (npz with t [s] (T,), q [rad] (T, 7), optional qd [rad/s]) "
+    "in the T-ball world and print the outcome"
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    def error(message: str) -> NoReturn:  # argparse errors: one line, exit code 2
+        print(f"{parser.prog}: error: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+    parser.error = error  # type: ignore[method-assign]
+    parser.add_argument("traj", type=Path, metavar="TRAJ.npz", help="the trajectory file")
+    parser.add_argument(
+        "--json", type=Path, default=None, metavar="OUT", help="also write the outcome as JSON"
+    )
+    parser.add_argument(
+        "--threads", type=int, default=1, metavar="N", help="rollout threads (default 1)"
+    )
+
+
+def load_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Read ``t (T,)``, ``q (T, 7)`` and optional ``qd (T, 7)`` from an ``.npz`` file.
+
+    Raises :class:`InvalidInputError` naming what is wrong (missing file or array, not an npz,
+    wrong shape, non-numeric). Values (NaN, monotonic time, joint limits) are checked by the
+    simulator's :meth:`~nac_robot.tball.simulator.TBallSimulator.validate`.
+    """
+    if not path.exists():
+        raise InvalidInputError(f"trajectory file {path} does not exist")
+    if not path.is_file():
+        raise InvalidInputError(f"trajectory path {path} is not a file")
+    try:
+        loaded = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InvalidInputError(f"{path} is not a readable .npz archive ({exc})") from exc
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise InvalidInputError(
+            f"{path} is a single .npy array; expected an .npz archive with arrays t and q"
+        )
+    try:
+        with loaded as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InvalidInputError(f"{path} is not a readable .npz archive ({exc})") from exc
+    for name in ("t", "q"):
+        if name not in arrays:
+            raise InvalidInputError(
+                f"{path} has no array '{name}' (found: {', '.join(sorted(arrays)) or 'none'}); "
+                "expected t [s] (T,), q [rad] (T, 7), optional qd [rad/s] (T, 7)"
+            )
+    out: list[np.ndarray | None] = []
+    for name in ("t", "q", "qd"):
+        a = arrays.get(name)
+        if a is None:
+            out.append(None)
+            continue
+        if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
+            raise InvalidInputError(f"array '{name}' must be real numbers, got dtype {a.dtype}")
+        out.append(np.asarray(a, dtype=float))
+    t, q, qd = out
+    assert t is not None and q is not None
+    if t.ndim != 1:
+        raise InvalidInputError(f"array 't' must have shape (T,), got {t.shape}")
+    if q.shape != (t.shape[0], 7):
+        raise InvalidInputError(
+            f"array 'q' must have shape (T, 7) = ({t.shape[0]}, 7), got {q.shape}"
+        )
+    if qd is not None and qd.shape != q.shape:
+        raise InvalidInputError(f"array 'qd' must have the shape of q {q.shape}, got {qd.shape}")
+    return t, q, qd
+
+
+def format_outcome(outcome: dict[str, Any]) -> str:
+    """A readable table of an outcome dict (``SwingOutcome.to_dict()``)."""
+    lines = []
+    for key, value in outcome.items():
+        if isinstance(value, float):
+            text = f"{value:.4g}"
+        elif isinstance(value, list) and value and all(isinstance(v, float) for v in value):
+            text = "(" + ", ".join(f"{v:.4g}" for v in value) + ")"
+        elif value is None or (isinstance(value, list) and all(v is None for v in value)):
+            text = "-"
+        else:
+            text = str(value)
+        lines.append(f"  {key:28s} {text}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    t, q, qd = load_trajectory(args.traj)
+    if args.threads < 1:
+        raise InvalidInputError(f"--threads must be >= 1, got {args.threads}")
+    from nac_robot.tball.simulator import TBallSimulator  # noqa: PLC0415 (heavy: mujoco)
+
+    with TBallSimulator(n_threads=args.threads) as sim:
+        t, q3, qd3 = sim.validate(t, q, qd)  # one-line errors for NaN, time, joint limits
+        outcome = sim.simulate(t, q3, qd3).outcomes[0].to_dict()
+    print(f"swing {args.traj} ({t.shape[0]} samples, {t[-1]:.3f} s):")
+    print(format_outcome(outcome))
+    if args.json is not None:
+        try:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(outcome, indent=2, allow_nan=False) + "\n")
+        except OSError as exc:
+            raise InvalidInputError(f"cannot write {args.json}: {exc}") from exc
+        print(f"outcome written to {args.json}")
+    return 0 if outcome["valid"] else 1
