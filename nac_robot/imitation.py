@@ -169,6 +169,43 @@ def _frame_error(configuration: mink.Configuration, task: mink.FrameTask) -> tup
     return float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
 
+def _raise_unreachable(
+    demo: Demonstration,
+    k: int,
+    *,
+    q_path: np.ndarray,
+    pos_err: np.ndarray,
+    ori_err: np.ndarray,
+    joint_names: Sequence[str],
+    lower: np.ndarray,
+    upper: np.ndarray,
+    v_max: np.ndarray,
+    dt_samples: np.ndarray,
+) -> None:
+    """Raise the error for demonstration row ``k``, saying why the IK could not follow it."""
+    names = [name.split("/")[-1] for name in joint_names]
+    step = np.abs(q_path[k] - q_path[k - 1]) / dt_samples[k] if k > 0 else 0.0 * v_max
+    at_speed = [
+        f"{names[j]} at its {v_max[j]:g} rad/s limit" for j in np.flatnonzero(step >= 0.999 * v_max)
+    ]
+    margin = np.minimum(q_path[k] - lower, upper - q_path[k])
+    at_limit = [f"{names[j]} at its limit" for j in np.flatnonzero(margin < 1e-3)]
+    if at_speed:
+        why = f"follow this pose fast enough ({', '.join(at_speed)})"
+    elif at_limit:
+        why = f"reach this pose within its joint limits ({', '.join(at_limit)})"
+    else:
+        why = "reach this pose"
+    raise InvalidInputError(
+        f"{demo.row_label(k)} (t = {demo.t_s[k]:.4f} s): the arm cannot {why}: the "
+        f"closest solution leaves the sweet spot {1e3 * pos_err[k]:.1f} mm and "
+        f"{math.degrees(ori_err[k]):.1f} deg from the demonstrated "
+        f"{np.round(demo.position_m[k], 3).tolist()} m (allowed: "
+        f"{1e3 * REACH_POSITION_TOLERANCE_M:.0f} mm, "
+        f"{REACH_ORIENTATION_TOLERANCE_DEG:g} deg)"
+    )
+
+
 def solve_ik(
     model: mujoco.MjModel,
     demo: Demonstration,
@@ -184,9 +221,9 @@ def solve_ik(
     damping: float = 1e-6,
     limit_margin_rad: float = 0.0,
     max_iterations: int = 20,
-    start_iterations: int = 300,
+    start_iterations: int = 150,
     start_step_rad: float = 0.1,
-    n_restarts: int = 32,
+    n_restarts: int = 16,
     restart_batch: int = 8,
     seed: int = 0,
     tolerance: float = 1e-7,
@@ -304,6 +341,10 @@ def solve_ik(
     q_path = np.empty((n, len(joint_names)))
     reached_pos = np.empty((n, 3))
     reached_quat = np.empty((n, 4))
+    pos_err = np.zeros(n)
+    ori_err = np.zeros(n)
+    max_pos_err = REACH_POSITION_TOLERANCE_M
+    max_ori_err = math.radians(REACH_ORIENTATION_TOLERANCE_DEG)
     iterations = np.zeros(n, dtype=int)
     iterations[0] = best[3] + extra
     dt_samples = np.diff(demo.t_s, prepend=np.nan)
@@ -317,42 +358,25 @@ def solve_ik(
         q_path[k] = configuration.q[qadr]
         reached_pos[k] = configuration.data.site_xpos[site_id]
         mujoco.mju_mat2Quat(reached_quat[k], configuration.data.site_xmat[site_id])
+        pos_err[k] = np.linalg.norm(reached_pos[k] - demo.position_m[k])
+        ori_err[k] = _orientation_error_rad(reached_quat[k : k + 1], demo.quat_wxyz[k : k + 1])[0]
+        if check_reach and (pos_err[k] > max_pos_err or ori_err[k] > max_ori_err):
+            _raise_unreachable(
+                demo,
+                k,
+                q_path=q_path,
+                pos_err=pos_err,
+                ori_err=ori_err,
+                joint_names=joint_names,
+                lower=lower,
+                upper=upper,
+                v_max=v_max,
+                dt_samples=dt_samples,
+            )
 
-    pos_err = np.linalg.norm(reached_pos - demo.position_m, axis=1)
-    ori_err = _orientation_error_rad(reached_quat, demo.quat_wxyz)
     margin = np.minimum(q_path - lower, upper - q_path).min(axis=0)
     speed = np.abs(np.diff(q_path, axis=0)) / dt_samples[1:, None]
     speed_fraction = (speed / v_max).max(axis=0)
-    if check_reach:
-        bad = (pos_err > REACH_POSITION_TOLERANCE_M) | (
-            ori_err > math.radians(REACH_ORIENTATION_TOLERANCE_DEG)
-        )
-        if bad.any():
-            k = int(np.argmax(bad))
-            names = [name.split("/")[-1] for name in joint_names]
-            step = np.abs(q_path[k] - q_path[k - 1]) / dt_samples[k] if k > 0 else 0.0 * v_max
-            at_speed = [
-                f"{names[j]} at its {v_max[j]:g} rad/s limit"
-                for j in np.flatnonzero(step >= 0.999 * v_max)
-            ]
-            at_limit = [
-                f"{names[j]} at its limit"
-                for j in np.flatnonzero(np.minimum(q_path[k] - lower, upper - q_path[k]) < 1e-3)
-            ]
-            if at_speed:
-                why = f"follow this pose fast enough ({', '.join(at_speed)})"
-            elif at_limit:
-                why = f"reach this pose within its joint limits ({', '.join(at_limit)})"
-            else:
-                why = "reach this pose"
-            raise InvalidInputError(
-                f"{demo.row_label(k)} (t = {demo.t_s[k]:.4f} s): the arm cannot {why}: the "
-                f"closest solution leaves the sweet spot {1e3 * pos_err[k]:.1f} mm and "
-                f"{math.degrees(ori_err[k]):.1f} deg from the demonstrated "
-                f"{np.round(demo.position_m[k], 3).tolist()} m (allowed: "
-                f"{1e3 * REACH_POSITION_TOLERANCE_M:.0f} mm, "
-                f"{REACH_ORIENTATION_TOLERANCE_DEG:g} deg)"
-            )
     return IKResult(
         t_s=demo.t_s.copy(),
         q_rad=q_path,
