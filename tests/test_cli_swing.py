@@ -11,10 +11,10 @@ import sys
 
 import numpy as np
 import pytest
-from tball_swings import HIT_AIM, min_jerk_swing
 
 from nac_robot.cli import main
 from nac_robot.tball import constants as C
+from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
 
 
 @pytest.fixture(scope="module")

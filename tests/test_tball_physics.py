@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from mujoco import rollout
 from scipy.integrate import solve_ivp
-from tball_swings import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
 
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
 from nac_robot.tball.simulator import TBallSimulator
 
 G = 9.81
@@ -249,7 +249,9 @@ def test_fast_swing_shows_servo_lag_and_torque_saturation_a_slow_one_tracks(sim)
     lag_slow = np.max(np.abs(slow.q_des_rad[0] - slow.q_arm_rad[0]), axis=0)
     assert lag_fast[0] > 0.1  # shoulder yaw lags by more than 0.1 rad in a 0.3 s swing
     assert fast.outcomes[0].torque_saturation_fraction > 0.05
-    assert np.all(lag_slow < 0.05) and slow.outcomes[0].torque_saturation_fraction == 0.0
+    assert lag_slow[0] < 0.03 and np.all(lag_slow < 0.1)  # the soft wrist servos lag most
+    assert lag_fast.max() > 5 * lag_slow.max()
+    assert slow.outcomes[0].torque_saturation_fraction == 0.0
 
 
 def test_scripted_fast_swing_hits_the_ball_forward(sim):
@@ -265,9 +267,32 @@ def test_scripted_fast_swing_hits_the_ball_forward(sim):
     assert o.flight_time_s > 0.3
 
 
+def _closest_bat_approach(model, qpos):
+    """Closest point of the bat's axis (grip -> barrel end) to the resting ball's centre over
+    the recorded states: (distance [m], that point (3,))."""
+    d = mujoco.MjData(model)
+    p = C.BALL_REST_POSITION_M
+    best = (np.inf, None)
+    for qp in qpos:
+        d.qpos[:] = qp
+        mujoco.mj_kinematics(model, d)
+        a, e = d.site(C.GRIP_SITE).xpos, d.site(C.BARREL_END_SITE).xpos
+        u = e - a
+        c = a + np.clip((p - a) @ u / (u @ u), 0, 1) * u
+        if np.linalg.norm(p - c) < best[0]:
+            best = (float(np.linalg.norm(p - c)), c.copy())
+    return best
+
+
 def test_swing_above_the_ball_leaves_it_on_the_tee(sim):
-    t, q, qd = min_jerk_swing(0.3, ABOVE_AIM)
-    o = sim.simulate(t, q, qd).outcomes[0]
+    # the hitting swing of the previous test with the shoulder lifted by 0.2 rad
+    t, q, qd = min_jerk_swing(0.3, (HIT_AIM[0] - 0.2, *HIT_AIM[1:]))
+    batch = sim.simulate(t, q, qd, record_every=1)
+    o = batch.outcomes[0]
+    dist, point = _closest_bat_approach(sim.model, batch.qpos[0])
+    # it passes right over the ball, close but clear of it
+    assert C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M < dist < 0.3
+    assert point[2] > C.BALL_REST_POSITION_M[2] and np.linalg.norm(point[:2]) < 0.05
     assert o.valid and not o.hit and not o.landed
     assert o.peak_sweet_spot_speed_mps > 15.0  # it was a fast swing
     assert np.linalg.norm(np.array(o.final_ball_position_m) - C.BALL_REST_POSITION_M) < 1e-3

@@ -9,11 +9,11 @@ import json
 import mujoco
 import numpy as np
 import pytest
-from tball_swings import ABOVE_AIM, HIT_AIM, min_jerk_swing
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, min_jerk_swing
 from nac_robot.tball.simulator import SwingOutcome, TBallSimulator, python_rollout
 
 

@@ -146,6 +146,9 @@ class SwingBatch:
       (interpolated) at the same times, so ``q_des_rad - q_arm_rad`` is the servo tracking lag.
     * ``ball_time_s`` / ``ball_pos_m``: per episode, the ball's path after the swing phase
       (flight or continuation), ``(M,)`` and ``(M, 3)``, ending at the landing step.
+
+    Always filled: ``n_swing_steps`` (the same for every episode), ``n_flight_steps`` and
+    ``n_continuation_steps`` (B,).
     """
 
     outcomes: list[SwingOutcome]
@@ -157,6 +160,11 @@ class SwingBatch:
     q_des_rad: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 7)))
     ball_time_s: list[np.ndarray] = field(default_factory=list)
     ball_pos_m: list[np.ndarray] = field(default_factory=list)
+    n_flight_steps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    """(B,) physics steps each episode ran in the ball-only flight model (work done, for
+    benchmarks: a rollout chunk counts whole even if the ball landed inside it)."""
+    n_continuation_steps: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    """(B,) full-model steps each episode ran after the swing phase (ball still within reach)."""
 
     def distances_m(self) -> np.ndarray:
         """``distance_m`` of every episode, (B,)."""
@@ -514,6 +522,8 @@ class TBallSimulator:
             for s in range(0, q.shape[0], self.max_batch)
         ]
         outcomes = [o for p in parts for o in p[0]]
+        n_flight = np.concatenate([p[2][0] for p in parts])
+        n_cont = np.concatenate([p[2][1] for p in parts])
         if record_every > 0:
             rec = [p[1] for p in parts]
             return SwingBatch(
@@ -526,8 +536,16 @@ class TBallSimulator:
                 q_des_rad=np.concatenate([r["q_des"] for r in rec]),
                 ball_time_s=[x for r in rec for x in r["ball_t"]],
                 ball_pos_m=[x for r in rec for x in r["ball_p"]],
+                n_flight_steps=n_flight,
+                n_continuation_steps=n_cont,
             )
-        return SwingBatch(outcomes=outcomes, timestep_s=self.dt, n_swing_steps=n_swing)
+        return SwingBatch(
+            outcomes=outcomes,
+            timestep_s=self.dt,
+            n_swing_steps=n_swing,
+            n_flight_steps=n_flight,
+            n_continuation_steps=n_cont,
+        )
 
     def _simulate_chunk(
         self,
@@ -538,7 +556,7 @@ class TBallSimulator:
         n_swing: int,
         record_every: int,
         backend: str,
-    ) -> tuple[list[SwingOutcome], dict[str, Any]]:
+    ) -> tuple[list[SwingOutcome], dict[str, Any], tuple[np.ndarray, np.ndarray]]:
         L = self._layout
         B = q.shape[0]
         r = C.BALL_RADIUS_M
@@ -599,6 +617,8 @@ class TBallSimulator:
         final_pos = pos_swing[:, -1].copy()
         end_time = np.full(B, times_swing[-1])
         ball_t: list[np.ndarray] = [np.zeros(0)] * B
+        n_flight = np.zeros(B, dtype=int)
+        n_cont = np.zeros(B, dtype=int)
         ball_p: list[np.ndarray] = [np.zeros((0, 3))] * B
         for b in range(B):
             if k_land[b] > 0:
@@ -635,6 +655,7 @@ class TBallSimulator:
                 warnings=warnings,
                 valid=valid,
                 ctrl_hold=None,
+                steps=n_flight,
             )
         if cont.any():
             self._continue(
@@ -651,6 +672,7 @@ class TBallSimulator:
                 warnings=warnings,
                 valid=valid,
                 ctrl_hold=ctrl[:, -1],
+                steps=n_cont,
             )
 
         # ---- outcome records ---------------------------------------------------------------
@@ -718,7 +740,7 @@ class TBallSimulator:
             rec["q_des"] = q_targets
             rec["ball_t"] = ball_t
             rec["ball_p"] = ball_p
-        return outcomes, rec
+        return outcomes, rec, (n_flight, n_cont)
 
     @staticmethod
     def _interpolate_landing(
@@ -747,6 +769,7 @@ class TBallSimulator:
         warnings: list[list[str]],
         valid: np.ndarray,
         ctrl_hold: np.ndarray | None,
+        steps: np.ndarray,
         chunk_s: float = 1.0,
     ) -> None:
         """Continue episodes ``idx`` from their last swing state until landing or time limit.
@@ -784,6 +807,7 @@ class TBallSimulator:
                 assert ctrl_hold is not None
                 control = np.repeat(ctrl_hold[idx[active], None, :], n, axis=1)
             st, _, warns = self._rollout(model, datas, cur[active], control, backend)
+            steps[idx[active]] += n
             still = []
             for a_i, a in enumerate(active):
                 b = int(idx[a])
