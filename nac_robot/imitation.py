@@ -588,11 +588,24 @@ def run_imitation(
         InvalidInputError: a bad demonstration file or a pose the arm cannot reach.
     """
     cfg = config if config is not None else ImitationConfig()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     wall0 = time.perf_counter()
     timings: dict[str, float] = {}
-    stages = ["demonstration", "inverse kinematics", "DMP fit", "simulation", "outputs"]
+    # The demonstration first, so a bad file is reported before anything else happens.
+    if demo_path is None:
+        demo = default_demonstration(cfg.demo)
+        source = "default"
+    else:
+        demo = load_demonstration(demo_path)
+        source = str(demo_path)
+    t_offset = float(demo.t_s[0])
+    if t_offset != 0.0:
+        demo = Demonstration(
+            demo.t_s - t_offset, demo.position_m, demo.quat_wxyz, row_label=demo.row_label
+        )
+    timings["demonstration"] = time.perf_counter() - wall0
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stages = ["model", "inverse kinematics", "DMP fit", "simulation", "outputs"]
     bar = tqdm(
         total=len(stages),
         desc="imitate",
@@ -611,19 +624,8 @@ def run_imitation(
     try:
         t0 = time.perf_counter()
         stage(stages[0])
-        if demo_path is None:
-            demo = default_demonstration(cfg.demo)
-            source = "default"
-        else:
-            demo = load_demonstration(demo_path)
-            source = str(demo_path)
-        t_offset = float(demo.t_s[0])
-        if t_offset != 0.0:
-            demo = Demonstration(
-                demo.t_s - t_offset, demo.position_m, demo.quat_wxyz, row_label=demo.row_label
-            )
         model = build_model()
-        done(stages[0], t0)
+        done("model", t0)
 
         t0 = time.perf_counter()
         stage(stages[1])
@@ -681,8 +683,11 @@ def run_imitation(
             period_s=time_limit_s + 1.0,
         )
         done(stages[4], t0)
-    finally:
+    except BaseException:
+        bar.leave = False  # an error: clear the bar so the one-line message stands alone
         bar.close()
+        raise
+    bar.close()
 
     fit_fraction = fit.rmse_rad / np.maximum(fit.motion_range_rad, 1e-12)
     lag_rms = np.sqrt(np.mean(lag**2, axis=0))
