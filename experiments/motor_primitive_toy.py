@@ -231,6 +231,9 @@ def plot(task: MotorToyTask, config: ToyConfig, results: dict, out: Path) -> lis
             ep = np.arange(1, costs.shape[1] + 1) * learner.batch
             ep = np.r_[0, ep]
             c = np.hstack([np.full((costs.shape[0], 1), j0), costs])
+            if log:  # every update would be ~1e5 points: show the values at log-spaced updates
+                keep = np.unique(np.r_[0, np.geomspace(1, ep.size - 1, 400).astype(int)])
+                ep, c = ep[keep], c[:, keep]
             ax.plot(ep, np.median(c, 0), color=colours[learner.name], label=labels[learner.name])
             ax.fill_between(ep, c.min(0), c.max(0), color=colours[learner.name], alpha=0.2)
         ax.axhline(j_star, color="k", ls="-.", lw=1, label="primitive optimum J*")
@@ -240,7 +243,7 @@ def plot(task: MotorToyTask, config: ToyConfig, results: dict, out: Path) -> lis
             ax.set_xscale("symlog", linthresh=config.enac.batch)
             ax.set_xlim(0, max(config.enac.episodes, config.gpomdp.episodes))
             ax.set_yscale("log")
-            ax.set_title("whole budget (median, min-max over seeds)")
+            ax.set_title("all episodes (median and range over seeds)")
         else:
             ax.set_xlim(0, 1000)
             ax.set_ylim(0, 1050)
