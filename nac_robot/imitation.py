@@ -794,7 +794,8 @@ def _plot(
         "DMP": (fit.t_s, dmp_path),
         "executed": (t_exec, executed),
     }
-    fig, axes = plt.subplots(3, 4, figsize=(17, 11), layout="constrained")
+    fig, axes = plt.subplots(3, 4, figsize=(17, 11))
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.05, top=0.93, wspace=0.3, hspace=0.35)
     ax_top, ax_z, ax_v, ax_note = axes[0]
     for name, (t, p) in paths.items():
         style = {"color": _COLORS[name], "lw": 2.5 if name == "demonstration" else 1.3}

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from nac_robot.cli import main
+from nac_robot.demonstration import default_demonstration, save_demonstration
 from nac_robot.dmp import DMP
 from nac_robot.recording import read_recording
 
@@ -97,3 +98,20 @@ def test_cli_bad_demo_file_is_a_one_line_error(tmp_path, capsys) -> None:
     assert "does not exist" in capsys.readouterr().err
     assert main(["imitate", "--demo", str(bad), "--speed", "9", "--out", str(tmp_path)]) == 2
     assert "only apply to the generated demonstration" in capsys.readouterr().err
+
+
+def test_cli_imitates_a_user_demonstration_file(imitation_run, tmp_path, capsys) -> None:
+    """The default swing written as a user's CSV goes through the same pipeline to the same
+    primitive (the CSV holds every digit), and the summary names the file."""
+    out_default, proc = imitation_run
+    assert proc.returncode == 0, proc.stderr
+    demo_file = save_demonstration(default_demonstration(), tmp_path / "my_swing.csv")
+    out = tmp_path / "user"
+    assert main(["imitate", "--demo", str(demo_file), "--out", str(out), "--no-progress"]) == 0
+    assert "distance" in capsys.readouterr().out
+    mine, default = DMP.load(out / "primitive.npz"), DMP.load(out_default / "primitive.npz")
+    np.testing.assert_allclose(mine.weights, default.weights, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(mine.start, default.start, rtol=0, atol=1e-9)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["details"]["demonstration"]["source"] == str(demo_file)
+    assert summary["hit"] is True
