@@ -7,6 +7,7 @@ import pytest
 
 from nac_robot.enac import enac_gradient
 from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.policies.primitive import ParameterExplorationPolicy
 from nac_robot.tasks.motor_toy import MotorToyTask
 from nac_robot.vanilla import gpomdp_gradient
 
@@ -102,6 +103,19 @@ def test_enac_and_gpomdp_estimate_the_exact_natural_and_vanilla_gradients(task):
     # relative errors ~ 1/sqrt(M): about 3-4% at M = 8000 for both estimators
     assert errors[1][0] < 0.1 and errors[1][1] < 0.12, errors
     assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1], errors
+
+
+def test_enac_with_parameter_exploration_estimates_sigma_times_the_gradient(task):
+    """theta' ~ N(theta, Sigma), J quadratic: exact natural gradient -Sigma H (theta - theta*)."""
+    rng = np.random.default_rng(5)
+    opt = task.primitive_optimum().theta
+    theta = 0.5 * opt
+    std = 0.02 * (np.abs(opt) + 0.1)  # [rad], per parameter
+    policy = ParameterExplorationPolicy(task.dmp(), std)
+    natural = -np.diag(std**2) @ task.hessian() @ (theta - opt)
+    ro = policy.sample(theta, 8000, rng)
+    w = enac_gradient(ro.psi, -task.cost(ro.q, ro.qd)).w
+    assert np.linalg.norm(w - natural) < 0.02 * np.linalg.norm(natural)  # ~0.3% measured
 
 
 def _learn(task, kind, *, alpha, episodes, batch, seed):
