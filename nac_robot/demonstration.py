@@ -304,7 +304,7 @@ class SwingDemoConfig:
         return self.contact_speed_mps * self.duration_s / (self.arc_radius_m * _min_jerk_d1(tau_c))
 
 
-def _min_jerk(tau: np.ndarray) -> np.ndarray:
+def _min_jerk(tau: float | np.ndarray) -> float | np.ndarray:
     """Minimum-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on [0, 1] (Flash & Hogan)."""
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
 

@@ -322,9 +322,9 @@ def solve_ik(
         configuration.update(full(q_seed))
         posture_task.set_target(full(q_start_rad if posture_rad is None else posture_rad))
         iters = settle(start_limits, 1.0, start_iterations)
-        pos_err, ori_err = _frame_error(configuration, frame_task)
-        exact = pos_err < 1e-4 and ori_err < 1e-4
-        score = 0.0 if exact else pos_err + ori_err
+        seed_pos_err, seed_ori_err = _frame_error(configuration, frame_task)
+        exact = seed_pos_err < 1e-4 and seed_ori_err < 1e-4
+        score = 0.0 if exact else seed_pos_err + seed_ori_err
         distance = float(np.linalg.norm(configuration.q[qadr] - q_start_rad))
         if best is None or (score, distance) < best[:2]:
             best = (score, distance, configuration.q[qadr].copy(), iters)
@@ -805,7 +805,8 @@ def _plot(
         ax_z.plot(t, p[:, 2], **style)
         speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
         ax_v.plot(t, speed, **style)
-    ball = plt.Circle(BALL_REST_POSITION_M[:2], BALL_RADIUS_M, color="k", alpha=0.4)
+    ball_xy = (float(BALL_REST_POSITION_M[0]), float(BALL_REST_POSITION_M[1]))
+    ball = plt.Circle(ball_xy, BALL_RADIUS_M, color="k", alpha=0.4)
     ax_top.add_patch(ball)
     ax_top.plot(*SHOULDER_POSITION_M[:2], "k+", ms=10)
     ax_top.set(xlabel="x [m] (field direction)", ylabel="y [m]", title="sweet spot, top view")
