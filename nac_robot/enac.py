@@ -73,12 +73,25 @@ def episode_sums(
     return psi, returns
 
 
-def enac_gradient(psi: np.ndarray, returns: np.ndarray, ridge: float = 1e-9) -> GradientEstimate:
+def enac_gradient(
+    psi: np.ndarray,
+    returns: np.ndarray,
+    ridge: float = 1e-9,
+    start_features: np.ndarray | None = None,
+) -> GradientEstimate:
     """Natural gradient ``w`` and return ``J`` by the episodic regression of Eq. 12 (Table 2).
 
     Solves ``min_{w,J} sum_e (psi_e^T w + J - R_e)^2`` through its normal equations
     ``Phi^T Phi [w; J] = Phi^T R`` with ``Phi = [psi, 1]``.  If ``Phi^T Phi`` is singular (e.g.
-    ``M < n + 1``) or ill-conditioned, a ridge acts on ``w`` only and ``regularised=True``.
+    ``M < n + 1``) or ill-conditioned, it is regularised (ridge on ``w``, truncated SVD) and
+    ``regularised=True``.
+
+    With a start-state *distribution*, Eq. 11 keeps the term ``V(x_0)``; the constant of Eq. 12 is
+    then only its mean and the spread of ``V(x_0)`` is left as regression noise.  Passing
+    ``start_features`` ``phi(x_0)`` ``(M, k)`` (e.g. :func:`nac_robot.lstdq.quadratic_features`,
+    which contains the constant) regresses on ``[psi, phi(x_0)]`` instead, i.e.
+    ``V(x_0) = phi(x_0)^T v``; ``J`` is then the batch mean of ``phi(x_0)^T v``.  The constant
+    column is always included.
 
     The returned ``fisher`` is the sample covariance of ``psi`` (the Fisher information of the
     rollout distribution when ``gamma = 1``, Appendix A); it is the Schur complement of the constant
@@ -106,12 +119,23 @@ def enac_gradient(psi: np.ndarray, returns: np.ndarray, ridge: float = 1e-9) -> 
         raise InvalidInputError(f"need at least one rollout and one parameter, got psi {psi.shape}")
     if not (np.all(np.isfinite(psi)) and np.all(np.isfinite(R))):
         raise InvalidInputError("psi or returns contain NaN or inf")
-    Phi = np.hstack([psi, np.ones((M, 1))])  # (M, n+1)
+    if start_features is None:
+        basis = np.ones((M, 1))
+    else:
+        basis = np.asarray(start_features, dtype=float)
+        if basis.ndim != 2 or basis.shape[0] != M or not np.all(np.isfinite(basis)):
+            raise InvalidInputError(
+                f"start_features must be a finite (M, k) array with M = {M}, got {basis.shape}"
+            )
+        if not np.any(np.all(basis == 1.0, axis=0)):
+            basis = np.hstack([basis, np.ones((M, 1))])
+    Phi = np.hstack([psi, basis])  # (M, n + k)
     A = Phi.T @ Phi / M
     b = Phi.T @ R / M
-    penalised = np.r_[np.ones(n, dtype=bool), False]
+    penalised = np.r_[np.ones(n, dtype=bool), np.zeros(basis.shape[1], dtype=bool)]
     sol = solve_regression(A, b, ridge=ridge, penalised=penalised)
-    w, J = sol.x[:n], float(sol.x[n])
+    w, v = sol.x[:n], sol.x[n:]
+    J = float(np.mean(basis @ v))
     centred = psi - psi.mean(axis=0)
     fisher = centred.T @ centred / M
     return GradientEstimate(w, J, fisher, sol.condition_number, sol.regularised)

@@ -63,7 +63,7 @@ class RegressionSolution(NamedTuple):
     """Result of :func:`solve_regression`."""
 
     x: np.ndarray  # (d,) solution
-    condition_number: float  # of A before regularisation (inf if singular / non-finite)
+    condition_number: float  # of the equilibrated A before regularisation (inf if singular)
     regularised: bool  # True if a ridge was added
 
 
@@ -76,10 +76,12 @@ def solve_regression(
 ) -> RegressionSolution:
     """Solve ``A x = b`` for a (near) positive semi-definite regression matrix, never giving NaN.
 
-    If ``A`` is singular or its condition number exceeds ``max_condition``, the ridge
-    ``lam = max(ridge, 1/max_condition) * trace(A)/d`` (or ``ridge`` if the trace is zero) is
-    added to the diagonal entries selected by ``penalised`` and the regularised system is solved
-    by least squares; ``regularised=True`` is reported.
+    The system is first equilibrated (columns, then rows, scaled to unit norm).  If the scaled
+    matrix is singular or its condition number exceeds ``max_condition``, the ridge
+    ``ridge * sigma_max`` is added to the (scaled) diagonal entries selected by ``penalised`` and
+    the system is solved by truncated SVD (singular values below ``sigma_max / max_condition``
+    dropped): an exactly unidentifiable unknown (an all-zero column) comes out 0 and the others
+    are not biased by it.  ``regularised=True`` is reported.
 
     Parameters
     ----------
@@ -107,15 +109,28 @@ def solve_regression(
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
         raise InvalidInputError("regression data contain NaN or inf (check rewards, grad log pi)")
     mask = np.ones(d, dtype=bool) if penalised is None else np.asarray(penalised, dtype=bool)
-    sv = np.linalg.svd(A, compute_uv=False)
+    # Equilibrate: scale columns, then rows, to unit 2-norm, so that unknowns of very different
+    # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a well-posed
+    # system look singular.  We solve (Dr A Dc) y = Dr b and return x = Dc y.
+    col = np.linalg.norm(A, axis=0)
+    col = np.where(col > 0, col, 1.0)
+    As = A / col
+    row = np.linalg.norm(As, axis=1)
+    row = np.where(row > 0, row, 1.0)
+    As = As / row[:, None]
+    bs = b / row
+    sv = np.linalg.svd(As, compute_uv=False)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     if cond <= max_condition:
-        return RegressionSolution(np.linalg.solve(A, b), cond, False)
-    scale = float(np.trace(np.abs(A))) / d
-    lam = max(ridge, 1.0 / max_condition) * scale if scale > 0 else max(ridge, 1e-12)
-    A_reg = A + lam * np.diag(mask.astype(float))
-    x, *_ = np.linalg.lstsq(A_reg, b, rcond=None)
-    return RegressionSolution(x, cond, True)
+        return RegressionSolution(np.linalg.solve(As, bs) / col, cond, False)
+    if sv[0] == 0:
+        return RegressionSolution(np.zeros(d), cond, True)
+    # Truncated-SVD (pseudo-inverse) solution of the equilibrated system: directions with singular
+    # value below rcond * sigma_max are left at zero, the well-determined ones stay unbiased.
+    # A ridge lam * I on the penalised unknowns is added first (lam = ridge * sigma_max).
+    A_reg = As + ridge * float(sv[0]) * np.diag(mask.astype(float))
+    y, *_ = np.linalg.lstsq(A_reg, bs, rcond=max(1.0 / max_condition, 1e-15))
+    return RegressionSolution(y / col, cond, True)
 
 
 def fixed_step(w: np.ndarray, alpha: float) -> np.ndarray:
@@ -169,6 +184,24 @@ def fisher_normalised_step(w: np.ndarray, fisher: np.ndarray, kl_bound: float) -
     return np.sqrt(2.0 * kl_bound / metric) * w
 
 
+def trust_region_step(
+    w: np.ndarray, fisher: np.ndarray, alpha: float, kl_bound: float
+) -> np.ndarray:
+    """Fixed learning rate capped by a KL trust region: ``dtheta = min(alpha, a_kl) * w``.
+
+    ``a_kl = sqrt(2*kl / (w^T F w))`` is the rate of :func:`fisher_normalised_step`.  Far from the
+    optimum (large ``w``) the step has KL ~= ``kl_bound``; near it the fixed rate ``alpha`` takes over,
+    so the step shrinks with ``w`` and the iteration converges instead of dithering at a fixed
+    distance.  For the LQ natural gradient ``w_K = -2 s^2 h (K - K_greedy)`` (see
+    :mod:`nac_robot.tasks.linear_quadratic`), ``alpha = 1 / (2 s^2 h)`` is Bradtke's policy-iteration
+    step (Section 3.2).
+    """
+    w = np.asarray(w, dtype=float)
+    capped = fisher_normalised_step(w, fisher, kl_bound)
+    free = fixed_step(w, alpha)
+    return capped if np.linalg.norm(capped) < np.linalg.norm(free) else free
+
+
 __all__ = [
     "MAX_CONDITION",
     "GradientEstimate",
@@ -176,4 +209,5 @@ __all__ = [
     "fisher_normalised_step",
     "fixed_step",
     "solve_regression",
+    "trust_region_step",
 ]

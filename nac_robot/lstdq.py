@@ -28,7 +28,12 @@ import numpy as np
 from scipy.signal import lfilter
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.gradient import MAX_CONDITION, GradientEstimate, solve_regression
+from nac_robot.gradient import (
+    MAX_CONDITION,
+    GradientEstimate,
+    trust_region_step,
+    solve_regression,
+)
 
 
 def quadratic_features(x: np.ndarray) -> np.ndarray:
@@ -103,23 +108,36 @@ class LSTDQCritic:
         self.b += self.z * np.asarray(reward, dtype=float)[:, None]
         self.count += 1
 
-    def solve(self, ridge: float = 1e-9) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def solve(self, ridge: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Critic parameters of every learner (line 4.3).
 
         Returns ``(v (P, n_value), w (P, n_params), condition_number (P,), regularised (P,))``.
-        Singular or ill-conditioned systems get a ridge on the ``w`` block (never NaN).
+        Singular or ill-conditioned systems are solved by truncated SVD, ``regularised=True``.
         """
-        sv = np.linalg.svd(self.A, compute_uv=False)  # (P, d)
-        with np.errstate(divide="ignore"):
-            cond = np.where(sv[:, -1] > 0, sv[:, 0] / np.where(sv[:, -1] > 0, sv[:, -1], 1), np.inf)
+        A = self.A
+        col = np.linalg.norm(A, axis=1, keepdims=True)  # (P, 1, d) column norms
+        col = np.where(col > 0, col, 1.0)
+        As = A / col
+        row = np.linalg.norm(As, axis=2, keepdims=True)  # (P, d, 1) row norms
+        row = np.where(row > 0, row, 1.0)
+        As = As / row
+        bs = self.b / row[..., 0]
+        sv = np.linalg.svd(As, compute_uv=False)  # (P, d)
+        safe = np.where(sv[:, -1] > 0, sv[:, -1], 1.0)
+        cond = np.where(sv[:, -1] > 0, sv[:, 0] / safe, np.inf)
         good = cond <= MAX_CONDITION
         x = np.zeros_like(self.b)
         if np.any(good):
-            x[good] = np.linalg.solve(self.A[good], self.b[good][..., None])[..., 0]
+            y = np.linalg.solve(As[good], bs[good][..., None])[..., 0]
+            x[good] = y / col[good][:, 0, :]
         penalised = np.r_[np.zeros(self.n_value, dtype=bool), np.ones(self.n_params, dtype=bool)]
         for p in np.flatnonzero(~good):
-            x[p] = solve_regression(self.A[p], self.b[p], ridge=ridge, penalised=penalised).x
+            x[p] = solve_regression(A[p], self.b[p], ridge=ridge, penalised=penalised).x
         return x[:, : self.n_value], x[:, self.n_value :], cond, ~good
+
+    def reset_traces(self, which: np.ndarray) -> None:
+        """Zero the eligibility traces of the selected learners ``(P,)`` (start of a new episode)."""
+        self.z[np.asarray(which, dtype=bool)] = 0.0
 
     def forget(self, beta: float, which: np.ndarray | None = None) -> None:
         """Multiply the statistics (z, A, b) of the selected learners by ``beta`` (line 5.2)."""
@@ -139,7 +157,7 @@ def lstdq_gradient(
     phi_next: np.ndarray,
     gamma: float,
     lam: float = 0.0,
-    ridge: float = 1e-9,
+    ridge: float = 0.0,
 ) -> GradientEstimate:
     """LSTD-Q(lambda) natural-gradient estimate from one stream of ``T`` transitions.
 
@@ -179,4 +197,124 @@ def lstdq_gradient(
     )
 
 
-__all__ = ["LSTDQCritic", "angle_between", "lstdq_gradient", "quadratic_features"]
+
+
+class NaturalActorCritic:
+    """The complete NAC of Table 1 for ``P`` independent learners, each fed one transition per call.
+
+    The environment loop is the caller's (draw ``u`` from the policy at ``theta``, step the system,
+    then call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else.
+
+    Every ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an
+    angle below ``epsilon`` with its previous one (and has at least ``min_samples`` transitions) updates
+    its actor, ``theta <- theta + dtheta`` (line 5.1), and forgets its statistics with ``beta``
+    (line 5.2).  ``dtheta`` is ``alpha * w`` (``kl_bound=None``), or the step of fixed length in the
+    Fisher metric (:func:`nac_robot.gradient.fisher_normalised_step`), with the Fisher estimated as
+    the mean of ``grad log pi grad log pi^T`` over the transitions since the last update.
+
+    Parameters
+    ----------
+    theta0: ``(P, n)`` initial parameters.
+    n_value: number of value basis functions.
+    gamma, lam, beta: discount, trace decay, forgetting factor (Table 1).
+    epsilon: angle threshold [rad] (the paper uses pi/180).
+    alpha: fixed learning rate (used when ``kl_bound`` is None).
+    kl_bound: per-step KL bound [nats] for the Fisher-normalised step, or None.
+    min_samples: transitions required before the first angle check after an update.
+    check_every: solve the critic every this many transitions (1 = every step, as in Table 1).
+    ridge: Tikhonov ridge for singular critic systems (see :func:`solve_regression`).
+    theta_max: ``(n,)`` upper bounds (``inf`` for none) the parameters are clipped to after each
+        update.  For the Section 4.1 policy, ``eta -> inf`` is the optimum (``s -> 0.1``); capping
+        ``eta`` at ~20 (``s - 0.1 < 3e-9``) keeps its ``grad log pi`` column from underflowing.
+    """
+
+    def __init__(
+        self,
+        theta0: np.ndarray,
+        n_value: int,
+        gamma: float,
+        lam: float = 0.0,
+        beta: float = 0.0,
+        epsilon: float = np.pi / 180,
+        alpha: float = 0.1,
+        kl_bound: float | None = 0.05,
+        min_samples: int = 0,
+        check_every: int = 1,
+        ridge: float = 0.0,
+        theta_max: np.ndarray | None = None,
+    ):
+        theta0 = np.atleast_2d(np.asarray(theta0, dtype=float))
+        if not 0.0 < epsilon < np.pi:
+            raise InvalidInputError(f"epsilon must be an angle in (0, pi) rad, got {epsilon}")
+        if kl_bound is None and not alpha > 0:
+            raise InvalidInputError(f"alpha must be > 0, got {alpha}")
+        if kl_bound is not None and not kl_bound > 0:
+            raise InvalidInputError(f"kl_bound must be > 0 or None, got {kl_bound}")
+        if check_every < 1 or min_samples < 0:
+            raise InvalidInputError("check_every must be >= 1 and min_samples >= 0")
+        P, n = theta0.shape
+        self.theta_max = None if theta_max is None else np.broadcast_to(theta_max, (n,)).astype(float)
+        self.theta = theta0.copy()
+        self.critic = LSTDQCritic(n_value, n, gamma, lam, batch=P)
+        self.beta, self.epsilon, self.alpha, self.kl_bound = beta, epsilon, alpha, kl_bound
+        self.min_samples, self.check_every, self.ridge = max(min_samples, 1), check_every, ridge
+        self.w_prev = np.zeros((P, n))
+        self.w = np.zeros((P, n))
+        self.gg = np.zeros((P, n, n))  # running sum of g g^T since the last update
+        self.since_update = np.zeros(P, dtype=int)
+        self.n_updates = np.zeros(P, dtype=int)
+        self._t = 0
+
+    def observe(
+        self,
+        phi: np.ndarray,
+        grad_log_pi: np.ndarray,
+        reward: np.ndarray,
+        phi_next: np.ndarray,
+        episode_end: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Feed one transition per learner (see :meth:`LSTDQCritic.observe`); returns the ``(P,)``
+        mask of learners whose actor was updated in this call.
+
+        ``episode_end`` ``(P,)`` marks learners whose next transition starts from a fresh state
+        (a reset): their eligibility traces are cleared after this transition.  ``phi_next`` must
+        still be the features of the state the dynamics actually reached."""
+        self.critic.observe(phi, grad_log_pi, reward, phi_next)
+        if episode_end is not None:
+            self.critic.reset_traces(episode_end)
+        self.gg += grad_log_pi[:, :, None] * grad_log_pi[:, None, :]
+        self.since_update += 1
+        self._t += 1
+        P = self.theta.shape[0]
+        if self._t % self.check_every:
+            return np.zeros(P, dtype=bool)
+        _, w, _, _ = self.critic.solve(self.ridge)
+        ready = self.since_update >= self.min_samples
+        update = ready & (angle_between(w, self.w_prev) < self.epsilon)
+        self.w_prev = np.where(ready[:, None], w, self.w_prev)
+        for p in np.flatnonzero(update):
+            if self.kl_bound is None:
+                step = self.alpha * w[p]
+            else:
+                fisher = self.gg[p] / self.since_update[p]
+                step = trust_region_step(w[p], fisher, self.alpha, self.kl_bound)
+            self.theta[p] += step
+            if self.theta_max is not None:
+                self.theta[p] = np.minimum(self.theta[p], self.theta_max)
+        if np.any(update):
+            self.w[update] = w[update]
+            self.critic.forget(self.beta, update)
+            self.gg[update] = 0.0
+            self.since_update[update] = 0
+            self.w_prev[update] = 0.0
+            self.n_updates[update] += 1
+        return update
+
+
+__all__ = [
+    "LSTDQCritic",
+    "NaturalActorCritic",
+    "angle_between",
+    "lstdq_gradient",
+    "quadratic_features",
+]

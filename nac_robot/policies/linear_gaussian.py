@@ -131,7 +131,9 @@ class LinearGaussianPolicy:
         d = np.asarray(u, dtype=float) - self.mean(theta, x)
         g_K = (d / s**2)[..., None] * x
         g_eta = ((d / s) ** 2 - 1.0) / s * dsigma_deta(eta)
-        g_K, g_eta = np.broadcast_arrays(g_K, np.asarray(g_eta)[..., None])
+        batch = np.broadcast_shapes(g_K.shape[:-1], np.shape(g_eta))
+        g_K = np.broadcast_to(g_K, (*batch, self.n_state))
+        g_eta = np.broadcast_to(g_eta, batch)[..., None]
         return np.concatenate([g_K, g_eta], axis=-1)
 
     def fisher(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:

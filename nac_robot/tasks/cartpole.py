@@ -22,7 +22,10 @@ pole leans towards -x), i.e. the integrated equations are::
 
 Reward ``r = -(x^T Q x + R u^2)``, ``Q = diag(1.25, 1, 12, 0.25)``, ``R = 0.01``.  If the pole
 leaves ``|theta| <= pi/6 rad`` or the cart ``|x| <= 1.5 m``, the state is reset to a fresh draw from
-the start-state distribution (:meth:`CartPole.step_with_reset`).  The paper does not give the
+the start-state distribution (:meth:`CartPole.step_with_reset`).  We read the reset as a restart of
+data collection: the objective is the discounted return of the dynamics from the start-state
+distribution, and the transition that left the region is kept with the state it actually reached
+(otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state).  The paper does not give the
 start-state distribution; ours is Gaussian with std ``[0.2 m, 0.2 m/s, 0.1 rad, 0.1 rad/s]``
 (:data:`START_STD`), redrawn until inside the admissible region.
 """
@@ -46,7 +49,7 @@ R_COST = 0.01
 GAMMA = 0.99  # discount that reproduces the paper's K (see linear_quadratic)
 THETA_LIMIT = np.pi / 6  # [rad]
 X_LIMIT = 1.5  # [m]
-START_STD = (0.2, 0.2, 0.1, 0.1)  # [m, m/s, rad, rad/s]
+START_STD = (0.02, 0.02, 0.01, 0.01)  # [m, m/s, rad, rad/s]
 SUBSTEPS = 4  # RK4 sub-steps per sample
 #: The paper's reported optimum (Section 4.1), state order [x, xdot, theta, thetadot].
 PAPER_K = (5.71, 11.3, -82.1, -21.6)
@@ -145,20 +148,30 @@ class CartPole:
         return x
 
     def step_with_reset(
-        self, state: np.ndarray, u: np.ndarray, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Reward of ``(x_t, u_t)``, next state, and where it was reset (Section 4.1 rule).
+        self,
+        state: np.ndarray,
+        u: np.ndarray,
+        rng: np.random.Generator,
+        force_reset: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One sample with the Section 4.1 reset rule.
 
-        Returns ``(reward (...), next_state (..., 4), reset (...) bool)``; where the integrated next
-        state leaves the admissible region it is replaced by a fresh start state.
+        Returns ``(reward (...), reached (..., 4), next_state (..., 4), reset (...) bool)``:
+        ``reached`` is the integrated state at ``t + h``; where it leaves the admissible region (or
+        ``force_reset`` is set, e.g. an episode time limit) ``next_state`` is a fresh start state
+        and ``reset`` is ``True``.  A learner uses ``(state, u, reward, reached)`` as the
+        transition: the reset is a restart of data collection, not part of the dynamics.
         """
         r = self.reward(state, u)
-        nxt = self.step(state, u)
-        reset = self.out_of_bounds(nxt) | ~np.all(np.isfinite(nxt), axis=-1)
+        reached = self.step(state, u)
+        reset = self.out_of_bounds(reached) | ~np.all(np.isfinite(reached), axis=-1)
+        if force_reset is not None:
+            reset = reset | np.asarray(force_reset, dtype=bool)
+        nxt = reached
         if np.any(reset):
-            nxt = nxt.copy()
+            nxt = reached.copy()
             nxt[reset] = self.sample_start(rng, int(reset.sum()))
-        return r, nxt, reset
+        return r, reached, nxt, reset
 
     # ------------------------------------------------------------------ linearisation
     def linear_continuous(self) -> tuple[np.ndarray, np.ndarray]:
