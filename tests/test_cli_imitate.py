@@ -15,7 +15,7 @@ import pytest
 from nac_robot.cli import main
 from nac_robot.demonstration import default_demonstration, save_demonstration
 from nac_robot.dmp import DMP
-from nac_robot.recording import read_recording
+from nac_robot.recording import read_recording, verify_recording
 
 REQUIRED_SUMMARY_KEYS = (
     "ik_position_error_mm",
@@ -69,6 +69,7 @@ def test_cli_writes_every_output(imitation_run) -> None:
 def test_recording_holds_the_swing(imitation_run) -> None:
     out, proc = imitation_run
     assert proc.returncode == 0, proc.stderr
+    verify_recording(out / "imitation.rrd")  # `rerun rrd verify`, footer included
     contents = read_recording(out / "imitation.rrd")
     entities = set(contents.entity_paths)
     # the demonstrated path (and the IK, DMP, executed ones) as static line strips
