@@ -242,8 +242,9 @@ def solve_ik(
     until the step is below ``tolerance`` [rad] or ``max_iterations`` is reached; the next sample
     starts from this solution (warm start), so the path is continuous and obeys the velocity limit
     ``v_max`` between samples. The posture task pulls the arm's one redundant DOF towards
-    ``posture_rad`` with a weight 1e-3 that of the frame task, which biases the frame error by
-    only ~(1e-3)^2 rad ~ micrometres.
+    ``posture_rad``; as the two tasks compete in a weighted least-squares sense it biases the
+    frame error by a term proportional to ``posture_cost**2`` (tested): 11 micrometres at the
+    default 1e-3 for a path that moves ~1 rad away from the posture.
 
     The first sample is solved from ``q_start_rad`` (the arm moves there before the swing) with
     up to ``start_iterations`` pseudo-time steps of at most ``start_step_rad`` per joint and no
@@ -461,8 +462,8 @@ class ImitationConfig:
 
     n_basis: int = 10
     """Gaussian basis functions per joint of the primitive: 7 x 10 = 70 weights for the learner.
-    10 fit the default swing to 0.25 % of each joint's motion (RMS); more add parameters (and
-    rollouts per eNAC update) faster than they reduce the error."""
+    10 fit the default swing to 0.25 % of each joint's range of motion (RMS); 15 give 0.11 % and
+    20 give 0.09 %, at 1.5x and 2x the parameters (and rollouts per eNAC update)."""
 
     dmp_dt_s: float = 0.002
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
@@ -830,8 +831,8 @@ def _plot(
         1.0,
         "\n".join(
             [
-                f"IK position error: max {err['ik_position_error_mm']['max']:.3f} mm, "
-                f"RMS {err['ik_position_error_mm']['rms']:.3f} mm",
+                f"IK position error: max {err['ik_position_error_mm']['max']:.3f} mm",
+                f"                   RMS {err['ik_position_error_mm']['rms']:.3f} mm",
                 f"IK orientation error: max {err['ik_orientation_error_deg']['max']:.4f} deg",
                 f"DMP fit RMSE (max joint): {fit.rmse_rad.max():.2e} rad",
                 f"tracking RMSE: {np.sqrt(np.mean(lag**2)):.3f} rad",
