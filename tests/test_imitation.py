@@ -159,3 +159,29 @@ def test_imitation_config_validation() -> None:
     with pytest.raises(ConfigError, match="velocity_limits_radps must be 7 positive"):
         ImitationConfig(velocity_limits_radps=(1.0, 2.0))
     assert math.isclose(ImitationConfig().dmp_dt_s, 0.002)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"height_m": 0.74},
+        {"height_m": 0.76},
+        {"bat_tilt_deg": 6.0},
+        {"bat_tilt_deg": 10.0},
+        {"arc_radius_m": 1.18},
+        {"contact_speed_mps": 9.0},
+        {"contact_speed_mps": 11.0},
+    ],
+)
+def test_imitated_swing_hits_near_the_default(model, change) -> None:
+    """The hit is not a knife-edge of the default demonstration: nearby demonstrations hit too."""
+    from nac_robot.demonstration import SwingDemoConfig  # noqa: PLC0415
+
+    demo = default_demonstration(SwingDemoConfig(**change))
+    ik = _ik(model, demo)
+    assert ik.position_error_m.max() < 5e-3
+    fit = fit_primitive(ik.t_s, ik.q_rad, ImitationConfig().n_basis)
+    with TBallSimulator(model, n_threads=1) as sim:
+        outcome = sim.simulate(fit.t_s, fit.q_rad[None], fit.qd_radps[None]).outcomes[0]
+    assert outcome.valid and outcome.hit, (change, outcome)
