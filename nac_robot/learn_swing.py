@@ -844,10 +844,15 @@ class TBallSwingTask:
     def targets(
         self, params: np.ndarray, accel_noise: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Servo targets ``t_s (K,)``, ``q (B, K, 7)``, ``qd (B, K, 7)`` and the effort ``(B,)``."""
+        """Servo targets ``t_s (K,)``, ``q (B, K, 7)``, ``qd (B, K, 7)`` and the effort ``(B,)``.
+
+        The effort is that of the mean accelerations the policy planned at the visited states
+        (the exploration noise is subtracted): the noise's own energy would only add variance to
+        the returns, not information about theta."""
         r = self.dmp.rollout(params, accel_noise)
         q = np.clip(r.q, self.lower, self.upper)
-        effort = acceleration_effort(r.qdd[:, :-1], self.dmp.dt_s)
+        planned = r.qdd[:, :-1] if accel_noise is None else r.qdd[:, :-1] - accel_noise
+        effort = acceleration_effort(planned, self.dmp.dt_s)  # of the policy mean, not the noise
         return r.t_s, q, r.qd, effort
 
     def run(

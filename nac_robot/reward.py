@@ -44,12 +44,12 @@ class SwingRewardWeights:
     the step length; what matters is how the terms trade off against each other.
     """
 
-    effort_per_unit: float = 1e-6
-    """[m per rad^2 s^-3] cost of the effort measure (the integral of the squared desired joint
-    acceleration, summed over joints, [rad^2/s^3]). A fast swing of the imitation has an effort of
-    order 1e5-1e6 rad^2/s^3, so the default costs it a fraction of a metre to a metre: enough to
-    prefer the smoother of two swings of equal distance, far too little to stop the arm swinging
-    hard. It regularises the jerky, noise-driven accelerations that exploration can leave."""
+    effort_per_unit: float = 2e-4
+    """[m per rad^2 s^-3] cost of the effort measure: the integral of the squared planned joint
+    acceleration, summed over joints [rad^2/s^3] (:func:`acceleration_effort`). Measured: the
+    default imitated swing (0.66 s) has an effort of ~760 rad^2/s^3 (cost 0.15 m), a 0.3 s
+    full-speed scripted swing ~1e4 (cost 2 m). Enough to prefer the smoother of two swings of
+    equal distance and to damp jerky plans, far too little to stop the arm swinging hard."""
 
     miss: float = 5.0
     """[m] constant penalty when the bat does not touch the ball: any hit (even a foul tip that
