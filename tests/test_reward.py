@@ -104,7 +104,7 @@ def test_invalid_episode_scores_only_the_invalid_penalty_even_with_nan_fields() 
     terms = swing_reward(out, 1e5, w)
     assert terms.total == -w.invalid
     assert all(getattr(terms, n) == 0.0 for n in TERM_NAMES[:-1])
-    # worse than the worst physical swing of a realistic kind
+    # worse than the worst physical swing of a realistic kind (all penalties at once)
     worst = swing_reward(
         FakeOutcome(
             hit=False,
@@ -113,7 +113,7 @@ def test_invalid_episode_scores_only_the_invalid_penalty_even_with_nan_fields() 
             tee_or_ground_contact=True,
             min_bat_ball_distance_m=0.5,
         ),
-        1e6,
+        3e4,  # a 0.2 s swing at the torque limits: ~3x the fastest measured
         w,
     )
     assert terms.total < worst.total
