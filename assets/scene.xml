@@ -23,9 +23,15 @@
        timestep 0.25 ms: the bat-ball contact lasts ~1.5 ms (a real impact ~0.7 ms), so it is
        resolved by ~6 steps; a sweet spot at 35 m/s moves 9 mm per step, a quarter of the ball's
        radius, so the contact is caught before the ball can pass through the barrel.
-       implicitfast integrates the servo damping (kv), joint damping and fluid drag implicitly.
+       Integrator: semi-implicit Euler (MuJoCo's "Euler", joint damping implicit). The explicit
+       servo damping is stable by a wide margin (largest kv/I x dt: 0.16, shoulder roll with the
+       arm straight; largest sqrt(kp/I) dt: 0.03; both must stay below 2), and Euler skips the
+       fluid-force derivatives that "implicitfast" needs: 14 us instead of 23 us per step,
+       measured (CPU time, mj_step in C). The ball-only flight
+       model (nac_robot.tball.world.build_flight_model) uses the same integrator and step, so
+       its flight is the full model's.
        The solver runs to a tight tolerance so that contact outcomes do not depend on warm start. -->
-  <option timestep="0.00025" integrator="implicitfast" density="1.2" viscosity="1.8e-5"
+  <option timestep="0.00025" integrator="Euler" density="1.2" viscosity="1.8e-5"
           gravity="0 0 -9.81" cone="pyramidal" solver="Newton" iterations="50" tolerance="1e-10"/>
 
   <visual>

@@ -770,7 +770,7 @@ class TBallSimulator:
         valid: np.ndarray,
         ctrl_hold: np.ndarray | None,
         steps: np.ndarray,
-        chunk_s: float = 1.0,
+        chunk_s: float = 0.25,
     ) -> None:
         """Continue episodes ``idx`` from their last swing state until landing or time limit.
 

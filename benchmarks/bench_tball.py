@@ -1,0 +1,195 @@
+"""Benchmark of the T-ball simulator (``make bench``): episodes per second of a batch of 64 full
+episodes (swing + ball flight until landing) through ``mujoco.rollout`` with 1 and 2 threads,
+beside a plain Python ``mj_step`` loop doing the same work, and beside the physical limit
+
+    limit [episodes/s] = threads / (n_swing / r_full + n_flight / r_flight + n_cont / r_full)
+
+where ``r_full`` and ``r_flight`` are the raw single-core ``mj_step`` rates [steps/s] of the full
+and of the ball-only model (measured in C with ``mj_step(..., nstep=N)``, no Python per step) and
+``n_*`` the mean steps an episode of the batch runs in each phase. Writes ``runs/bench/tball.json``.
+
+Every figure is given twice: by wall-clock time and by the process's CPU time. On a machine whose
+cores are busy with other work the wall-clock rates (and the 2-thread speed-up) are what this
+process got, not what the code can do; the CPU-time rates of the single-thread paths are what
+they would do on a free core, and CPU / wall of the 2-thread run shows how many cores it had.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from nac_robot.tball import constants as C
+from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
+from nac_robot.tball.simulator import TBallSimulator, default_n_threads
+
+
+def make_batch(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` fast swings (0.3 s) with aims scattered around the scripted hit: mostly hits that
+    fly 10-45 m, some misses. Returns ``t (T,)``, ``q (n, T, 7)``, ``qd (n, T, 7)``."""
+    rng = np.random.default_rng(seed)
+    qs, qds = [], []
+    for _ in range(n):
+        aim = tuple(np.asarray(HIT_AIM) + rng.normal(0.0, [0.03, 0.05, 0.03, 0.05]))
+        t, q, qd = min_jerk_swing(0.3, aim)  # type: ignore[arg-type]
+        qs.append(q)
+        qds.append(qd)
+    return t, np.stack(qs), np.stack(qds)
+
+
+def raw_step_rate(
+    model: mujoco.MjModel, data: mujoco.MjData, nstep: int, repeats: int
+) -> tuple[float, float]:
+    """Steps per second of ``mj_step`` in C (``nstep`` steps per call, no Python in between),
+    from the state the caller put into ``data``; best of ``repeats``: (by wall, by CPU time)."""
+    state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+
+    def run() -> None:
+        mujoco.mj_setState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        data.qacc_warmstart[:] = 0
+        mujoco.mj_step(model, data, nstep=nstep)
+
+    (wall, cpu), _ = timed(run, repeats)
+    return nstep / wall, nstep / cpu
+
+
+def timed(fn, repeats: int) -> tuple[tuple[float, float], object]:
+    """Best-of-``repeats`` (wall-clock [s], process CPU [s]) of ``fn()`` and its result."""
+    best_wall, best_cpu, out = np.inf, np.inf, None
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        best_wall = min(best_wall, time.perf_counter() - w0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return (best_wall, best_cpu), out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=64)
+    parser.add_argument("--repeats", type=int, default=3, help="best of N timings")
+    parser.add_argument("--out", type=Path, default=Path("runs/bench/tball.json"))
+    args = parser.parse_args()
+
+    t, q, qd = make_batch(args.episodes)
+    cores = default_n_threads()
+    sims = {n: TBallSimulator(n_threads=n) for n in (1, 2)}
+    load_before = os.getloadavg()
+
+    # ---- the batched path (and what work an episode is) --------------------------------------
+    wall = {}
+    for n, sim in sims.items():
+        wall[f"rollout_{n}thread"], batch = timed(lambda s=sim: s.simulate(t, q, qd), args.repeats)
+    wall["python_loop"], batch_py = timed(
+        lambda: sims[1].simulate(t, q, qd, backend="python"), max(1, args.repeats - 1)
+    )
+    same = all(
+        json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+        for a, b in zip(batch.outcomes, batch_py.outcomes, strict=True)  # type: ignore[attr-defined]
+    )
+    n_swing = batch.n_swing_steps  # type: ignore[attr-defined]
+    n_flight = float(np.mean(batch.n_flight_steps))  # type: ignore[attr-defined]
+    n_cont = float(np.mean(batch.n_continuation_steps))  # type: ignore[attr-defined]
+
+    # ---- raw mj_step rates of the same models ---------------------------------------------------
+    sim = sims[1]
+    full, d = sim.model, mujoco.MjData(sim.model)
+    mujoco.mj_resetData(full, d)
+    d.qpos[[full.joint(j).qposadr[0] for j in C.ARM_JOINTS]] = q[0, 0]
+    d.ctrl[:] = q[0, -1]  # a step target to the follow-through: a saturated swing through the ball
+    r_full = raw_step_rate(full, d, n_swing, args.repeats)
+    flight, fd = sim.flight_model, mujoco.MjData(sim.flight_model)
+    fd.qpos[:3] = C.BALL_REST_POSITION_M
+    fd.qvel[:3] = (24.0, -9.0, 8.0)  # a typical launch; the flight lasts ~1.5 s
+    r_flight = raw_step_rate(flight, fd, max(1, int(n_flight)), args.repeats)
+    core_s_per_episode = n_swing / r_full[0] + n_flight / r_flight[0] + n_cont / r_full[0]
+
+    core_s_cpu = n_swing / r_full[1] + n_flight / r_flight[1] + n_cont / r_full[1]
+    eps = {k: args.episodes / v[0] for k, v in wall.items()}
+    eps_cpu = {k: args.episodes / v[1] for k, v in wall.items()}
+    limit = {n: n / core_s_per_episode for n in (1, 2)}
+    limit_cpu = {n: n / core_s_cpu for n in (1, 2)}
+    hits = sum(o.hit for o in batch.outcomes)  # type: ignore[attr-defined]
+    result = {
+        "episodes": args.episodes,
+        "hits": int(hits),
+        "mean_distance_m": float(np.nanmean(batch.distances_m())),  # type: ignore[attr-defined]
+        "timestep_s": sim.dt,
+        "steps_per_episode": {"swing": n_swing, "flight": n_flight, "continuation": n_cont},
+        "raw_mj_step_rate_steps_per_s": {
+            "full_model": {"wall": r_full[0], "cpu": r_full[1]},
+            "flight_model": {"wall": r_flight[0], "cpu": r_flight[1]},
+        },
+        "episodes_per_s": {"wall": eps, "cpu": eps_cpu},
+        "physical_limit_episodes_per_s": {
+            "wall": {f"{n}_cores": v for n, v in limit.items()},
+            "cpu": {f"{n}_cores": v for n, v in limit_cpu.items()},
+        },
+        "fraction_of_limit": {
+            "rollout_1thread_wall": eps["rollout_1thread"] / limit[1],
+            "rollout_1thread_cpu": eps_cpu["rollout_1thread"] / limit_cpu[1],
+            "rollout_2thread_wall": eps["rollout_2thread"] / limit[2],
+            "python_loop_cpu": eps_cpu["python_loop"] / limit_cpu[1],
+        },
+        "speedup_2thread_over_python_loop_wall": eps["rollout_2thread"] / eps["python_loop"],
+        "speedup_1thread_over_python_loop_cpu": eps_cpu["rollout_1thread"] / eps_cpu["python_loop"],
+        "cores_used_by_2thread_run": wall["rollout_2thread"][1] / wall["rollout_2thread"][0],
+        "python_loop_outcomes_identical": bool(same),
+        "cores_available": cores,
+        "load_average_before": load_before,
+        "load_average_after": os.getloadavg(),
+        "machine": platform.processor() or platform.machine(),
+        "mujoco": mujoco.__version__,
+    }
+    for s in sims.values():
+        s.close()
+
+    print(f"T-ball benchmark: {args.episodes} episodes ({hits} hits), timestep {sim.dt * 1e3} ms")
+    print(
+        f"  steps per episode: swing {n_swing} (full model), flight {n_flight:.0f} (ball-only "
+        f"model), continuation {n_cont:.0f} (full model)"
+    )
+    print(
+        f"  raw mj_step rate, one core [steps/s]: full model {r_full[0]:,.0f} wall / "
+        f"{r_full[1]:,.0f} CPU; flight model {r_flight[0]:,.0f} wall / {r_flight[1]:,.0f} CPU"
+    )
+    print(f"  {'path':32s} {'ep/s wall':>10s} {'limit':>7s} {'of lim':>7s}   "
+          f"{'ep/s CPU':>9s} {'limit':>7s} {'of lim':>7s}")  # fmt: skip
+    for key, n, label in (
+        ("rollout_1thread", 1, "mujoco.rollout, 1 thread"),
+        ("rollout_2thread", 2, "mujoco.rollout, 2 threads"),
+        ("python_loop", 1, "python mj_step loop"),
+    ):
+        cpu_part = (
+            f"{eps_cpu[key]:9.2f} {limit_cpu[n]:7.2f} {eps_cpu[key] / limit_cpu[n]:7.1%}"
+            if n == 1
+            else f"{'(CPU time sums both threads)':>25s}"
+        )
+        wall_part = f"{eps[key]:10.2f} {limit[n]:7.2f} {eps[key] / limit[n]:7.1%}"
+        print(f"  {label:32s} {wall_part}   {cpu_part}")
+    print(
+        f"  2-thread rollout / python loop (wall): "
+        f"{result['speedup_2thread_over_python_loop_wall']:.2f}x; 1-thread rollout / python loop "
+        f"(CPU): {result['speedup_1thread_over_python_loop_cpu']:.2f}x; the 2-thread run had "
+        f"{result['cores_used_by_2thread_run']:.2f} cores; python-loop outcomes identical: {same}"
+    )
+    print(
+        f"  load average before/after: {load_before[0]:.2f} / {os.getloadavg()[0]:.2f} on "
+        f"{cores} cores (a load above 0 means other processes shared them)"
+    )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"  written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
