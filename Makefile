@@ -4,7 +4,6 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
-export MUJOCO_GL ?= egl
 
 .PHONY: help test test-all check format bench imitate learn-swing replay reproduce compare clean
 
@@ -36,6 +35,18 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_tball.py
+
+# The imitation: demonstration -> mink IK -> DMP fit -> simulated swing (runs/imitation/).
+imitate: $(STAMP)
+	$(VENV)/bin/nac-robot imitate
+
+# The main job: learns from runs/imitation/ (imitating first if it is missing); resumes if killed.
+learn-swing: $(STAMP)
+	$(VENV)/bin/nac-robot learn-swing
+
+# Opens runs/learn-swing/episodes.rrd in the rerun viewer (headless: says how to serve it).
+replay: $(STAMP)
+	$(VENV)/bin/nac-robot replay
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache .mypy_cache
