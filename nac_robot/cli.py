@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "imitate": "imitate",
     "learn-swing": "learn_swing",
     "replay": "replay",
+    "compare": "compare",
 }
 
 
