@@ -3,7 +3,9 @@
 * :mod:`~nac_robot.tball.constants`: asset paths, every compiled name, poses, limits.
 * :mod:`~nac_robot.tball.world`: composition of ``assets/*.xml`` with ``dm_control.mjcf``.
 * :mod:`~nac_robot.tball.simulator`: batch simulation (``mujoco.rollout``) -> :class:`SwingOutcome`.
-* :mod:`~nac_robot.tball.env`: a ``dm_env`` environment over the same world.
+* :mod:`~nac_robot.tball.scripted`: scripted minimum-jerk swings (a hit, a swing over the ball).
+* :mod:`~nac_robot.tball.env`: a ``dm_env`` environment over the same world (``env.load()``;
+  imported on its own, it pulls in ``dm_control.suite``).
 """
 
 from nac_robot.tball import constants

@@ -1,0 +1,226 @@
+"""A ``dm_env`` environment over the T-ball world, for users who bring their own agent.
+
+Laid out like dm_control's ``suite/cartpole.py``: :class:`TBallPhysics` (a ``mujoco.Physics``
+subclass with named read-outs of the world) and :class:`HitTask` (episode start, observation,
+reward, termination), joined by :func:`load` into a ``dm_control.rl.control.Environment``.
+
+* Action (7,): the servo position targets [rad] of the 7 joints, bounded by the joint limits
+  (values outside are clipped). The servos are the same PD drives with torque limits as in
+  :mod:`~nac_robot.tball.simulator` (there desired velocities also enter; here only positions).
+* Observation: ``arm_qpos`` (7,) [rad], ``arm_qvel`` (7,) [rad/s], ``ball_position`` (3,) [m],
+  ``ball_velocity`` (3,) [m/s], ``sweet_spot_position`` (3,) [m], ``sweet_spot_velocity`` (3,)
+  [m/s], ``ball_landed`` (1,) (1.0 once the ball has touched the ground).
+* Reward: the ball's displacement along the field direction (+x) during the control step, up to
+  its first ground touch (interpolated between physics steps). The return of an episode is thus
+  the flight distance of :class:`~nac_robot.tball.simulator.SwingOutcome` (``distance_m``): the
+  landing point's x [m], or the ball's final x if it did not land (0 for a ball left on the tee).
+* Termination: when the ball lands (discount 0), or at the time limit.
+"""
+
+from __future__ import annotations
+
+import collections
+
+import numpy as np
+from dm_control import mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_env import specs
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.tball import constants as C
+from nac_robot.tball import world
+
+DEFAULT_TIME_LIMIT_S = 4.0
+DEFAULT_CONTROL_TIMESTEP_S = 0.01
+
+
+class TBallPhysics(mujoco.Physics):
+    """Physics of the T-ball world with named read-outs.
+
+    ``step`` advances one MuJoCo step at a time so that the ball's first ground touch is caught
+    between physics steps (a bouncing ball may leave the ground again within a control step).
+    """
+
+    _landing: np.ndarray | None = None
+    _landing_pending: bool = False
+
+    @classmethod
+    def from_world(cls) -> TBallPhysics:
+        """The full world of :func:`~nac_robot.tball.world.build_model`."""
+        return cls.from_model(wrapper.MjModel(world.build_model()))
+
+    def _index(self) -> None:
+        m = self.model.ptr
+        self._arm_qpos = np.array([m.joint(n).qposadr[0] for n in C.ARM_JOINTS])
+        self._arm_qvel = np.array([m.joint(n).dofadr[0] for n in C.ARM_JOINTS])
+        self._ball_qpos = int(m.joint(C.BALL_JOINT).qposadr[0])
+        self._ball_qvel = int(m.joint(C.BALL_JOINT).dofadr[0])
+        self._sweet = int(m.site(C.SWEET_SPOT_SITE).id)
+        self._sweet_sensor = int(m.sensor("sweet_spot_linvel").adr[0])
+
+    # -- read-outs ----------------------------------------------------------------------------
+    def arm_qpos(self) -> np.ndarray:
+        """Joint angles [rad], (7,), shoulder to wrist."""
+        return self.data.qpos[self._arm_qpos].copy()
+
+    def arm_qvel(self) -> np.ndarray:
+        """Joint velocities [rad/s], (7,)."""
+        return self.data.qvel[self._arm_qvel].copy()
+
+    def ball_position(self) -> np.ndarray:
+        """Ball centre [m], (3,), world frame."""
+        return self.data.qpos[self._ball_qpos : self._ball_qpos + 3].copy()
+
+    def ball_velocity(self) -> np.ndarray:
+        """Ball linear velocity [m/s], (3,), world frame."""
+        return self.data.qvel[self._ball_qvel : self._ball_qvel + 3].copy()
+
+    def sweet_spot_position(self) -> np.ndarray:
+        """Position of the bat's sweet spot [m], (3,)."""
+        return self.data.site_xpos[self._sweet].copy()
+
+    def sweet_spot_velocity(self) -> np.ndarray:
+        """Linear velocity of the sweet spot [m/s], (3,) (its sensor, world frame)."""
+        return self.data.sensordata[self._sweet_sensor : self._sweet_sensor + 3].copy()
+
+    def landing_point(self) -> np.ndarray | None:
+        """Ball centre at its first ground touch [m], (3,), or None if it has not landed."""
+        return None if self._landing is None else self._landing.copy()
+
+    def set_arm(self, q: np.ndarray) -> None:
+        """Put the arm at rest at joint angles ``q`` [rad] (7,) with the servos holding them."""
+        self.data.qpos[self._arm_qpos] = q
+        self.data.qvel[self._arm_qvel] = 0.0
+        self.data.ctrl[:] = q
+
+    def clear_landing(self) -> None:
+        self._landing = None
+
+    def step(self, nstep: int = 1) -> None:
+        if not hasattr(self, "_arm_qpos"):
+            self._index()
+        r = C.BALL_RADIUS_M
+        for _ in range(nstep):
+            before = self.ball_position()
+            super().step(1)
+            if self._landing is None:
+                after = self.ball_position()
+                if after[2] <= r < before[2]:
+                    a = (before[2] - r) / (before[2] - after[2])
+                    self._landing = before + a * (after - before)
+
+    def after_reset(self) -> None:
+        super().after_reset()
+        self._index()
+        self.clear_landing()
+
+
+class HitTask(base.Task):
+    """Hit the ball on the tee as far as possible along +x.
+
+    Args:
+        initial_pose_rad: (7,) joint angles [rad] the arm rests at when an episode starts
+            (default :data:`~nac_robot.tball.constants.READY_POSE_RAD`).
+        init_noise_rad: standard deviation [rad] of a Gaussian perturbation of that pose at
+            the start of each episode (0: always the pose exactly).
+        random: seed or ``np.random.RandomState`` for that perturbation.
+    """
+
+    def __init__(
+        self,
+        initial_pose_rad: np.ndarray | None = None,
+        init_noise_rad: float = 0.0,
+        random: int | np.random.RandomState | None = None,
+    ):
+        super().__init__(random=random)
+        pose = C.READY_POSE_RAD if initial_pose_rad is None else initial_pose_rad
+        self._pose = np.array(pose, dtype=float)
+        if self._pose.shape != (C.N_ARM_JOINTS,) or not np.all(np.isfinite(self._pose)):
+            raise InvalidInputError(f"initial_pose_rad must be 7 finite angles, got {pose!r}")
+        if np.any(self._pose < C.JOINT_LOWER_RAD) or np.any(self._pose > C.JOINT_UPPER_RAD):
+            raise InvalidInputError(f"initial_pose_rad {pose!r} is outside the joint limits")
+        if init_noise_rad < 0:
+            raise InvalidInputError(f"init_noise_rad must be >= 0, got {init_noise_rad}")
+        self._init_noise = float(init_noise_rad)
+        self._x_before = 0.0
+        self._landed_before = False
+
+    def action_spec(self, physics: TBallPhysics) -> specs.BoundedArray:
+        return specs.BoundedArray(
+            shape=(C.N_ARM_JOINTS,),
+            dtype=np.float64,
+            minimum=np.array(C.JOINT_LOWER_RAD),
+            maximum=np.array(C.JOINT_UPPER_RAD),
+            name="servo_targets_rad",
+        )
+
+    def initialize_episode(self, physics: TBallPhysics) -> None:
+        q0 = self._pose.copy()
+        if self._init_noise > 0:
+            q0 = q0 + self.random.normal(0.0, self._init_noise, size=q0.shape)
+        q0 = np.clip(q0, C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD)
+        physics.set_arm(q0)
+        physics.clear_landing()
+        super().initialize_episode(physics)
+
+    def before_step(self, action: np.ndarray, physics: TBallPhysics) -> None:
+        self._x_before = self._field_x(physics)
+        self._landed_before = physics.landing_point() is not None
+        physics.set_control(np.clip(action, C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD))
+
+    @staticmethod
+    def _field_x(physics: TBallPhysics) -> float:
+        p = physics.landing_point()
+        p = physics.ball_position() if p is None else p
+        return float((p - C.TEE_POSITION_M) @ C.FIELD_DIRECTION)
+
+    def get_observation(self, physics: TBallPhysics) -> collections.OrderedDict:
+        obs = collections.OrderedDict()
+        obs["arm_qpos"] = physics.arm_qpos()
+        obs["arm_qvel"] = physics.arm_qvel()
+        obs["ball_position"] = physics.ball_position()
+        obs["ball_velocity"] = physics.ball_velocity()
+        obs["sweet_spot_position"] = physics.sweet_spot_position()
+        obs["sweet_spot_velocity"] = physics.sweet_spot_velocity()
+        obs["ball_landed"] = np.array([float(physics.landing_point() is not None)])
+        return obs
+
+    def get_reward(self, physics: TBallPhysics) -> float:
+        """Displacement of the ball along +x in this control step, up to its landing [m]."""
+        if self._landed_before:
+            return 0.0
+        return self._field_x(physics) - self._x_before
+
+    def get_termination(self, physics: TBallPhysics) -> float | None:
+        return 0.0 if physics.landing_point() is not None else None
+
+
+def load(
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S,
+    control_timestep_s: float = DEFAULT_CONTROL_TIMESTEP_S,
+    initial_pose_rad: np.ndarray | None = None,
+    init_noise_rad: float = 0.0,
+    random: int | np.random.RandomState | None = None,
+) -> control.Environment:
+    """The T-ball ``dm_env`` environment (see the module docstring).
+
+    Args:
+        time_limit_s: episode length [s] if the ball does not land first.
+        control_timestep_s: time [s] between actions (a multiple of the 0.25 ms physics step).
+        initial_pose_rad, init_noise_rad, random: see :class:`HitTask`.
+    """
+    if time_limit_s <= 0 or control_timestep_s <= 0:
+        raise InvalidInputError(
+            f"time_limit_s and control_timestep_s must be > 0, got {time_limit_s}, "
+            f"{control_timestep_s}"
+        )
+    physics = TBallPhysics.from_world()
+    task = HitTask(initial_pose_rad=initial_pose_rad, init_noise_rad=init_noise_rad, random=random)
+    return control.Environment(
+        physics, task, time_limit=time_limit_s, control_timestep=control_timestep_s
+    )
+
+
+__all__ = ["HitTask", "TBallPhysics", "load"]
