@@ -226,23 +226,36 @@ class LinearQuadraticTask:
         K, eta = theta[:-1], theta[-1]
         s = float(sigma_of_eta(eta))
         ds = float(dsigma_deta(eta))
-        J = self.expected_return(K, s)
-        g = self.vanilla_gradient_sigma(K, s)
-        w = self.natural_gradient_sigma(K, s)
-        F = self.fisher_sigma(K, s)
+        J, g, w, F = self.exact_sigma(K, s)
         g[-1] *= ds
         F[-1, -1] *= ds**2
         w[-1] = w[-1] / ds if ds != 0.0 else 0.0
         return ExactGradients(J, g, w, F)
 
     def exact_sigma(self, K: np.ndarray, sigma: float) -> ExactGradients:
-        """As :meth:`exact`, in the coordinates ``(K, s)`` of Fig. 1."""
-        return ExactGradients(
-            self.expected_return(K, sigma),
-            self.vanilla_gradient_sigma(K, sigma),
-            self.natural_gradient_sigma(K, sigma),
-            self.fisher_sigma(K, sigma),
-        )
+        """As :meth:`exact`, in the coordinates ``(K, s)`` of Fig. 1 (one P and one S solve)."""
+        K = self._gain(K)
+        self._require_stable(K)
+        g_ = self.gamma
+        Acl = self.closed_loop(K)
+        P = sla.solve_discrete_lyapunov(np.sqrt(g_) * Acl.T, self.Q + self.R * np.outer(K, K))
+        P = 0.5 * (P + P.T)
+        W = self.process_cov
+        assert W is not None
+        rhs = self.X0 + g_ * (sigma**2 * np.outer(self.B, self.B) + W) / (1.0 - g_)
+        S = sla.solve_discrete_lyapunov(np.sqrt(g_) * Acl, rhs)
+        S = 0.5 * (S + S.T)
+        h = float(self.R + g_ * self.B @ P @ self.B)
+        G = h * K + g_ * self.B @ P @ self.A
+        c = (sigma**2 * h + g_ * np.trace(P @ W)) / (1.0 - g_)
+        J = -float(np.trace(P @ self.X0)) - float(c)
+        n = self.n_state
+        F = np.zeros((n + 1, n + 1))
+        F[:n, :n] = S / sigma**2
+        F[n, n] = 2.0 / (sigma**2 * (1.0 - g_))
+        vanilla = np.r_[-2.0 * G @ S, -2.0 * sigma * h / (1.0 - g_)]
+        natural = np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
+        return ExactGradients(J, vanilla, natural, F)
 
     # ------------------------------------------------------------------ optimum
     def riccati(self) -> tuple[np.ndarray, np.ndarray]:
