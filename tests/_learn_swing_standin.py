@@ -99,13 +99,11 @@ if __name__ == "__main__":  # subprocess used by the SIGKILL test: a slow task, 
 
 def make_scripted_imitation(imitation_dir: Path, duration_s: float = 0.5) -> Path:
     """An imitation folder without running the imitation: a DMP fitted to a scripted swing that
-    hits the ball (tests/tball_swings.py), and a summary with its distance."""
+    hits the ball (nac_robot.tball.scripted), and a summary with its distance."""
     import json  # noqa: PLC0415
 
-    sys.path.insert(0, str(Path(__file__).parent))
-    from tball_swings import min_jerk_swing  # noqa: PLC0415
-
     from nac_robot.dmp import DMP  # noqa: PLC0415
+    from nac_robot.tball.scripted import min_jerk_swing  # noqa: PLC0415
 
     imitation_dir.mkdir(parents=True, exist_ok=True)
     t, q, _ = min_jerk_swing(duration_s=duration_s, n=int(round(duration_s / 0.002)) + 1)

@@ -220,7 +220,7 @@ def test_config_json_roundtrip_and_unknown_key() -> None:
 def cli_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     root = tmp_path_factory.mktemp("learn_swing_cli")
     make_scripted_imitation(root / "imitation")
-    args = ["learn-swing", "--episodes", "6", "--batch-size", "3", "--seed", "1",
+    args = ["learn-swing", "--episodes", "9", "--batch-size", "3", "--seed", "1",
             "--out-dir", str(root / "run"), "--imitation-dir", str(root / "imitation"),
             "--n-threads", "2", "--no-progress"]  # fmt: skip
     assert main(args) == 0
@@ -238,7 +238,7 @@ def test_cli_smoke_run_writes_every_output(cli_run: dict) -> None:
     for key in ("initial_distance_m", "best_distance_m", "final_distance_m", "episodes",
                 "updates", "wall_seconds", "final_reward_terms", "history"):  # fmt: skip
         assert key in s, key
-    assert s["episodes"] == 6 and s["updates"] == 2 and len(s["history"]) == 2
+    assert s["episodes"] == 9 and s["updates"] == 3 and len(s["history"]) == 3
     assert s["imitation_distance_m"] == 30.0
     terms = s["final_reward_terms"]
     assert sum(v for k, v in terms.items() if k != "total") == pytest.approx(terms["total"])
@@ -260,10 +260,10 @@ def test_cli_recording_reads_back_one_entry_per_episode(cli_run: dict) -> None:
     assert any(e.startswith("joints/") for e in c.entity_paths)
     assert "world/static/ground" in c.static_entities
     for entity in ("world/ball", "world/arm/bat/bat", "metrics/return", "metrics/distance_m"):
-        np.testing.assert_array_equal(c.episodes[entity], np.arange(6))
+        np.testing.assert_array_equal(c.episodes[entity], np.arange(9))
     # the scalars are the recorded returns, episode by episode
     recorded = []
-    for u in range(2):
+    for u in range(3):
         rec = json.loads((cli_run["out"] / "updates" / f"update_{u:04d}.json").read_text())
         recorded += [e["return"] for e in rec["episodes"]]
     series = c.scalars["metrics/return"]
@@ -278,27 +278,33 @@ def test_cli_rerun_of_a_finished_run_resumes_and_changes_nothing(cli_run: dict) 
     assert _comparable(after) == _comparable(before)
 
 
-def test_cli_bad_values_are_one_line_errors(tmp_path: Path) -> None:
+def test_cli_bad_values_are_one_line_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cases = [
         (["--episodes", "-5"], "episodes must be an integer >= 0"),
         (["--batch-size", "1"], "batch_size must be an integer >= 2"),
         (["--batch-size", "ten"], "invalid int value"),
         (["--exploration", "random"], "invalid choice"),
+        (["--reward-miss", "-1"], "reward weight miss=-1.0 must be a finite number >= 0"),
     ]
     for extra, match in cases:
-        proc = subprocess.run(
-            [sys.executable, "-m", "nac_robot.cli", "learn-swing", "--out-dir",
-             str(tmp_path / "x"), *extra],
-            capture_output=True, text=True, timeout=60, check=False,
-        )  # fmt: skip
-        assert proc.returncode == 2, (extra, proc.stderr)
-        assert match in proc.stderr and "Traceback" not in proc.stderr
-        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        try:
+            rc = main(["learn-swing", "--out-dir", str(tmp_path / "x"), *extra])
+        except SystemExit as exc:  # argparse's errors (bad type, bad choice) exit directly
+            rc = exc.code
+        err = capsys.readouterr().err
+        assert rc == 2, (extra, err)
+        assert match in err and "Traceback" not in err, err
+        assert len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "x").exists()  # nothing was started
+    # once for real, in a subprocess: an unknown option
     proc = subprocess.run(
         [sys.executable, "-m", "nac_robot.cli", "learn-swing", "--no-such-option"],
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert proc.returncode == 2 and "--no-such-option" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def test_cli_help_lists_every_config_field() -> None:
@@ -312,3 +318,45 @@ def test_cli_help_lists_every_config_field() -> None:
             assert "--" + f.name.replace("_", "-") in proc.stdout, f.name
     for f in fields(SwingRewardWeights):
         assert "--reward-" + f.name.replace("_", "-") in proc.stdout, f.name
+
+
+def test_cli_killed_mid_run_keeps_its_recording_and_resumes_exactly(
+    cli_run: dict, tmp_path: Path
+) -> None:
+    """SIGKILL a run of the fixture's command after its first update, run the same command
+    again (with another thread count, which must not matter): it ends exactly where the
+    uninterrupted fixture run ended, and its recording holds every episode once."""
+    out = tmp_path / "killed"
+    args = list(cli_run["args"])
+    args[args.index("--out-dir") + 1] = str(out)
+    args[args.index("--n-threads") + 1] = "1"
+    proc = subprocess.Popen([sys.executable, "-m", "nac_robot.cli", *args])
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            ck = out / "checkpoint.npz"
+            try:
+                if ck.exists() and load_checkpoint(ck).meta["run"]["episodes"] >= 3:
+                    break
+            except CheckpointError:
+                pass
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    done = load_checkpoint(out / "checkpoint.npz").meta["run"]["episodes"]
+    assert 3 <= done < 9 and not (out / "summary.json").exists()
+    # what the killed run completed is readable (the parts of one recording)
+    partial = read_recording(out / "recording")
+    assert partial.episode_count("metrics/return") >= done
+    # the same command resumes and ends where the uninterrupted run ended
+    assert main(args) == 0
+    resumed = json.loads((out / "summary.json").read_text())
+    full = json.loads((cli_run["out"] / "summary.json").read_text())
+    for s in (resumed, full):
+        s.pop("wall_seconds"), s.pop("config"), s.pop("recording")
+    assert resumed == full
+    c = read_recording(out / "episodes.rrd")  # one entry per episode, none twice
+    np.testing.assert_array_equal(c.episodes["metrics/return"], np.arange(9))
+    assert c.rows["metrics/return"] == 9
