@@ -5,8 +5,10 @@ beside a plain Python ``mj_step`` loop doing the same work, and beside the physi
     limit [episodes/s] = threads / (n_swing / r_full + n_flight / r_flight + n_cont / r_full)
 
 where ``r_full`` and ``r_flight`` are the raw single-core ``mj_step`` rates [steps/s] of the full
-and of the ball-only model (measured in C with ``mj_step(..., nstep=N)``, no Python per step) and
-``n_*`` the mean steps an episode of the batch runs in each phase. Writes ``runs/bench/tball.json``.
+and of the ball-only model (measured in C with ``mj_step(..., nstep=N)``: the full model on the
+batch's own swings, 40 steps per call under each 10 ms sample of their controls; the ball-only
+model on a typical flight) and ``n_*`` the mean steps an episode of the batch runs in each
+phase. Writes ``runs/bench/tball.json``.
 
 Every figure is given twice: by wall-clock time and by the process's CPU time. On a machine whose
 cores are busy with other work the wall-clock rates (and the 2-thread speed-up) are what this
@@ -24,11 +26,15 @@ import time
 from pathlib import Path
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from nac_robot.tball import constants as C
-from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
+from nac_robot.tball import world
+from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
 from nac_robot.tball.simulator import TBallSimulator, default_n_threads
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
 def make_batch(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,6 +78,69 @@ def timed(fn, repeats: int) -> tuple[tuple[float, float], object]:
     return (best_wall, best_cpu), out
 
 
+def fixed_bat_rebound(speeds: list[float], n_phase: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Ball fired straight down at the fixed bat's sweet spot (no gravity, no air) with random
+    contact phases: (rebound / incoming speed, deepest penetration [m]) per shot."""
+    model = world.build_fixed_bat_model()
+    model.opt.gravity[:] = 0.0
+    model.opt.density = model.opt.viscosity = 0.0
+    d = mujoco.MjData(model)
+    axis = np.array(world.FIXED_BAT_ORIGIN_M) + [C.SWEET_SPOT_X_ON_BAT_M, 0, 0]
+    rsum = C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M
+    rng = np.random.default_rng(0)
+    v = np.repeat(np.asarray(speeds, float), n_phase)
+    init = np.empty((v.size, mujoco.mj_stateSize(model, STATE)))
+    for i, vi in enumerate(v):
+        mujoco.mj_resetData(model, d)
+        d.qpos[:3] = axis + [0, 0, rsum + 1e-3 + rng.uniform(0, vi * model.opt.timestep)]
+        d.qvel[:3] = [0, 0, -vi]
+        mujoco.mj_getState(model, d, init[i], STATE)
+    n = int(0.006 / model.opt.timestep)
+    st, _ = mujoco.rollout.rollout(model, d, init, np.zeros((v.size, n, 0)))
+    return st[:, -1, 10] / v, rsum - (st[:, :, 3] - axis[2]).min(axis=1)
+
+
+def physics_figures(sim: TBallSimulator) -> dict:
+    """The physical figures the tests check, measured once more for the report."""
+    flight = world.build_flight_model()
+    fd = mujoco.MjData(flight)
+    fd.qpos[2], fd.qvel[0] = 5.0, 30.0
+    mujoco.mj_forward(flight, fd)
+    cd = -2 * fd.qfrc_passive[0] / (C.AIR_DENSITY_KG_PER_M3 * np.pi * C.BALL_RADIUS_M**2 * 900)
+    cor, _ = fixed_bat_rebound([5.0, 15.0, 30.0, 45.0, 60.0])
+    top = max(
+        sim.simulate(*min_jerk_swing(d, ABOVE_AIM)).outcomes[0].peak_sweet_spot_speed_mps
+        for d in (0.2, 0.25, 0.3)
+    )
+    _, pen = fixed_bat_rebound([1.5 * top])
+    t, q = hold_pose(C.READY_POSE_RAD, 3.0)
+    with TBallSimulator(n_threads=1, post_swing_s=0.0) as s1:
+        rest = s1.simulate(t, q, record_every=40)
+    drift = np.linalg.norm(rest.qpos[0, :, -7:-4] - C.BALL_REST_POSITION_M, axis=1).max()
+    hit = sim.simulate(*min_jerk_swing(0.3, HIT_AIM)).outcomes[0]
+    with TBallSimulator(n_threads=1, flight_model=False) as full:
+        hit_full = full.simulate(*min_jerk_swing(0.3, HIT_AIM)).outcomes[0]
+    gap = np.linalg.norm(np.subtract(hit.landing_point_m, hit_full.landing_point_m))
+    return {
+        "drag_coefficient_at_30mps": float(cd),
+        "restitution_fixed_bat_5_to_60mps": {
+            "min": float(cor.min()),
+            "mean": float(cor.mean()),
+            "max": float(cor.max()),
+        },
+        "top_sweet_spot_speed_mps": float(top),
+        "max_penetration_at_1.5x_top_speed_mm": float(pen.max() * 1e3),
+        "ball_rest_drift_3s_mm": float(drift * 1e3),
+        "scripted_hit": {
+            "distance_m": hit.distance_m,
+            "launch_speed_mps": hit.launch_speed_mps,
+            "launch_angle_deg": hit.launch_angle_deg,
+            "peak_sweet_spot_speed_mps": hit.peak_sweet_spot_speed_mps,
+            "flight_model_vs_full_model_landing_gap_m": float(gap),
+        },
+    }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=64)
@@ -100,12 +169,25 @@ def main() -> int:
     n_cont = float(np.mean(batch.n_continuation_steps))  # type: ignore[attr-defined]
 
     # ---- raw mj_step rates of the same models ---------------------------------------------------
+    # full model: the batch's own swings, stepped in C 40 steps at a time (10 ms) under each
+    # 10 ms sample of the episode's servo controls, so that the contacts (bat-ball, bat-tee) and
+    # saturations of the real episodes are in the raw rate too
     sim = sims[1]
     full, d = sim.model, mujoco.MjData(sim.model)
-    mujoco.mj_resetData(full, d)
-    d.qpos[[full.joint(j).qposadr[0] for j in C.ARM_JOINTS]] = q[0, 0]
-    d.ctrl[:] = q[0, -1]  # a step target to the follow-through: a saturated swing through the ball
-    r_full = raw_step_rate(full, d, n_swing, args.repeats)
+    ctrl, _ = sim.control_sequence(t, q, qd, n_swing)
+    init = sim.initial_states(q[:, 0])
+    chunk = 40
+
+    def raw_full_run() -> None:
+        for b in range(q.shape[0]):
+            mujoco.mj_setState(full, d, init[b], STATE)
+            d.qacc_warmstart[:] = 0
+            for k in range(0, n_swing, chunk):
+                d.ctrl[:] = ctrl[b, k]
+                mujoco.mj_step(full, d, nstep=min(chunk, n_swing - k))
+
+    (w_full, c_full), _ = timed(raw_full_run, args.repeats)
+    r_full = (q.shape[0] * n_swing / w_full, q.shape[0] * n_swing / c_full)
     flight, fd = sim.flight_model, mujoco.MjData(sim.flight_model)
     fd.qpos[:3] = C.BALL_REST_POSITION_M
     fd.qvel[:3] = (24.0, -9.0, 8.0)  # a typical launch; the flight lasts ~1.5 s
@@ -149,6 +231,7 @@ def main() -> int:
         "machine": platform.processor() or platform.machine(),
         "mujoco": mujoco.__version__,
     }
+    result["physics"] = phys = physics_figures(sims[2])
     for s in sims.values():
         s.close()
 
@@ -184,6 +267,21 @@ def main() -> int:
     print(
         f"  load average before/after: {load_before[0]:.2f} / {os.getloadavg()[0]:.2f} on "
         f"{cores} cores (a load above 0 means other processes shared them)"
+    )
+    c = phys["restitution_fixed_bat_5_to_60mps"]
+    h = phys["scripted_hit"]
+    print(
+        f"  physics: Cd {phys['drag_coefficient_at_30mps']:.3f}; bat-ball COR {c['min']:.3f}-"
+        f"{c['max']:.3f} (mean {c['mean']:.3f}); top sweet-spot speed "
+        f"{phys['top_sweet_spot_speed_mps']:.1f} m/s, penetration at 1.5x "
+        f"{phys['max_penetration_at_1.5x_top_speed_mm']:.1f} mm (ball radius 36.6 mm); ball "
+        f"drift on the tee in 3 s {phys['ball_rest_drift_3s_mm']:.2e} mm"
+    )
+    print(
+        f"  scripted hit: {h['distance_m']:.2f} m, launch {h['launch_speed_mps']:.1f} m/s at "
+        f"{h['launch_angle_deg']:.1f} deg, bat {h['peak_sweet_spot_speed_mps']:.1f} m/s; "
+        "flight model vs full model landing gap "
+        f"{h['flight_model_vs_full_model_landing_gap_m']:.1e} m"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from nac_robot.errors import InvalidInputError
+from nac_robot.errors import InvalidInputError, SimulationError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
 
@@ -313,7 +313,9 @@ class TBallSimulator:
             self.flight_model.opt.timestep = self.model.opt.timestep
         self.flight_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         self._flight_datas = [mujoco.MjData(self.flight_model) for _ in range(self.n_threads)]
-        self._runner = rollout.Rollout(nthread=self.n_threads if self.n_threads > 1 else 0)
+        self._runner: rollout.Rollout | None = rollout.Rollout(
+            nthread=self.n_threads if self.n_threads > 1 else 0
+        )
         kp = self.model.actuator_gainprm[:, 0]
         kv = -self.model.actuator_biasprm[:, 2]
         self._kv_over_kp = kv / kp  # (7,) [s]
@@ -324,8 +326,17 @@ class TBallSimulator:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def close(self) -> None:
-        """Stop the rollout thread pool."""
-        self._runner.close()
+        """Stop the rollout thread pool (also done when the simulator is garbage-collected)."""
+        runner = getattr(self, "_runner", None)
+        if runner is not None:
+            runner.close()
+            self._runner = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 (interpreter shutdown: nothing left to report to)
+            pass
 
     def __enter__(self) -> TBallSimulator:
         return self
@@ -449,6 +460,8 @@ class TBallSimulator:
             state, sens = python_rollout(model, datas[0], init, control)
         else:
             warm = np.zeros((init.shape[0], model.nv))
+            if self._runner is None:
+                raise SimulationError("this TBallSimulator was closed; create a new one")
             state, sens = self._runner.rollout(
                 model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
             )
