@@ -88,16 +88,21 @@ class LearnSwingConfig:
     """``per_step``: Gaussian noise on the primitive's acceleration at every integration step (the
     paper's setting); ``parameter``: Gaussian noise on theta, held for the episode."""
 
-    accel_sigma_radps2: float = 20.0
-    """Standard deviation of the per-step acceleration noise [rad/s^2] (``per_step``)."""
+    accel_sigma_radps2: float = 50.0
+    """Standard deviation of the per-step acceleration noise [rad/s^2] (``per_step``), drawn
+    independently at every 2 ms step of the primitive and every joint. Measured on the default
+    imitation: 20 learns a little slower, 100 makes the mean policy drop back between updates
+    (too much of the batch misses); 50 moves the bat ~1 rad/s (10 %) around the mean swing."""
 
-    param_sigma: float = 1.0
+    param_sigma: float = 0.1
     """Standard deviation of the parameter noise [units of theta, i.e. rad for DMP weights]
-    (``parameter``)."""
+    (``parameter``). A DMP weight shifts its joint's path by about its own size [rad] where its
+    basis function is active."""
 
-    step_size: float = 0.5
+    step_size: float = 1.0
     """Per-update step: the KL bound [nats] between old and new rollout distributions for
-    ``step_rule=kl``, the learning rate for ``step_rule=fixed``."""
+    ``step_rule=kl`` (measured on the swing: 0.5 learns slower, 2.0 about as well but less
+    steadily), the learning rate for ``step_rule=fixed``."""
 
     step_rule: Literal["kl", "fixed"] = "kl"
     """``kl``: step of fixed length in the Fisher metric; ``fixed``: theta += step_size * w."""
