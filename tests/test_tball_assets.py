@@ -69,6 +69,7 @@ def test_every_name_in_constants_exists(model):
                 C.BAT_BARREL_GEOM,
                 *C.TEE_GEOMS,
                 C.TEE_POST_GEOM,
+                C.PEDESTAL_GEOM,
                 C.GROUND_GEOM,
                 C.BALL_GEOM,
             )
@@ -86,6 +87,19 @@ def test_every_name_in_constants_exists(model):
         assert b == parent
     for j, a in zip(C.ARM_JOINTS, C.ARM_ACTUATORS, strict=True):
         assert model.actuator_trnid[model.actuator(a).id, 0] == model.joint(j).id
+
+
+def test_every_named_element_of_the_model_is_in_constants(model):
+    """The reverse direction: nothing in the compiled world lacks a constant."""
+    names = {v for v in vars(C).values() if isinstance(v, str)}
+    names |= {n for v in vars(C).values() if isinstance(v, tuple) for n in v}
+    O = mujoco.mjtObj
+    for objtype, count in ((O.mjOBJ_BODY, model.nbody), (O.mjOBJ_JOINT, model.njnt),
+                           (O.mjOBJ_GEOM, model.ngeom), (O.mjOBJ_SITE, model.nsite),
+                           (O.mjOBJ_ACTUATOR, model.nu)):  # fmt: skip
+        for i in range(count):
+            name = mujoco.mj_id2name(model, objtype, i)
+            assert name in names or (objtype == O.mjOBJ_BODY and name == "world"), name
 
 
 def test_limits_gains_and_torques_match_constants(model):

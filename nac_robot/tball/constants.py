@@ -102,6 +102,7 @@ TEE_GEOMS: tuple[str, ...] = ("tee_base", "tee_post")
 TEE_POST_GEOM = "tee_post"
 TEE_TOP_SITE = "tee_top"
 PEDESTAL_BODY = "pedestal"
+PEDESTAL_GEOM = "pedestal_column"
 ARM_MOUNT_SITE = "arm_mount"
 BALL_BODY = "ball"
 BALL_GEOM = "ball"
