@@ -639,7 +639,13 @@ def _finish(
     if recording is not None:
         summary["recording"] = str(recording.merge())
     _write_json(out / "summary.json", summary)
-    plot_learning_curve(out / "learning_curve.png", out, history, reference_distance_m, init_d)
+    plot_learning_curve(
+        out / "learning_curve.png",
+        out,
+        history,
+        reference_distance_m if reference_distance_m is not None else init_d,
+        final=(float(fd), final_rec["return"]),
+    )
     return _jsonable(summary)
 
 
@@ -648,56 +654,52 @@ def plot_learning_curve(
     out: Path,
     history: Sequence[Mapping[str, Any]],
     reference_distance_m: float | None,
-    initial_distance_m: float,
+    final: tuple[float, float] | None = None,
 ) -> None:
-    """Distance and return against episodes: every episode, the batch means and the mean policy."""
+    """Distance and return against episodes: every exploration episode, the batch means, and the
+    mean policy (no exploration) at the number of episodes it was learned from; ``final`` is the
+    (distance [m], return) of the policy after the last update. The imitation's distance is the
+    reference line."""
     import matplotlib  # noqa: PLC0415 (only needed when plotting)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     ep, dist, ret = [], [], []
+    x_mean, d_mean, r_mean = [], [], []
     for h in history:
         rec = _read_json(out / "updates" / f"{_update_name(int(h['update']))}.json")
         for e in rec["episodes"]:
             ep.append(e["episode"] + 1)
             dist.append(e["outcome"]["distance_m"] or 0.0)
             ret.append(e["return"])
-    x_upd = [h["episodes"] for h in history]
+        x_mean.append(rec["episodes"][0]["episode"])  # learned from the episodes before this batch
+        d_mean.append(h["mean_policy_distance_m"])
+        r_mean.append(h["mean_policy_return"])
+    if final is not None and history:
+        x_mean.append(history[-1]["episodes"])
+        d_mean.append(final[0])
+        r_mean.append(final[1])
+    x_batch = [h["episodes"] for h in history]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
-    ax = axes[0]
-    ax.plot(ep, dist, ".", ms=3, alpha=0.35, color="tab:blue", label="exploration episodes")
-    ax.plot(
-        x_upd, [h["mean_distance_m"] for h in history], "-", color="tab:blue", label="batch mean"
+    panels = (
+        (axes[0], dist, "mean_distance_m", d_mean, "tab:blue", "distance along +x [m]"),
+        (axes[1], ret, "mean_return", r_mean, "tab:green", "return [m]"),
     )
-    ax.plot(
-        x_upd,
-        [h["mean_policy_distance_m"] for h in history],
-        "-o",
-        ms=3,
-        color="k",
-        label="mean policy (no exploration)",
-    )
-    ref = reference_distance_m if reference_distance_m is not None else initial_distance_m
-    ax.axhline(ref, ls="--", color="tab:red", label=f"imitation ({ref:.2f} m)")
-    ax.set_ylabel("distance along +x [m]")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
-    ax = axes[1]
-    ax.plot(ep, ret, ".", ms=3, alpha=0.35, color="tab:green", label="exploration episodes")
-    ax.plot(x_upd, [h["mean_return"] for h in history], "-", color="tab:green", label="batch mean")
-    ax.plot(
-        x_upd,
-        [h["mean_policy_return"] for h in history],
-        "-o",
-        ms=3,
-        color="k",
-        label="mean policy",
-    )
-    ax.set_xlabel("episodes")
-    ax.set_ylabel("return [m]")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
+    for ax, per_episode, batch_key, mean_policy, colour, ylabel in panels:
+        ax.plot(ep, per_episode, ".", ms=3, alpha=0.35, color=colour, label="exploration episodes")
+        ax.plot(x_batch, [h[batch_key] for h in history], "-", color=colour, label="batch mean")
+        ax.plot(x_mean, mean_policy, "-o", ms=3, color="k", label="mean policy (no exploration)")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    if reference_distance_m is not None:
+        axes[0].axhline(
+            reference_distance_m, ls="--", color="tab:red",
+            label=f"imitation ({reference_distance_m:.2f} m)",
+        )  # fmt: skip
+    for ax in axes:
+        ax.legend(loc="best", fontsize=8)
+    axes[1].set_xlabel("episodes")
     fig.suptitle("learn-swing: episodic NAC on the T-ball swing")
     fig.tight_layout()
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.png")
