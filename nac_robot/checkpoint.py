@@ -141,7 +141,8 @@ def save_checkpoint(
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint meta is not JSON-serialisable: {exc}") from exc
     buf = io.BytesIO()
-    np.savez(buf, **{_META_KEY: np.frombuffer(meta_bytes, dtype=np.uint8)}, **arrays)
+    members: dict[str, Any] = {_META_KEY: np.frombuffer(meta_bytes, dtype=np.uint8), **arrays}
+    np.savez(buf, **members)
     atomic_write_bytes(path, buf.getvalue())
 
 

@@ -471,7 +471,7 @@ def run_learning(
 
             first = int(state["episodes"])
             episodes = _episode_records(first, proposal.noise_seeds, result, m)
-            mean_rec = {
+            mean_rec: dict[str, Any] = {
                 "return": float(result.returns[m]),
                 "terms": result.terms[m].as_dict(),
                 "outcome": result.outcomes[m],
@@ -600,7 +600,7 @@ def _finish(
             "terms": final.terms[0].as_dict(),
             "outcome": final.outcomes[0],
         }
-    final_rec = {
+    final_rec: dict[str, Any] = {
         "return": float(final.returns[0]),
         "terms": final.terms[0].as_dict(),
         "outcome": final.outcomes[0],

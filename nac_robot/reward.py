@@ -158,7 +158,7 @@ def swing_reward(
     total = 0.0
     for t in terms:
         total += t
-    return RewardTerms(*terms, total)
+    return RewardTerms._make([*terms, total])
 
 
 def acceleration_effort(qdd_radps2: np.ndarray, dt_s: float) -> np.ndarray:
