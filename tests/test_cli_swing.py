@@ -91,7 +91,7 @@ def test_swing_cli_as_a_subprocess(tmp_path, swing_arrays):
     q_bad = q.copy()
     q_bad[0, 0] = 10.0
     bad = _save(tmp_path / "bad.npz", t=t, q=q_bad)
-    env = {**os.environ, "MUJOCO_GL": "egl"}
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}  # headless, whatever GL
     cmd = [sys.executable, "-m", "nac_robot.cli", "swing", bad]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120, check=False)
     assert proc.returncode == 2
