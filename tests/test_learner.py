@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from nac_robot.dmp import DMP
 from nac_robot.enac import enac_gradient
 from nac_robot.errors import InvalidInputError
+from nac_robot.learn_swing import PrimitiveExploration
 from nac_robot.learner import (
     EpisodicNAC,
     Exploration,
@@ -15,6 +17,7 @@ from nac_robot.learner import (
     Perturbation,
     Proposal,
 )
+from nac_robot.policies.primitive import ParameterExplorationPolicy, StepExplorationPolicy
 
 N = 4
 Q = np.diag([4.0, 2.0, 1.0, 0.5])
@@ -220,3 +223,39 @@ def test_bad_arguments_and_misuse_raise() -> None:
     other = EpisodicNAC(np.zeros(N), expl, batch_size=5, step_size=0.1)
     with pytest.raises(InvalidInputError, match="batch_size"):
         other.load_state_dict(state)
+
+
+def test_exact_fisher_sets_the_metric_of_the_kl_step() -> None:
+    expl = PerStepLinear()
+    exact = expl.Phi.T @ expl.Phi / expl.sigma**2  # Fisher of the per-step Gaussian exploration
+    y = np.sin(np.linspace(0, 3, expl.K))
+    learner = EpisodicNAC(np.zeros(N), expl, batch_size=6, step_size=0.03, fisher=exact, seed=4)
+    prop = learner.ask()
+    info = learner.tell(prop, expl.returns(prop, y))
+    d = learner.mean() - prop.theta
+    assert 0.5 * d @ exact @ d == pytest.approx(0.03, rel=1e-9)
+    assert info.kl_step == pytest.approx(0.03, rel=1e-9)
+    assert learner.state_dict()["exact_fisher"] is True
+    with pytest.raises(InvalidInputError, match="fisher"):
+        EpisodicNAC(np.zeros(N), expl, batch_size=6, step_size=0.1, fisher=np.eye(N + 1))
+
+
+def test_primitive_exploration_adapter_regenerates_noise_and_psi_from_seeds() -> None:
+    t = np.linspace(0, 0.5, 251)
+    q = np.stack([np.sin(2 * t), t**2, np.cos(t)], axis=1)
+    dmp = DMP.fit(t, q, 4, dt_s=0.002)
+    theta = dmp.get_params()
+    seeds = np.array([11, 12, 13], dtype=np.int64)
+    step = PrimitiveExploration(StepExplorationPolicy(dmp, 30.0))
+    p = step.perturb(theta, seeds)
+    assert step.kind == "per_step" and p.accel_noise.shape == (3, dmp.n_steps(), 3)
+    np.testing.assert_array_equal(p.params, np.broadcast_to(theta, (3, theta.size)))
+    np.testing.assert_array_equal(p.psi, step.policy.psi(p.accel_noise))
+    again = step.perturb(theta, seeds[1:2])  # one rollout alone, from its seed: bit-identical
+    np.testing.assert_array_equal(again.accel_noise[0], p.accel_noise[1])
+    np.testing.assert_array_equal(again.psi[0], p.psi[1])
+    np.testing.assert_allclose(step.fisher(), step.policy.fisher())
+    par = PrimitiveExploration(ParameterExplorationPolicy(dmp, 0.1))
+    pp = par.perturb(theta, seeds)
+    assert par.kind == "parameter" and pp.accel_noise is None
+    np.testing.assert_allclose(pp.psi, (pp.params - theta) / 0.1**2, rtol=1e-12)

@@ -76,3 +76,15 @@ def test_replay_without_episode_and_without_display_explains_serving(
     out = capsys.readouterr().out
     assert "--serve-web" in out and "episodes.rrd" in out
     assert main(["replay", "--run", str(run_dir.parent / "nope")]) == 2
+
+
+def test_replay_of_a_parameter_exploration_run_is_exact_too(run_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "param"
+    assert main(["learn-swing", "--episodes", "2", "--batch-size", "2", "--seed", "3",
+                 "--exploration", "parameter", "--param-sigma", "0.05", "--no-record",
+                 "--out-dir", str(out), "--imitation-dir", str(run_dir.parent / "imitation"),
+                 "--n-threads", "2", "--no-progress"]) == 0  # fmt: skip
+    res = replay_episode(out, 1, record=False)
+    assert res.identical, res.differences
+    a = replay_episode(out, 0, record=False)
+    assert a.outcome["distance_m"] != res.outcome["distance_m"]  # the perturbations differ
