@@ -17,7 +17,7 @@ The paper: "for GPOMDP, this requires approximately 10^6 learning steps while th
 than 10^3 to converge to the optimal solution".
 
 Default budget (CI, a few seconds): 2 seeds, eNAC 1,000 and GPOMDP 20,000 episodes. ``--full``:
-3 seeds, eNAC 2,000 and GPOMDP 1,000,000 episodes per seed (about 5 minutes on one core). Seeds
+3 seeds, eNAC 2,000 and GPOMDP 1,000,000 episodes per seed (about 6 minutes on one core). Seeds
 run side by side in one batched DMP integration; each seed has its own random stream, so a seed's
 result does not depend on how many seeds run with it.
 
@@ -36,14 +36,13 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from _common import make_parser, write_summary  # experiments/_common.py, beside this script
 
 from nac_robot.enac import enac_gradient
 from nac_robot.tasks.motor_toy import MotorToyTask
@@ -283,18 +282,11 @@ def plot(task: MotorToyTask, config: ToyConfig, results: dict, out: Path) -> lis
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description="Fig. 4: episodic NAC vs GPOMDP on the 1-DOF motor-primitive task "
-        "(expected cost vs episodes, learned trajectory vs the optimum).",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    parser.add_argument(
-        "--out", type=Path, default=Path("runs/motor_primitive_toy"), help="output directory"
-    )
-    parser.add_argument(
-        "--full",
-        action="store_true",
-        help="paper budget: 3 seeds, eNAC 2000 and GPOMDP 1e6 episodes per seed (~5 min)",
+    parser = make_parser(
+        "Fig. 4: episodic NAC vs GPOMDP on the 1-DOF motor-primitive task (expected cost vs "
+        "episodes, learned trajectory vs the optimum). --full: 3 seeds, eNAC 2000 and GPOMDP "
+        "1e6 episodes per seed (~6 min on one core).",
+        "runs/motor_primitive_toy",
     )
     parser.add_argument("--seeds", type=int, default=None, help="number of seeds (override)")
     parser.add_argument(
@@ -321,10 +313,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(task, config, results, wall)
     args.out.mkdir(parents=True, exist_ok=True)
     summary["figures"] = plot(task, config, results, args.out)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    path = write_summary(args.out, summary)
     for name, s in summary["learners"].items():
         print(f"{name}: mean episodes to reach J* +10/5/2/1%: {s['mean_episodes_to_reach']}")
-    print(f"wrote {args.out / 'summary.json'}")
+    print(f"wrote {path}")
     return 0
 
 
