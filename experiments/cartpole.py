@@ -1,11 +1,13 @@
-"""Fig. 3 of Peters & Schaal (2008): Natural Actor-Critic vs the true vanilla gradient on the cart-pole.
+"""Fig. 3 of Peters & Schaal (2008): Natural Actor-Critic vs the true vanilla gradient on the
+cart-pole.
 
 From ``P`` random initial policies ``u ~ N(K x, s^2)``, ``s = 0.1 + 1/(1 + exp(eta))`` (100 at
 ``--full``, as in the paper), three learners improve ``theta = [K, eta]`` on the cart-pole of
 Section 4.1 (:mod:`nac_robot.tasks.cartpole`: the printed nonlinear equations, RK4, 60 Hz, the reset
 rule):
 
-* **NAC (LSTD-Q)**, Table 1: one 60 Hz stream per policy, every transition sent to LSTD-Q(0) with the
+* **NAC (LSTD-Q)**, Table 1: one 60 Hz stream per policy, every transition sent to LSTD-Q(0) with
+the
   quadratic value basis; the actor updates when the angle between successive ``w`` is below
   ``pi/180`` (and at least ``min_samples`` transitions were seen), then forgets (``beta = 0``).
 * **eNAC**, Table 2 with the start-state basis (Eq. 11): ``rollouts`` episodes of ``horizon`` steps
@@ -65,7 +67,9 @@ class Budget:
     vanilla_updates: int = 400
     alpha: float = 1000.0  # NAC learning rate (about half of Bradtke's step at s = 0.1)
     kl_bound: float = 0.05  # per-step KL cap of the NAC step [nats]
-    vanilla_alpha: float = 50.0  # vanilla learning rate (largest that kept our initial policies stable)
+    vanilla_alpha: float = (
+        50.0  # vanilla learning rate (largest that kept our initial policies stable)
+    )
 
 
 FULL = Budget(

@@ -1,11 +1,13 @@
-"""Fig. 1 of Peters & Schaal (2008): vanilla vs natural gradient fields on the 1-D LQR's return landscape.
+"""Fig. 1 of Peters & Schaal (2008): vanilla vs natural gradient fields on the 1-D LQR's return
+landscape.
 
 Task (:mod:`nac_robot.tasks.lqr`): ``x' = x + u``, ``r = -(x^2 + 0.1 u^2)``, ``gamma = 0.9``,
 ``x0 ~ N(0, 1)``, policy ``u ~ N(k x, s^2)`` with parameters ``(k, s)`` as on the paper's axes.
 Everything is closed form (:mod:`nac_robot.tasks.linear_quadratic`): ``J(k, s)`` from a Lyapunov
 equation, the vanilla gradient, the Fisher matrix and the natural gradient ``F^-1 grad J``.
 
-Outputs in ``--out``: ``landscape.png`` (two panels, vanilla and natural gradient directions over the
+Outputs in ``--out``: ``landscape.png`` (two panels, vanilla and natural gradient directions over
+the
 contours of J, with an ascent path from the same start in each) and ``summary.json`` (the optimum,
 the largest angle between the two gradients over the grid, and the number of ascent steps each
 gradient needs to reach the optimum with a step of the same length).
@@ -108,9 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         "step_length": step,
         "start": START,
         "steps_to_optimum": {
-            kind: (len(p) - 1)
-            if abs(p[-1, 0] / k_star - 1) < 0.02 and p[-1, 1] < 0.1
-            else None
+            kind: (len(p) - 1) if abs(p[-1, 0] / k_star - 1) < 0.02 and p[-1, 1] < 0.1 else None
             for kind, p in paths.items()
         },
         "path_end": {kind: p[-1] for kind, p in paths.items()},

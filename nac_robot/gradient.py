@@ -110,7 +110,8 @@ def solve_regression(
         raise InvalidInputError("regression data contain NaN or inf (check rewards, grad log pi)")
     mask = np.ones(d, dtype=bool) if penalised is None else np.asarray(penalised, dtype=bool)
     # Equilibrate: scale columns, then rows, to unit 2-norm, so that unknowns of very different
-    # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a well-posed
+    # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a
+    # well-posed
     # system look singular.  We solve (Dr A Dc) y = Dr b and return x = Dc y.
     col = np.linalg.norm(A, axis=0)
     col = np.where(col > 0, col, 1.0)
@@ -190,10 +191,12 @@ def trust_region_step(
     """Fixed learning rate capped by a KL trust region: ``dtheta = min(alpha, a_kl) * w``.
 
     ``a_kl = sqrt(2*kl / (w^T F w))`` is the rate of :func:`fisher_normalised_step`.  Far from the
-    optimum (large ``w``) the step has KL ~= ``kl_bound``; near it the fixed rate ``alpha`` takes over,
+    optimum (large ``w``) the step has KL ~= ``kl_bound``; near it the fixed rate ``alpha`` takes
+    over,
     so the step shrinks with ``w`` and the iteration converges instead of dithering at a fixed
     distance.  For the LQ natural gradient ``w_K = -2 s^2 h (K - K_greedy)`` (see
-    :mod:`nac_robot.tasks.linear_quadratic`), ``alpha = 1 / (2 s^2 h)`` is Bradtke's policy-iteration
+    :mod:`nac_robot.tasks.linear_quadratic`), ``alpha = 1 / (2 s^2 h)`` is Bradtke's
+    policy-iteration
     step (Section 3.2).
     """
     w = np.asarray(w, dtype=float)

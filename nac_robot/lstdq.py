@@ -31,13 +31,14 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.gradient import (
     MAX_CONDITION,
     GradientEstimate,
-    trust_region_step,
     solve_regression,
+    trust_region_step,
 )
 
 
 def quadratic_features(x: np.ndarray) -> np.ndarray:
-    """Value basis ``phi(x) = [x_i x_j for i <= j, 1]`` ``(..., n(n+1)/2 + 1)`` for ``x`` ``(..., n)``."""
+    """Value basis ``phi(x) = [x_i x_j for i <= j, 1]`` ``(..., n(n+1)/2 + 1)`` for ``x`` ``(...,
+    n)``."""
     x = np.asarray(x, dtype=float)
     n = x.shape[-1]
     i, j = np.triu_indices(n)
@@ -87,7 +88,8 @@ class LSTDQCritic:
     def observe(
         self, phi: np.ndarray, grad_log_pi: np.ndarray, reward: np.ndarray, phi_next: np.ndarray
     ) -> None:
-        """Add one transition per learner: ``phi`` ``(P, n_value)``, ``grad_log_pi`` ``(P, n_params)``,
+        """Add one transition per learner: ``phi`` ``(P, n_value)``, ``grad_log_pi`` ``(P,
+        n_params)``,
         ``reward`` ``(P,)``, ``phi_next`` ``(P, n_value)`` (lines 4.1-4.2)."""
         P = self.batch
         if (
@@ -136,7 +138,8 @@ class LSTDQCritic:
         return x[:, : self.n_value], x[:, self.n_value :], cond, ~good
 
     def reset_traces(self, which: np.ndarray) -> None:
-        """Zero the eligibility traces of the selected learners ``(P,)`` (start of a new episode)."""
+        """Zero the eligibility traces of the selected learners ``(P,)`` (start of a new
+        episode)."""
         self.z[np.asarray(which, dtype=bool)] = 0.0
 
     def forget(self, beta: float, which: np.ndarray | None = None) -> None:
@@ -155,6 +158,7 @@ def lstdq_gradient(
     grad_log_pi: np.ndarray,
     rewards: np.ndarray,
     phi_next: np.ndarray,
+    *,
     gamma: float,
     lam: float = 0.0,
     ridge: float = 0.0,
@@ -197,8 +201,6 @@ def lstdq_gradient(
     )
 
 
-
-
 class NaturalActorCritic:
     """The complete NAC of Table 1 for ``P`` independent learners, each fed one transition per call.
 
@@ -206,7 +208,8 @@ class NaturalActorCritic:
     then call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else.
 
     Every ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an
-    angle below ``epsilon`` with its previous one (and has at least ``min_samples`` transitions) updates
+    angle below ``epsilon`` with its previous one (and has at least ``min_samples`` transitions)
+    updates
     its actor, ``theta <- theta + dtheta`` (line 5.1), and forgets its statistics with ``beta``
     (line 5.2).  ``dtheta`` is ``alpha * w`` (``kl_bound=None``), or the step of fixed length in the
     Fisher metric (:func:`nac_robot.gradient.fisher_normalised_step`), with the Fisher estimated as
@@ -233,6 +236,7 @@ class NaturalActorCritic:
         theta0: np.ndarray,
         n_value: int,
         gamma: float,
+        *,
         lam: float = 0.0,
         beta: float = 0.0,
         epsilon: float = np.pi / 180,
@@ -253,7 +257,9 @@ class NaturalActorCritic:
         if check_every < 1 or min_samples < 0:
             raise InvalidInputError("check_every must be >= 1 and min_samples >= 0")
         P, n = theta0.shape
-        self.theta_max = None if theta_max is None else np.broadcast_to(theta_max, (n,)).astype(float)
+        self.theta_max = (
+            None if theta_max is None else np.broadcast_to(theta_max, (n,)).astype(float)
+        )
         self.theta = theta0.copy()
         self.critic = LSTDQCritic(n_value, n, gamma, lam, batch=P)
         self.beta, self.epsilon, self.alpha, self.kl_bound = beta, epsilon, alpha, kl_bound

@@ -1,4 +1,5 @@
-"""The cart-pole of Section 4.1: physics, reset rule, linearisation, and NAC reaching the Riccati gain."""
+"""The cart-pole of Section 4.1: physics, reset rule, linearisation, and NAC reaching the Riccati
+gain."""
 
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.tasks.cartpole import PAPER_K, CartPole
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
+from cartpole import Budget, initial_policies, run_lstdq  # noqa: E402  (experiments/cartpole.py)
 
 
 def test_energy_is_conserved_without_force():
@@ -68,8 +70,6 @@ def test_reset_rule_and_start_distribution():
 
 def test_nac_lstdq_reaches_the_riccati_gain_within_2_percent():
     """Table 1 on the nonlinear cart-pole, 3 random initial policies, 90 s of simulated time."""
-    from cartpole import Budget, initial_policies, run_lstdq
-
     cp = CartPole()
     lt = cp.linearised()
     K_star = lt.riccati_gain()

@@ -50,7 +50,8 @@ def test_estimated_natural_gradient_is_covariant():
 
 
 def test_sigma_vs_eta_parameterisation_agree_to_first_order():
-    """The nonlinear reparameterisation s(eta) of Section 4.1: same policy change up to O(alpha^2)."""
+    """The nonlinear reparameterisation s(eta) of Section 4.1: same policy change up to
+    O(alpha^2)."""
     task = lqr_task()
     pol = LinearGaussianPolicy(1)
     K, s = np.array([-0.4]), 0.6

@@ -1,4 +1,5 @@
-"""Episodic NAC (Table 2, Eq. 12): converges to the exact natural gradient; regularisation; steps."""
+"""Episodic NAC (Table 2, Eq. 12): converges to the exact natural gradient; regularisation;
+steps."""
 
 import numpy as np
 import pytest
@@ -44,7 +45,9 @@ def test_enac_exact_natural_gradient_on_linearised_cartpole():
     psi, R = episode_sums(ro.grad_log_pi, ro.rewards, lt.gamma)
     est = enac_gradient(psi, R, start_features=quadratic_features(ro.x[:, 0]))
     assert _rel_err(est.w, exact.natural) < 1e-3
-    angle = np.degrees(np.arccos(est.w @ exact.vanilla / np.linalg.norm(est.w) / np.linalg.norm(exact.vanilla)))
+    angle = np.degrees(
+        np.arccos(est.w @ exact.vanilla / np.linalg.norm(est.w) / np.linalg.norm(exact.vanilla))
+    )
     assert angle < 90
 
 

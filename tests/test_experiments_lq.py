@@ -14,7 +14,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _run(script: str, out: Path, *extra: str) -> dict:
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "experiments" / script), "--out", str(out), "--seed", "0", *extra],
+        [
+            sys.executable,
+            str(ROOT / "experiments" / script),
+            "--out",
+            str(out),
+            "--seed",
+            "0",
+            *extra,
+        ],
+        check=False,
         capture_output=True,
         text=True,
         timeout=300,
@@ -28,6 +37,7 @@ def _run(script: str, out: Path, *extra: str) -> dict:
 def test_help(script):
     proc = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / script), "--help"],
+        check=False,
         capture_output=True,
         text=True,
         timeout=60,

@@ -1,4 +1,5 @@
-"""The linear-Gaussian policy of Section 4.1: grad log pi by finite differences, Fisher (Appendix A)."""
+"""The linear-Gaussian policy of Section 4.1: grad log pi by finite differences, Fisher (Appendix
+A)."""
 
 import numpy as np
 import pytest
@@ -77,7 +78,8 @@ def test_all_action_matrix_equals_fisher_information_at_a_state():
     h = 1e-5
     H = np.stack(
         [
-            (pol.grad_log_prob(theta + h * e, x, u) - pol.grad_log_prob(theta - h * e, x, u)) / (2 * h)
+            (pol.grad_log_prob(theta + h * e, x, u) - pol.grad_log_prob(theta - h * e, x, u))
+            / (2 * h)
             for e in np.eye(3)
         ],
         axis=-1,
@@ -86,7 +88,8 @@ def test_all_action_matrix_equals_fisher_information_at_a_state():
 
 
 def test_trajectory_fisher_equals_state_averaged_all_action_matrix():
-    """Appendix A, Eq. A.2-A.4: n^-1 E[grad log p(path) grad log p(path)^T] = avg_t E[F(theta, x_t)]."""
+    """Appendix A, Eq. A.2-A.4: n^-1 E[grad log p(path) grad log p(path)^T] = avg_t E[F(theta,
+    x_t)]."""
     rng = np.random.default_rng(3)
     task = lqr_task()
     pol = LinearGaussianPolicy(1)

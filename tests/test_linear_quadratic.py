@@ -1,4 +1,5 @@
-"""Closed forms of the LQ tasks: Lyapunov J vs simulation, gradients vs finite differences, Riccati."""
+"""Closed forms of the LQ tasks: Lyapunov J vs simulation, gradients vs finite differences,
+Riccati."""
 
 import numpy as np
 import pytest

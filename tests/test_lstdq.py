@@ -19,7 +19,8 @@ from nac_robot.tasks.lqr import lqr_task
 
 
 def _stream(ro):
-    """Flatten rollouts into one stream of transitions (restarts are fine: each is a true sample)."""
+    """Flatten rollouts into one stream of transitions (restarts are fine: each is a true
+    sample)."""
     n = ro.x.shape[-1]
     phi = quadratic_features(ro.x[:, :-1].reshape(-1, n))
     phi_next = quadratic_features(ro.x[:, 1:].reshape(-1, n))
@@ -61,7 +62,7 @@ def test_converges_with_noisy_transitions_as_samples_grow():
     ro = sample_rollouts(task, theta, 2000, 100, rng)
     phi, g, r, phi_n = _stream(ro)
     errs = [
-        _rel_err(lstdq_gradient(phi[:T], g[:T], r[:T], phi_n[:T], task.gamma).w, exact)
+        _rel_err(lstdq_gradient(phi[:T], g[:T], r[:T], phi_n[:T], gamma=task.gamma).w, exact)
         for T in (2000, 20000, 200000)
     ]
     assert errs[-1] < errs[0]

@@ -5,6 +5,7 @@ import pytest
 from _lq_sampling import sample_rollouts
 
 from nac_robot.errors import InvalidInputError
+from nac_robot.policies.linear_gaussian import LinearGaussianPolicy
 from nac_robot.tasks.lqr import lqr_task
 from nac_robot.vanilla import gpomdp_gradient, reinforce_gradient
 
@@ -21,8 +22,6 @@ def lqr_data():
 def _truncated_exact_gradient(task, theta, T):
     """Exact gradient of the T-step return: infinite-horizon J minus gamma^T times J from x_T."""
     # finite differences of the exact finite-horizon return via moment propagation
-    from nac_robot.policies.linear_gaussian import LinearGaussianPolicy
-
     pol = LinearGaussianPolicy(1)
 
     def J_T(th):

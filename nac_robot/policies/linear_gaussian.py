@@ -1,4 +1,5 @@
-"""The linear-Gaussian controller of Section 4.1: ``u ~ N(K x, s^2)``, ``s = 0.1 + 1/(1 + exp(eta))``.
+"""The linear-Gaussian controller of Section 4.1: ``u ~ N(K x, s^2)``, ``s = 0.1 + 1/(1 +
+exp(eta))``.
 
 The parameter vector is ``theta = [K, eta]`` with ``K`` ``(n,)`` the feedback gain on the state
 ``x`` ``(n,)`` and ``eta`` a scalar; the action ``u`` is a scalar (a force [N] for the cart-pole).

@@ -5,14 +5,16 @@ Equations of motion as printed in the paper, with ``phi`` the pole angle from up
     m l xdd cos(phi) + m l^2 phidd - m g l sin(phi) = 0
     (m + mc) xdd + m l phidd cos(phi) - m l phid^2 sin(phi) = F
 
-``l = 0.75 m``, ``m = 0.15 kg``, ``mc = 1.0 kg``, ``g = 9.81 m/s^2``.  Sampled at ``h = 1/60 s``: the
+``l = 0.75 m``, ``m = 0.15 kg``, ``mc = 1.0 kg``, ``g = 9.81 m/s^2``.  Sampled at ``h = 1/60 s``:
+the
 force ``u = F`` [N] is held constant over each sample (zero-order hold) and the equations are
 integrated with classical Runge-Kutta (RK4, :data:`SUBSTEPS` sub-steps per sample).
 
 **Sign convention.**  With the equations exactly as printed and the policy mean ``u = K x``, the
 Riccati gain of the linearised system is ``[5.77, 11.22, +82.24, +21.34]``; the paper reports
 ``K ~ [5.71, 11.3, -82.1, -21.6]``.  The magnitudes agree (within 1.2 %, see
-:mod:`nac_robot.tasks.linear_quadratic` for the discretisation and discount) and the theta-gains have
+:mod:`nac_robot.tasks.linear_quadratic` for the discretisation and discount) and the theta-gains
+have
 the opposite sign, so the paper's state measures the angle the other way.  We adopt the paper's
 convention: the state is ``x = [x, xdot, theta, thetadot]`` with ``theta = -phi`` (positive when the
 pole leans towards -x), i.e. the integrated equations are::
@@ -25,7 +27,8 @@ leaves ``|theta| <= pi/6 rad`` or the cart ``|x| <= 1.5 m``, the state is reset 
 the start-state distribution (:meth:`CartPole.step_with_reset`).  We read the reset as a restart of
 data collection: the objective is the discounted return of the dynamics from the start-state
 distribution, and the transition that left the region is kept with the state it actually reached
-(otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state).  The paper does not give the
+(otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state).
+The paper does not give the
 start-state distribution; ours is Gaussian with std ``[0.2 m, 0.2 m/s, 0.1 rad, 0.1 rad/s]``
 (:data:`START_STD`), redrawn until inside the admissible region.
 """
@@ -57,7 +60,8 @@ PAPER_K = (5.71, 11.3, -82.1, -21.6)
 
 @dataclass(frozen=True)
 class CartPole:
-    """Cart-pole dynamics, reward and reset rule (batched over leading axes of the state ``(..., 4)``)."""
+    """Cart-pole dynamics, reward and reset rule (batched over leading axes of the state ``(...,
+    4)``)."""
 
     l: float = POLE_LENGTH
     m: float = POLE_MASS
@@ -198,7 +202,8 @@ class CartPole:
         )
 
     def riccati_gain(self) -> np.ndarray:
-        """Optimal gain ``K*`` ``(4,)`` of the linearised task, state order [x, xd, theta, thetad]."""
+        """Optimal gain ``K*`` ``(4,)`` of the linearised task, state order [x, xd, theta,
+        thetad]."""
         return self.linearised().riccati_gain()
 
 

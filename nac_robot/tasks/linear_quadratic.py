@@ -3,7 +3,8 @@
 Task: ``x_{t+1} = A x_t + B u_t + e_t`` with ``e_t ~ N(0, W)``, start ``x_0 ~ N(mu0, Sigma0)``,
 scalar action ``u``, reward ``r_t = -(x_t^T Q x_t + R u_t^2)`` (the paper writes the quadratic
 form and maximises the return, so the reward is its negative), discount ``gamma`` in (0, 1).
-Policy: the linear-Gaussian controller ``u ~ N(K x, s^2)`` (:mod:`nac_robot.policies.linear_gaussian`).
+Policy: the linear-Gaussian controller ``u ~ N(K x, s^2)``
+(:mod:`nac_robot.policies.linear_gaussian`).
 
 Closed forms, with ``A_K = A + B K`` (must satisfy ``rho(sqrt(gamma) A_K) < 1``) and
 ``h = R + gamma B^T P B``:
@@ -20,7 +21,8 @@ Closed forms, with ``A_K = A + B K`` (must satisfy ``rho(sqrt(gamma) A_K) < 1``)
   ``w_s = -s^3 h``; the same structure as the paper's Section 3.2 (Bradtke's Q-learning).
 
 The advantage function of this task lies exactly in the span of the compatible features
-``grad log pi`` (Fig. 2), so eNAC and LSTD-Q with a quadratic value basis estimate exactly this ``w``.
+``grad log pi`` (Fig. 2), so eNAC and LSTD-Q with a quadratic value basis estimate exactly this
+``w``.
 In ``theta = [K, eta]`` coordinates the chain rule with ``s' = ds/deta`` gives
 ``dJ/deta = s' dJ/ds``, ``F_eta = s'^2 F_s`` and ``w_eta = w_s / s'``.
 
@@ -52,7 +54,8 @@ from nac_robot.policies.linear_gaussian import dsigma_deta, sigma_of_eta
 def zoh_discretise(Ac: np.ndarray, Bc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation of ``xdot = Ac x + Bc u`` for ``u`` held constant over ``dt`` [s].
 
-    Returns ``(A, B)`` with ``A = expm(Ac dt)``, ``B = int_0^dt expm(Ac s) ds Bc``.  ``Ac`` ``(n, n)``,
+    Returns ``(A, B)`` with ``A = expm(Ac dt)``, ``B = int_0^dt expm(Ac s) ds Bc``.  ``Ac`` ``(n,
+    n)``,
     ``Bc`` ``(n,)``.
     """
     Ac = np.asarray(Ac, dtype=float)
@@ -185,7 +188,8 @@ class LinearQuadraticTask:
         return 0.5 * (S + S.T)
 
     def expected_return(self, K: np.ndarray, sigma: float) -> float:
-        """``J(K, s) = E[sum_t gamma^t r_t] = -(tr(P X0) + c)``; ``-inf`` if K does not stabilise."""
+        """``J(K, s) = E[sum_t gamma^t r_t] = -(tr(P X0) + c)``; ``-inf`` if K does not
+        stabilise."""
         if not self.is_stabilising(K):
             return -np.inf
         P = self.value_matrix(K)
@@ -199,13 +203,15 @@ class LinearQuadraticTask:
         return h, G
 
     def vanilla_gradient_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
-        """``[dJ/dK, dJ/ds]`` ``(n+1,)`` = ``[-2 (h K + gamma B^T P A) S, -2 s h / (1 - gamma)]``."""
+        """``[dJ/dK, dJ/ds]`` ``(n+1,)`` = ``[-2 (h K + gamma B^T P A) S, -2 s h / (1 -
+        gamma)]``."""
         h, G = self._h_and_G(K)
         S = self.state_moment(K, sigma)
         return np.r_[-2.0 * G @ S, -2.0 * sigma * h / (1.0 - self.gamma)]
 
     def fisher_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
-        """Fisher information in ``(K, s)``: ``blockdiag(S / s^2, 2 / (s^2 (1 - gamma)))`` (Eq. 4)."""
+        """Fisher information in ``(K, s)``: ``blockdiag(S / s^2, 2 / (s^2 (1 - gamma)))`` (Eq.
+        4)."""
         n = self.n_state
         F = np.zeros((n + 1, n + 1))
         F[:n, :n] = self.state_moment(K, sigma) / sigma**2
@@ -219,7 +225,8 @@ class LinearQuadraticTask:
 
     # ------------------------------------------------------------------ theta = [K, eta]
     def exact(self, theta: np.ndarray) -> ExactGradients:
-        """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1 policy)."""
+        """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1
+        policy)."""
         theta = np.asarray(theta, dtype=float)
         if theta.shape != (self.n_state + 1,):
             raise InvalidInputError(f"theta must be [K ({self.n_state}), eta], got {theta.shape}")
@@ -259,7 +266,8 @@ class LinearQuadraticTask:
 
     # ------------------------------------------------------------------ optimum
     def riccati(self) -> tuple[np.ndarray, np.ndarray]:
-        """Optimal gain and value matrix ``(K* (n,), P* (n, n))`` of the discounted Riccati equation."""
+        """Optimal gain and value matrix ``(K* (n,), P* (n, n))`` of the discounted Riccati
+        equation."""
         g = self.gamma
         Bm = self.B.reshape(-1, 1)
         P = sla.solve_discrete_are(
