@@ -1,0 +1,301 @@
+"""The 'vanilla' policy gradient (REINFORCE, GPOMDP) behind the ask/tell :class:`Learner` interface.
+
+The learner asks for a batch exactly like :class:`nac_robot.learner.EpisodicNAC` (same exploration,
+same noise seeds from :func:`nac_robot.learner.update_rng`), estimates the *ordinary* gradient
+``g = dJ/dtheta`` with Helper C's estimators (:func:`nac_robot.vanilla.reinforce_gradient`,
+:func:`nac_robot.vanilla.gpomdp_gradient`, both with variance-optimal baselines) and steps along it.
+It is the baseline the paper compares episodic NAC against (Peters & Schaal 2008, Sec. 4.2, Fig. 5:
+"vanilla policy gradients with optimal baselines").
+
+REINFORCE vs GPOMDP on the swing
+--------------------------------
+GPOMDP credits the reward ``r_t`` only to the actions up to ``t``::
+
+    g_k = E[ sum_t (sum_{tau<=t} d_k log pi_tau) (r_t - b_{t,k}) ],
+    b_{t,k} = E[(sum_{tau<=t} d_k log pi_tau)^2 r_t] / E[(sum_{tau<=t} d_k log pi_tau)^2].
+
+If the reward is *terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
+``t < T-1`` is exactly 0 and the only remaining term is ``(sum_tau d_k log pi_tau)(R - b_{T-1,k})``
+with ``b_{T-1,k} = E[psi_k^2 R] / E[psi_k^2]``: REINFORCE with its optimal baseline, bit for bit
+in exact arithmetic. The swing's return is terminal except for one term: the effort
+``-w_e sum_t sum_j qdd_planned[t, j]^2 dt`` (:func:`nac_robot.reward.acceleration_effort`) is a
+sum over steps. With ``step_rewards`` (see :func:`effort_step_rewards`) the effort is paid at the
+step it is planned and everything else (distance, miss, penalties) at the last step; GPOMDP then
+differs from REINFORCE *only* in the effort's credit assignment (effort at step t is not blamed on
+the noise of later steps) -- the distance term, which dominates the return, is treated
+identically. With parameter exploration (the whole ``grad log pi`` sits at step 0) GPOMDP equals
+REINFORCE whatever the rewards are.
+
+Step rules
+----------
+* ``"kl"`` (default): ``dtheta = sqrt(2 kl / (g^T F g)) g``, a step of fixed length in the Fisher
+  metric *along the vanilla gradient* (:func:`nac_robot.gradient.fisher_normalised_step`), with the
+  exploration's exact Fisher matrix where it is known. eNAC takes the same step along ``F^-1 g``, so
+  on the swing the two learners differ only in the direction of the step.
+* ``"fixed"``: ``dtheta = step_size * g`` (the classic learning rate; scale-dependent: the return is
+  in metres, so a learning rate that works at the start is too large or too small later).
+
+Plain numpy; never imports a simulator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Literal
+
+import numpy as np
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.gradient import fisher_normalised_step, fixed_step
+from nac_robot.learner import SEED_HIGH, Exploration, Proposal, UpdateInfo, update_rng
+from nac_robot.vanilla import gpomdp_gradient, reinforce_gradient
+
+StepRewards = Callable[[Proposal, np.ndarray], np.ndarray]
+"""``(proposal, returns (M,)) -> rewards (M, T)``: the per-step rewards whose sum is each return."""
+
+StepScores = Callable[[Proposal], np.ndarray]
+"""``proposal -> grad log pi (M, T, n)`` per step (sums to ``proposal.psi`` over T)."""
+
+
+def terminal_step_rewards(proposal: Proposal, returns: np.ndarray, n_steps: int) -> np.ndarray:
+    """Per-step rewards ``(M, n_steps)`` of a terminal return: 0, and ``R`` at the last step."""
+    r = np.zeros((len(returns), n_steps))
+    r[:, -1] = returns
+    return r
+
+
+def default_step_scores(exploration: Exploration) -> StepScores:
+    """Per-step ``grad log pi`` of an exploration, ``(M, T, n)``.
+
+    Per-step exploration on a primitive (an exploration with ``policy.grad_log_prob_steps``, e.g.
+    :class:`nac_robot.learn_swing.PrimitiveExploration` of a ``StepExplorationPolicy``): the
+    policy's per-step gradients ``J_k^T eps_k / sigma^2`` of the proposal's acceleration noise.
+    Anything else (parameter exploration): the whole ``psi`` at step 0, ``T = 1``.
+    """
+    policy = getattr(exploration, "policy", None)
+    per_step = getattr(policy, "grad_log_prob_steps", None)
+
+    def scores(proposal: Proposal) -> np.ndarray:
+        if proposal.accel_noise is not None and per_step is not None:
+            return np.asarray(per_step(proposal.accel_noise), dtype=float)
+        assert proposal.psi is not None
+        return np.asarray(proposal.psi, dtype=float)[:, None, :]
+
+    return scores
+
+
+def effort_step_rewards(dmp: Any, effort_per_unit: float) -> StepRewards:
+    """The swing's return split into per-step rewards: effort where it is planned, the rest last.
+
+    ``r_t = -effort_per_unit * sum_j qdd_planned[t, j]^2 * dt`` for the planned (noise-free) mean
+    acceleration of step ``t`` [rad/s^2] of the primitive ``dmp`` rolled out with the proposal's
+    parameters and noise (what :class:`nac_robot.learn_swing.TBallSwingTask` charges as effort),
+    and ``R - sum_t r_t`` (distance, miss, penalties) added at the last step, so each row sums to
+    its return. Returns ``(M, N)``, N the primitive's number of steps.
+    """
+    dt = float(dmp.dt_s)
+
+    def rewards(proposal: Proposal, returns: np.ndarray) -> np.ndarray:
+        r = dmp.rollout(proposal.params, proposal.accel_noise)
+        planned = r.qdd[:, :-1]  # (M, N, D)
+        if proposal.accel_noise is not None:
+            planned = planned - proposal.accel_noise
+        step = -effort_per_unit * np.sum(planned**2, axis=-1) * dt  # (M, N)
+        step[:, -1] += np.asarray(returns, dtype=float) - step.sum(axis=1)
+        return step
+
+    return rewards
+
+
+class VanillaPolicyGradient:
+    """REINFORCE or GPOMDP with variance-optimal baselines, as an ask/tell learner.
+
+    Args:
+        theta0: ``(n,)`` initial parameters.
+        exploration: how rollouts explore (the same objects :class:`EpisodicNAC` takes).
+        estimator: ``"reinforce"`` or ``"gpomdp"``.
+        batch_size: rollouts per update, ``>= 2`` (the baseline is estimated from the batch).
+        step_size: KL bound [nats] for ``step_rule="kl"``, learning rate for ``"fixed"``; > 0.
+        step_rule: ``"kl"`` or ``"fixed"`` (module docstring).
+        seed: seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
+        fisher: ``(n, n)`` exact Fisher matrix of the exploration for the ``"kl"`` step; default
+            the sample second moment of the batch's ``psi``.
+        step_rewards: per-step decomposition of the returns for GPOMDP (default: terminal).
+        step_scores: per-step ``grad log pi`` for GPOMDP (default: :func:`default_step_scores`).
+    """
+
+    def __init__(
+        self,
+        theta0: np.ndarray,
+        exploration: Exploration,
+        *,
+        estimator: Literal["reinforce", "gpomdp"],
+        batch_size: int,
+        step_size: float,
+        step_rule: Literal["kl", "fixed"] = "kl",
+        seed: int = 0,
+        fisher: np.ndarray | None = None,
+        step_rewards: StepRewards | None = None,
+        step_scores: StepScores | None = None,
+    ) -> None:
+        theta0 = np.asarray(theta0, dtype=float)
+        if theta0.ndim != 1 or theta0.size == 0 or not np.all(np.isfinite(theta0)):
+            raise InvalidInputError(
+                f"theta0 must be a finite (n,) vector, got shape {theta0.shape}"
+            )
+        if estimator not in ("reinforce", "gpomdp"):
+            raise InvalidInputError(f"estimator must be 'reinforce' or 'gpomdp', got {estimator!r}")
+        if int(batch_size) != batch_size or batch_size < 2:
+            raise InvalidInputError(f"batch_size must be an integer >= 2, got {batch_size}")
+        if not (np.isfinite(step_size) and step_size > 0):
+            raise InvalidInputError(f"step_size must be a finite number > 0, got {step_size}")
+        if step_rule not in ("kl", "fixed"):
+            raise InvalidInputError(f"step_rule must be 'kl' or 'fixed', got {step_rule!r}")
+        if fisher is not None:
+            fisher = np.asarray(fisher, dtype=float)
+            if fisher.shape != (theta0.size, theta0.size) or not np.all(np.isfinite(fisher)):
+                raise InvalidInputError(
+                    f"fisher must be a finite ({theta0.size}, {theta0.size}) matrix, "
+                    f"got shape {fisher.shape}"
+                )
+        self.n_params = int(theta0.size)
+        self.batch_size = int(batch_size)
+        self.exploration = exploration
+        self.estimator = estimator
+        self.step_size = float(step_size)
+        self.step_rule = step_rule
+        self.seed = int(seed)
+        self.fisher = fisher
+        self.step_rewards = step_rewards
+        self.step_scores = step_scores or default_step_scores(exploration)
+        self._theta = theta0.copy()
+        self._update = 0
+
+    @property
+    def update(self) -> int:
+        """Number of updates made so far (= index of the next one)."""
+        return self._update
+
+    def mean(self) -> np.ndarray:
+        """``(n,)`` the current mean parameters."""
+        return self._theta.copy()
+
+    def ask(self, rng: np.random.Generator | None = None) -> Proposal:
+        """The next batch, drawn exactly as :meth:`EpisodicNAC.ask` draws it."""
+        rng = update_rng(self.seed, self._update) if rng is None else rng
+        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
+        pert = self.exploration.perturb(self._theta, seeds)
+        return Proposal(
+            update=self._update,
+            theta=self._theta.copy(),
+            noise_seeds=seeds,
+            params=pert.params,
+            psi=pert.psi,
+            accel_noise=pert.accel_noise,
+        )
+
+    def gradient(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
+        """The vanilla gradient estimate ``(n,)`` of ``proposal``'s batch (no step taken).
+
+        REINFORCE needs only the episode sums: it is :func:`reinforce_gradient` of ``psi`` as a
+        one-step episode with reward ``R``. GPOMDP gets the per-step scores and rewards.
+        """
+        assert proposal.psi is not None
+        if self.estimator == "reinforce":
+            return reinforce_gradient(proposal.psi[:, None, :], returns[:, None]).w
+        scores = self.step_scores(proposal)  # (M, T, n)
+        if self.step_rewards is None:
+            rewards = terminal_step_rewards(proposal, returns, scores.shape[1])
+        else:
+            rewards = np.asarray(self.step_rewards(proposal, returns), dtype=float)
+        if rewards.shape != scores.shape[:2]:
+            raise InvalidInputError(
+                f"per-step rewards have shape {rewards.shape}, the per-step scores "
+                f"{scores.shape[:2]}: they must cover the same steps"
+            )
+        return gpomdp_gradient(scores, rewards).w
+
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
+        """One gradient step from the returns of ``proposal``'s rollouts."""
+        if proposal.update != self._update:
+            raise InvalidInputError(
+                f"proposal is for update {proposal.update}, but the learner is at update "
+                f"{self._update}: tell() each proposal once, in order"
+            )
+        returns = np.asarray(returns, dtype=float)
+        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
+            raise InvalidInputError(
+                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
+            )
+        assert proposal.psi is not None
+        g = self.gradient(proposal, returns)
+        fisher = self.fisher
+        if fisher is None:
+            fisher = proposal.psi.T @ proposal.psi / len(returns)
+        if self.step_rule == "kl":
+            dtheta = fisher_normalised_step(g, fisher, self.step_size)
+        else:
+            dtheta = fixed_step(g, self.step_size)
+        self._theta = self._theta + dtheta
+        info = UpdateInfo(
+            update=self._update,
+            mean_return=float(np.mean(returns)),
+            max_return=float(np.max(returns)),
+            J=float(np.mean(returns)),
+            gradient_norm=float(np.linalg.norm(g)),
+            step_norm=float(np.linalg.norm(dtheta)),
+            kl_step=float(0.5 * dtheta @ fisher @ dtheta),
+            condition_number=1.0,
+            regularised=False,
+        )
+        self._update += 1
+        return info
+
+    def _settings(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "batch_size": self.batch_size,
+            "estimator": self.estimator,
+            "step_size": self.step_size,
+            "step_rule": self.step_rule,
+            "exploration": self.exploration.kind,
+            "exact_fisher": self.fisher is not None,
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        """The mean, the update index and the settings (all a resumed run needs)."""
+        return {
+            "learner": "VanillaPolicyGradient",
+            "theta": self._theta.copy(),
+            "update": self._update,
+            **self._settings(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; the settings must match (else InvalidInputError)."""
+        if state.get("learner") != "VanillaPolicyGradient":
+            raise InvalidInputError(
+                f"state is for learner {state.get('learner')!r}, not VanillaPolicyGradient"
+            )
+        for key, mine in self._settings().items():
+            if state.get(key) != mine:
+                raise InvalidInputError(
+                    f"state has {key}={state.get(key)!r} but this learner has {key}={mine!r}"
+                )
+        theta = np.asarray(state["theta"], dtype=float)
+        if theta.shape != (self.n_params,) or not np.all(np.isfinite(theta)):
+            raise InvalidInputError(
+                f"state theta must be a finite ({self.n_params},) vector, got shape {theta.shape}"
+            )
+        self._theta = theta.copy()
+        self._update = int(state["update"])
+
+
+__all__ = [
+    "StepRewards",
+    "StepScores",
+    "VanillaPolicyGradient",
+    "default_step_scores",
+    "effort_step_rewards",
+    "terminal_step_rewards",
+]

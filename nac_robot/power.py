@@ -1,0 +1,217 @@
+"""PoWER (Kober & Peters) behind the ask/tell :class:`~nac_robot.learner.Learner` interface.
+
+Policy learning by Weighting Exploration with the Returns (J. Kober, J. Peters, "Policy search for
+motor primitives in robotics", NIPS 2008; Machine Learning 84, 2011, Eq. 9 / Algorithm 4) is the
+EM-based method most used with DMPs. With parameter exploration of constant covariance
+(``theta_j = theta + eps_j``, held for the episode) its update is the return-weighted average of
+the explorations::
+
+    theta_{k+1} = theta_k + sum_j q_j (theta_j - theta_k) / sum_j q_j,
+
+over an *importance set*: the ``n_best`` best rollouts seen so far, from this and earlier updates
+(Kober & Peters' importance sampling; the simulation is deterministic given theta_j, so an old
+rollout's return is still exact). There is no step size: the step is as long as the weighted
+exploration, i.e. the exploration ``sigma`` plays the role of the learning rate.
+
+Positive rewards
+----------------
+EM needs each ``q_j >= 0`` to act as an improper probability; the swing's return [m] can be
+negative (a miss, penalties). The returns of the importance set are mapped to
+
+    q_j = exp(beta * (R_j - R_max) / (R_max - R_min)),
+
+``R_max``/``R_min`` the best/worst return in the set: ``q`` is 1 for the best rollout and
+``exp(-beta)`` for the worst (all equal when ``R_max = R_min``), invariant to shifting and scaling
+the return. ``beta`` sets how greedy the update is (``beta -> 0``: plain average of the set,
+``beta -> inf``: jump to the best rollout).
+
+Plain numpy; never imports a simulator.
+"""
+
+from __future__ import annotations
+
+from typing import Any, cast
+
+import numpy as np
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.learner import (
+    SEED_HIGH,
+    Exploration,
+    GaussianParameterExploration,
+    Proposal,
+    UpdateInfo,
+    update_rng,
+)
+
+
+def power_weights(returns: np.ndarray, beta: float) -> np.ndarray:
+    """``q_j = exp(beta (R_j - R_max) / (R_max - R_min))`` in ``[exp(-beta), 1]``, ``(K,)``."""
+    r = np.asarray(returns, dtype=float)
+    span = float(r.max() - r.min())
+    if span <= 0:
+        return np.ones_like(r)
+    return np.exp(beta * (r - r.max()) / span)
+
+
+class PoWER:
+    """PoWER with constant Gaussian parameter exploration and importance sampling of the best.
+
+    Args:
+        theta0: ``(n,)`` initial parameters.
+        sigma: exploration standard deviation [units of theta] (scalar or ``(n,)``); ignored when
+            ``exploration`` is given.
+        batch_size: new rollouts per update, >= 1 (learn-swing's loop needs >= 2).
+        n_best: size of the importance set (best rollouts kept from all updates so far), >= 1.
+        beta: greediness of the return transformation (module docstring), > 0.
+        seed: seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
+        exploration: a parameter exploration (``kind == "parameter"``); default
+            :class:`~nac_robot.learner.GaussianParameterExploration` with ``sigma``.
+    """
+
+    def __init__(
+        self,
+        theta0: np.ndarray,
+        sigma: float | np.ndarray = 1.0,
+        *,
+        batch_size: int,
+        n_best: int = 10,
+        beta: float = 5.0,
+        seed: int = 0,
+        exploration: Exploration | None = None,
+    ) -> None:
+        theta0 = np.asarray(theta0, dtype=float)
+        if theta0.ndim != 1 or theta0.size == 0 or not np.all(np.isfinite(theta0)):
+            raise InvalidInputError(
+                f"theta0 must be a finite (n,) vector, got shape {theta0.shape}"
+            )
+        if int(batch_size) != batch_size or batch_size < 1:
+            raise InvalidInputError(f"batch_size must be an integer >= 1, got {batch_size}")
+        if int(n_best) != n_best or n_best < 1:
+            raise InvalidInputError(f"n_best must be an integer >= 1, got {n_best}")
+        if not (np.isfinite(beta) and beta > 0):
+            raise InvalidInputError(f"beta must be a finite number > 0, got {beta}")
+        if exploration is None:
+            gauss = GaussianParameterExploration(sigma=sigma, n_params=theta0.size)
+            exploration = cast(Exploration, gauss)  # frozen dataclass: mypy sees kind read-only
+        if exploration.kind != "parameter":
+            raise InvalidInputError(
+                f"PoWER here explores in parameter space; got a {exploration.kind!r} exploration"
+            )
+        self.n_params = int(theta0.size)
+        self.batch_size = int(batch_size)
+        self.n_best = int(n_best)
+        self.beta = float(beta)
+        self.seed = int(seed)
+        self.exploration: Exploration = exploration
+        self._theta = theta0.copy()
+        self._update = 0
+        self._memory_params = np.empty((0, self.n_params))  # (K, n) every rollout so far
+        self._memory_returns = np.empty(0)  # (K,)
+
+    @property
+    def update(self) -> int:
+        """Number of updates made so far (= index of the next one)."""
+        return self._update
+
+    def mean(self) -> np.ndarray:
+        """``(n,)`` the current parameters."""
+        return self._theta.copy()
+
+    def ask(self, rng: np.random.Generator | None = None) -> Proposal:
+        """``batch_size`` perturbations of the current parameters, seeded by ``(seed, update)``."""
+        rng = update_rng(self.seed, self._update) if rng is None else rng
+        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
+        pert = self.exploration.perturb(self._theta, seeds)
+        return Proposal(
+            update=self._update,
+            theta=self._theta.copy(),
+            noise_seeds=seeds,
+            params=pert.params,
+            psi=pert.psi,
+            accel_noise=None,
+        )
+
+    def importance_set(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ``n_best`` best rollouts so far: params ``(K, n)`` and returns ``(K,)``, best first.
+
+        Ties are broken by age (the earlier rollout first), so the set is deterministic."""
+        order = np.argsort(-self._memory_returns, kind="stable")[: self.n_best]
+        return self._memory_params[order], self._memory_returns[order]
+
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
+        """Add the batch to the memory and move theta to the q-weighted mean of the best set."""
+        if proposal.update != self._update:
+            raise InvalidInputError(
+                f"proposal is for update {proposal.update}, but the learner is at update "
+                f"{self._update}: tell() each proposal once, in order"
+            )
+        returns = np.asarray(returns, dtype=float)
+        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
+            raise InvalidInputError(
+                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
+            )
+        self._memory_params = np.vstack([self._memory_params, proposal.params])
+        self._memory_returns = np.concatenate([self._memory_returns, returns])
+        params, best_returns = self.importance_set()
+        q = power_weights(best_returns, self.beta)  # (K,)
+        dtheta = q @ (params - self._theta[None, :]) / q.sum()
+        self._theta = self._theta + dtheta
+        info = UpdateInfo(
+            update=self._update,
+            mean_return=float(np.mean(returns)),
+            max_return=float(np.max(returns)),
+            J=float(np.mean(returns)),
+            gradient_norm=float("nan"),
+            step_norm=float(np.linalg.norm(dtheta)),
+            kl_step=float("nan"),
+            condition_number=float("nan"),
+            regularised=False,
+        )
+        self._update += 1
+        return info
+
+    def _settings(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "batch_size": self.batch_size,
+            "n_best": self.n_best,
+            "beta": self.beta,
+            "exploration": self.exploration.kind,
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        """Theta, the update index, the memory of rollouts and the settings."""
+        return {
+            "learner": "PoWER",
+            "theta": self._theta.copy(),
+            "update": self._update,
+            "memory_params": self._memory_params.copy(),
+            "memory_returns": self._memory_returns.copy(),
+            **self._settings(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; the settings must match (else InvalidInputError)."""
+        if state.get("learner") != "PoWER":
+            raise InvalidInputError(f"state is for learner {state.get('learner')!r}, not PoWER")
+        for key, mine in self._settings().items():
+            if state.get(key) != mine:
+                raise InvalidInputError(
+                    f"state has {key}={state.get(key)!r} but this learner has {key}={mine!r}"
+                )
+        theta = np.asarray(state["theta"], dtype=float)
+        mp = np.asarray(state["memory_params"], dtype=float).reshape(-1, self.n_params)
+        mr = np.asarray(state["memory_returns"], dtype=float).reshape(-1)
+        if theta.shape != (self.n_params,) or mp.shape[0] != mr.shape[0]:
+            raise InvalidInputError(
+                f"state theta {theta.shape} / memory {mp.shape}, {mr.shape} do not fit "
+                f"{self.n_params} parameters"
+            )
+        self._theta = theta.copy()
+        self._memory_params = mp.copy()
+        self._memory_returns = mr.copy()
+        self._update = int(state["update"])
+
+
+__all__ = ["PoWER", "power_weights"]
