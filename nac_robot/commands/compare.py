@@ -28,7 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"comma-separated learners (default: all: {','.join(LEARNERS)})",
     )
     parser.add_argument(
-        "--seeds", type=int, default=5, metavar="N", help="seeds 0..N-1 per learner (default: 5)"
+        "--seeds", type=int, default=5, metavar="N", help="seeds per learner (default: 5)"
+    )
+    parser.add_argument(
+        "--first-seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="seeds are S..S+N-1 (default: 0; the hyperparameters were tuned on seed 100)",
     )
     parser.add_argument(
         "--episodes",
@@ -103,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"a learner is listed twice: {learners}")
     if args.seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {args.seeds}")
+    if args.first_seed < 0:
+        raise ConfigError(f"--first-seed must be >= 0, got {args.first_seed}")
     if args.jobs < 0:
         raise ConfigError(f"--jobs must be >= 0 (0: every core), got {args.jobs}")
     overrides = parse_overrides(args.set)
@@ -126,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = run_compare(
         learners=learners,
-        seeds=list(range(args.seeds)),
+        seeds=list(range(args.first_seed, args.first_seed + args.seeds)),
         episodes=args.episodes,
         out_dir=args.out,
         imitation_dir=args.imitation,
