@@ -3,7 +3,7 @@
 Two quadratic tasks, each with its optimum known in closed form:
 
 * per-step exploration (eNAC per-step, REINFORCE, GPOMDP): a 1-DOF DMP with 4 weights tracks the
-  path of the DMP with weights ``THETA_STAR``; the reward of step t is ``-c (q_{t+1} - q*_{t+1})^2``.
+  path of the DMP with weights ``STEP_STAR``; step t is rewarded ``-c (q_{t+1} - q*_{t+1})^2``.
   The DMP is linear in its weights and in the acceleration noise, so the return is a quadratic in
   theta (maximum 0 at ``THETA_STAR``).
 * parameter exploration (eNAC parameter, CMA-ES, PoWER): ``J(theta) = -||theta - THETA_STAR||^2``.

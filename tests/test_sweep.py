@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from nac_robot import sweep
 from nac_robot.cli import main
 from nac_robot.errors import ConfigError, InvalidInputError
 from nac_robot.sweep import Job, job_key, run_sweep
@@ -147,9 +148,7 @@ def test_tiny_comparison_through_the_cli_writes_plot_and_tables_and_is_cached(
 
 def test_same_table_on_ray_local_as_on_the_process_pool(imitation, tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is optional (pip install -e '.[ray]')")
-    import psutil
-
-    from nac_robot import sweep
+    import psutil  # noqa: PLC0415 (a dependency of Ray)
 
     pool_out, ray_out = tmp_path / "pool", tmp_path / "ray"
     base = [*TINY, "--imitation", str(imitation)]
@@ -194,9 +193,7 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
 
 
 def test_ray_absent_is_a_clear_error(monkeypatch):
-    from nac_robot.sweep import _import_ray
-
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now fails as if not installed
     monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "1")
     with pytest.raises(ConfigError, match=r"--ray needs the optional Ray extra: pip install"):
-        _import_ray("local")
+        sweep._import_ray("local")
