@@ -117,6 +117,15 @@ class LearnSwingConfig:
     learn_goal: bool = False
     """Learn the primitive's goal (end posture, 7 values) as well as its weights."""
 
+    learn_duration: bool = False
+    """Learn the swing's duration as well: one more parameter, the log time scale s of the
+    primitive (duration tau_0 exp(s), the joint paths unchanged in shape), explored with
+    Gaussian parameter noise of standard deviation duration_sigma."""
+
+    duration_sigma: float = 0.05
+    """Standard deviation of the log time scale's exploration (learn_duration): 0.05 varies the
+    duration by about 5 %."""
+
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""
 
@@ -171,7 +180,7 @@ class LearnSwingConfig:
             self.step_rule in ("kl", "fixed"),
             f"step_rule must be 'kl' or 'fixed', got {self.step_rule!r}",
         )
-        for name in ("accel_sigma_radps2", "param_sigma", "step_size"):
+        for name in ("accel_sigma_radps2", "param_sigma", "step_size", "duration_sigma"):
             v = getattr(self, name)
             need(
                 isinstance(v, int | float) and math.isfinite(v) and v > 0,
@@ -713,6 +722,23 @@ def plot_learning_curve(
 # ------------------------------------------------------------------------------------------------
 
 
+LOG_TIME_SCALE_BOUNDS = (math.log(0.3), math.log(3.0))
+"""A learned time scale ``exp(s)`` is clipped to [0.3, 3] when a rollout is run (the parameter
+itself is not clipped)."""
+
+
+def timed_primitive(dmp: Any, theta: np.ndarray) -> Any:
+    """The primitive ``dmp`` with parameters ``theta[:-1]`` and log time scale ``s = theta[-1]``.
+
+    Duration and integration step are both multiplied by ``k = exp(s)`` (s clipped to
+    :data:`LOG_TIME_SCALE_BOUNDS`): with ``k_p ~ tau^-2`` and ``k_d ~ tau^-1`` the discrete system
+    then visits exactly the same positions, ``k`` times slower (velocities / k, accelerations /
+    k^2): the shape of the swing is kept, its speed is learned.
+    """
+    k = math.exp(float(np.clip(theta[-1], *LOG_TIME_SCALE_BOUNDS)))
+    return dmp.replace(duration_s=dmp.duration_s * k, dt_s=dmp.dt_s * k).with_params(theta[:-1])
+
+
 class PrimitiveExploration:
     """Adapter from a primitive policy (``nac_robot.policies.primitive``) to :class:`Exploration`.
 
@@ -721,31 +747,72 @@ class PrimitiveExploration:
     acceleration noise ``(M, N, D)`` [rad/s^2] for the DMP rollout and ``psi = sum_k J_k^T
     eps_k / sigma^2``; parameter exploration returns ``theta + eps`` and ``psi = Sigma^-1 eps``.
 
+    With ``duration_sigma`` the last entry of theta is the log time scale ``s`` of the swing
+    (duration ``tau_0 exp(s)``, see :class:`TBallSwingTask`), explored by parameter noise
+    ``s_m = s + eps_s``, ``eps_s ~ N(0, duration_sigma^2)``, drawn from the same generator after
+    the primitive's noise. The rollout density factors as ``N(s_m; s, .) prod_k pi(u_k | x_k;
+    w, s_m)``, so ``psi_s = eps_s / duration_sigma^2``; and since the primitive's mean
+    acceleration scales as ``tau^-2`` (``k_p = alpha_z beta_z / tau^2``), per-step exploration
+    gives ``psi_w = exp(-2 s_m) J_0^T eps / sigma^2`` with ``J_0`` the Jacobian at ``tau_0``.
+
     Args:
-        policy: a ``StepExplorationPolicy`` or a ``ParameterExplorationPolicy``.
+        policy: a ``StepExplorationPolicy`` or a ``ParameterExplorationPolicy`` on the primitive
+            at its own duration ``tau_0``.
+        duration_sigma: standard deviation of the log time scale's exploration; None when the
+            duration is not learned.
     """
 
-    def __init__(self, policy: Any) -> None:
+    def __init__(self, policy: Any, duration_sigma: float | None = None) -> None:
         from nac_robot.policies.primitive import StepExplorationPolicy  # noqa: PLC0415
 
         self.policy = policy
         self.kind = "per_step" if isinstance(policy, StepExplorationPolicy) else "parameter"
+        self.duration_sigma = None if duration_sigma is None else float(duration_sigma)
 
     def perturb(self, theta: np.ndarray, noise_seeds: np.ndarray) -> Perturbation:
-        noise = np.concatenate(
-            [self.policy.sample_noise(1, np.random.default_rng(int(s))) for s in noise_seeds]
-        )
+        rngs = [np.random.default_rng(int(seed)) for seed in noise_seeds]
+        noise = np.concatenate([self.policy.sample_noise(1, rng) for rng in rngs])
         m = len(noise_seeds)
+        timed = self.duration_sigma is not None
+        w = theta[:-1] if timed else theta
         if self.kind == "per_step":
-            params = np.broadcast_to(theta, (m, theta.size)).copy()
-            return Perturbation(params=params, psi=self.policy.psi(noise), accel_noise=noise)
-        return Perturbation(
-            params=theta + noise, psi=noise @ self.policy.precision, accel_noise=None
-        )
+            params = np.broadcast_to(w, (m, w.size)).copy()
+            psi = self.policy.psi(noise)
+            accel_noise = noise
+        else:
+            params = w + noise
+            psi = noise @ self.policy.precision
+            accel_noise = None
+        if timed:
+            assert self.duration_sigma is not None
+            eps_s = np.array([rng.standard_normal() for rng in rngs]) * self.duration_sigma
+            s_m = theta[-1] + eps_s
+            if self.kind == "per_step":
+                psi = psi * np.exp(-2.0 * s_m)[:, None]
+            params = np.hstack([params, s_m[:, None]])
+            psi = np.hstack([psi, (eps_s / self.duration_sigma**2)[:, None]])
+        return Perturbation(params=params, psi=psi, accel_noise=accel_noise)
 
-    def fisher(self) -> np.ndarray:
-        """Exact Fisher information of the exploration distribution, (n, n) (Appendix A)."""
-        return self.policy.fisher()
+    def fisher(self, theta: np.ndarray | None = None) -> np.ndarray:
+        """Exact Fisher information of the exploration distribution at ``theta``, (n, n).
+
+        Appendix A; without a learned duration it does not depend on theta. With one, it is
+        block-diagonal: the primitive's block times ``E[exp(-4 s_m)] = exp(-4 s + 8
+        duration_sigma^2)`` for per-step exploration (unchanged for parameter exploration), and
+        ``1 / duration_sigma^2`` for the time scale.
+        """
+        f0 = self.policy.fisher()
+        if self.duration_sigma is None:
+            return f0
+        s = 0.0 if theta is None else float(theta[-1])
+        scale = (
+            math.exp(-4.0 * s + 8.0 * self.duration_sigma**2) if self.kind == "per_step" else 1.0
+        )
+        n = f0.shape[0]
+        f = np.zeros((n + 1, n + 1))
+        f[:n, :n] = scale * f0
+        f[n, n] = 1.0 / self.duration_sigma**2
+        return f
 
 
 def primitive_digest(dmp: Any) -> str:
@@ -813,6 +880,11 @@ class TBallSwingTask:
         record_every: physics steps between the recorded states the task reads (closest
             approach) and records.
         record_max_frames: frames per episode handed to the recorder (None: all).
+        learn_duration: the last parameter is the log time scale ``s``: row ``b`` runs the
+            primitive with duration and integration step both multiplied by ``exp(s_b)``
+            (clipped to :data:`LOG_TIME_SCALE_BOUNDS`), which traces the same joint paths
+            ``exp(s_b)`` times slower; the rows are then resampled (linear interpolation) on one
+            time grid at the primitive's step, each holding its last target once it has ended.
         simulator: a ``TBallSimulator`` to reuse (default: a new one).
     """
 
@@ -824,13 +896,15 @@ class TBallSwingTask:
         n_threads: int | None = None,
         record_every: int = 4,
         record_max_frames: int | None = 40,
+        learn_duration: bool = False,
         simulator: Any = None,
     ) -> None:
         from nac_robot.tball import constants  # noqa: PLC0415
         from nac_robot.tball.simulator import TBallSimulator  # noqa: PLC0415
 
         self.dmp = dmp
-        self.n_params = int(dmp.n_params)
+        self.learn_duration = bool(learn_duration)
+        self.n_params = int(dmp.n_params) + (1 if self.learn_duration else 0)
         self.weights = weights
         self.record_every = int(record_every)
         self.record_max_frames = record_max_frames
@@ -846,7 +920,14 @@ class TBallSwingTask:
         return self.sim.model
 
     def initial_params(self) -> np.ndarray:
-        return self.dmp.get_params()
+        theta = self.dmp.get_params()
+        return np.append(theta, 0.0) if self.learn_duration else theta
+
+    def primitive(self, theta: np.ndarray) -> Any:
+        """The DMP that ``theta`` (n_params,) stands for (duration scaled when it is learned)."""
+        if not self.learn_duration:
+            return self.dmp.with_params(theta)
+        return timed_primitive(self.dmp, theta)
 
     def targets(
         self, params: np.ndarray, accel_noise: np.ndarray | None
@@ -856,11 +937,36 @@ class TBallSwingTask:
         The effort is that of the mean accelerations the policy planned at the visited states
         (the exploration noise is subtracted): the noise's own energy would only add variance to
         the returns, not information about theta."""
+        if self.learn_duration:
+            return self._timed_targets(params, accel_noise)
         r = self.dmp.rollout(params, accel_noise)
         q = np.clip(r.q, self.lower, self.upper)
         planned = r.qdd[:, :-1] if accel_noise is None else r.qdd[:, :-1] - accel_noise
         effort = acceleration_effort(planned, self.dmp.dt_s)  # of the policy mean, not the noise
         return r.t_s, q, r.qd, effort
+
+    def _timed_targets(
+        self, params: np.ndarray, accel_noise: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        params = np.atleast_2d(params)
+        rows = []
+        for b in range(params.shape[0]):
+            dmp_b = self.primitive(params[b])
+            noise_b = None if accel_noise is None else accel_noise[b : b + 1]
+            r = dmp_b.rollout(None, noise_b)
+            planned = r.qdd[:, :-1] if noise_b is None else r.qdd[:, :-1] - noise_b
+            rows.append((r, acceleration_effort(planned, dmp_b.dt_s)[0]))
+        dt = self.dmp.dt_s
+        t_end = max(float(r.t_s[-1]) for r, _ in rows)
+        t_s = np.arange(int(math.ceil(t_end / dt - 1e-9)) + 1) * dt
+        q = np.empty((len(rows), t_s.size, self.dmp.n_dofs))
+        qd = np.empty_like(q)
+        for b, (r, _) in enumerate(rows):
+            for j in range(self.dmp.n_dofs):
+                q[b, :, j] = np.interp(t_s, r.t_s, r.q[0, :, j])  # holds the last target after
+                qd[b, :, j] = np.interp(t_s, r.t_s, r.qd[0, :, j], right=0.0)
+        q = np.clip(q, self.lower, self.upper)
+        return t_s, q, qd, np.array([e for _, e in rows])
 
     def run(
         self,
@@ -969,7 +1075,7 @@ class TBallSwingTask:
         return frames
 
     def save_policy(self, path: Path, theta: np.ndarray) -> None:
-        self.dmp.with_params(theta).save(path)
+        self.primitive(theta).save(path)
 
 
 class _Outcome:
@@ -1038,16 +1144,33 @@ def build_learner(config: LearnSwingConfig, dmp: Any) -> EpisodicNAC:
         policy: Any = StepExplorationPolicy(dmp, config.accel_sigma_radps2)
     else:
         policy = ParameterExplorationPolicy(dmp, config.param_sigma)
-    exploration = PrimitiveExploration(policy)
+    timed = config.learn_duration
+    exploration = PrimitiveExploration(policy, config.duration_sigma if timed else None)
+    theta0 = dmp.get_params()
+    if timed:
+        theta0 = np.append(theta0, 0.0)  # log time scale: start at the imitation's duration
     return EpisodicNAC(
-        dmp.get_params(),
+        theta0,
         exploration,
         batch_size=config.batch_size,
         step_size=config.step_size,
         step_rule=config.step_rule,
         ridge=config.ridge,
         seed=config.seed,
-        fisher=exploration.fisher(),
+        fisher=exploration.fisher if timed else exploration.fisher(),
+    )
+
+
+def build_task(
+    config: LearnSwingConfig, dmp: Any, *, n_threads: int | None = None
+) -> TBallSwingTask:
+    """The T-ball task of ``config`` on the primitive ``dmp``."""
+    return TBallSwingTask(
+        dmp,
+        weights=config.reward,
+        n_threads=n_threads if n_threads is not None else (config.n_threads or None),
+        record_max_frames=config.record_max_frames,
+        learn_duration=config.learn_duration,
     )
 
 
@@ -1066,12 +1189,7 @@ def learn_swing(config: LearnSwingConfig) -> dict[str, Any]:
     else:
         primitive = ensure_imitation(config.imitation_dir, progress=config.progress)
         dmp = prepare_primitive(DMP.load(primitive), config.n_basis, config.learn_goal)
-    task = TBallSwingTask(
-        dmp,
-        weights=config.reward,
-        n_threads=config.n_threads or None,
-        record_max_frames=config.record_max_frames,
-    )
+    task = build_task(config, dmp)
     learner = build_learner(config, dmp)
     fingerprint = config_fingerprint(config.fingerprint_values(primitive_digest(dmp)))
     recording = None
@@ -1144,7 +1262,7 @@ def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> Repla
         raise InvalidInputError(f"episode {episode} is not recorded in {upd_file}")
     stored = by_episode[int(episode)]
     dmp = DMP.load(run_dir / "policies" / "initial.npz")
-    task = TBallSwingTask(dmp, weights=config.reward, n_threads=1)
+    task = build_task(config, dmp, n_threads=1)
     exploration = build_learner(config, dmp).exploration
     theta = np.asarray(rec["theta"], dtype=float)
     pert = exploration.perturb(theta, np.array([stored["noise_seed"]], dtype=np.int64))
@@ -1183,6 +1301,7 @@ def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> Repla
 
 
 __all__ = [
+    "LOG_TIME_SCALE_BOUNDS",
     "MIN_BATCH_SIZE",
     "BatchResult",
     "LearnSwingConfig",
@@ -1192,6 +1311,7 @@ __all__ = [
     "SwingTask",
     "TBallSwingTask",
     "build_learner",
+    "build_task",
     "ensure_imitation",
     "learn_swing",
     "outcome_dict",
@@ -1200,4 +1320,5 @@ __all__ = [
     "primitive_digest",
     "replay_episode",
     "run_learning",
+    "timed_primitive",
 ]

@@ -28,6 +28,7 @@ Table 2, Eqs. 11-12.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple, Protocol, runtime_checkable
 
@@ -184,8 +185,8 @@ class EpisodicNAC:
         step_rule: ``"kl"`` or ``"fixed"``.
         ridge: relative ridge of the eNAC regression, >= 0.
         seed: seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
-        fisher: ``(n, n)`` the exact Fisher information of the exploration distribution, if
-            known (it is for Gaussian exploration of a DMP, where it does not depend on theta:
+        fisher: ``(n, n)`` the exact Fisher information of the exploration distribution, or a
+            function ``theta -> (n, n)``, if known (it is for Gaussian exploration of a DMP:
             ``nac_robot.policies.primitive``). The KL-bounded step then measures its length with
             it; without it, with the sample covariance of ``psi`` that eNAC returns.
     """
@@ -200,7 +201,7 @@ class EpisodicNAC:
         step_rule: Literal["kl", "fixed"] = "kl",
         ridge: float = 1e-6,
         seed: int = 0,
-        fisher: np.ndarray | None = None,
+        fisher: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         theta0 = np.asarray(theta0, dtype=float)
         if theta0.ndim != 1 or theta0.size == 0 or not np.all(np.isfinite(theta0)):
@@ -215,14 +216,9 @@ class EpisodicNAC:
             raise InvalidInputError(f"step_rule must be 'kl' or 'fixed', got {step_rule!r}")
         if not (np.isfinite(ridge) and ridge >= 0):
             raise InvalidInputError(f"ridge must be a finite number >= 0, got {ridge}")
-        if fisher is not None:
-            fisher = np.asarray(fisher, dtype=float)
-            if fisher.shape != (theta0.size, theta0.size) or not np.all(np.isfinite(fisher)):
-                raise InvalidInputError(
-                    f"fisher must be a finite ({theta0.size}, {theta0.size}) matrix, "
-                    f"got shape {fisher.shape}"
-                )
         self.fisher = fisher
+        if fisher is not None:
+            self._fisher_at(theta0)  # check it once
         self.n_params = int(theta0.size)
         self.batch_size = int(batch_size)
         self.exploration = exploration
@@ -271,7 +267,7 @@ class EpisodicNAC:
         assert proposal.psi is not None
         est = enac_gradient(proposal.psi, returns, ridge=self.ridge)
         if self.fisher is not None:
-            fisher = self.fisher
+            fisher = self._fisher_at(proposal.theta)
         elif est.fisher is not None:
             fisher = est.fisher
         else:
@@ -294,6 +290,15 @@ class EpisodicNAC:
         )
         self._update += 1
         return info
+
+    def _fisher_at(self, theta: np.ndarray) -> np.ndarray:
+        assert self.fisher is not None
+        f = self.fisher(theta) if callable(self.fisher) else self.fisher
+        f = np.asarray(f, dtype=float)
+        n = theta.size
+        if f.shape != (n, n) or not np.all(np.isfinite(f)):
+            raise InvalidInputError(f"fisher must be a finite ({n}, {n}) matrix, got {f.shape}")
+        return f
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: the mean, the update index, and the settings."""

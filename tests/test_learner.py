@@ -8,7 +8,7 @@ import pytest
 from nac_robot.dmp import DMP
 from nac_robot.enac import enac_gradient
 from nac_robot.errors import InvalidInputError
-from nac_robot.learn_swing import PrimitiveExploration
+from nac_robot.learn_swing import PrimitiveExploration, timed_primitive
 from nac_robot.learner import (
     EpisodicNAC,
     Exploration,
@@ -259,3 +259,46 @@ def test_primitive_exploration_adapter_regenerates_noise_and_psi_from_seeds() ->
     pp = par.perturb(theta, seeds)
     assert par.kind == "parameter" and pp.accel_noise is None
     np.testing.assert_allclose(pp.psi, (pp.params - theta) / 0.1**2, rtol=1e-12)
+
+
+def _small_dmp() -> DMP:
+    t = np.linspace(0, 0.5, 251)
+    q = np.stack([np.sin(2 * t), t**2], axis=1)
+    return DMP.fit(t, q, 3, dt_s=0.002)
+
+
+def test_learned_time_scale_traces_the_same_path_slower() -> None:
+    """Duration and step both scaled by k: the discrete DMP visits the same positions."""
+    dmp = _small_dmp()
+    fast = timed_primitive(dmp, np.append(dmp.get_params(), np.log(0.7)))
+    assert fast.duration_s == pytest.approx(0.7 * dmp.duration_s)
+    a, b = dmp.rollout(), fast.rollout()
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.t_s, 0.7 * a.t_s, rtol=1e-12)
+    np.testing.assert_allclose(b.qd, a.qd / 0.7, rtol=1e-9, atol=1e-9)
+
+
+def test_time_scale_exploration_psi_and_fisher_match_their_definitions() -> None:
+    dmp = _small_dmp()
+    sigma, sd = 30.0, 0.1
+    expl = PrimitiveExploration(StepExplorationPolicy(dmp, sigma), duration_sigma=sd)
+    theta = np.append(dmp.get_params(), 0.2)
+    seeds = np.arange(6000, dtype=np.int64)
+    p = expl.perturb(theta, seeds)
+    eps_s = p.params[:, -1] - 0.2
+    np.testing.assert_allclose(p.psi[:, -1], eps_s / sd**2)
+    # psi_w of rollout m equals B's per-step psi on the primitive at its own duration tau_m
+    for m in (0, 1):
+        k = np.exp(p.params[m, -1])
+        scaled = dmp.replace(duration_s=dmp.duration_s * k, dt_s=dmp.dt_s * k)
+        ref = StepExplorationPolicy(scaled, sigma).psi(p.accel_noise[m : m + 1])[0]
+        np.testing.assert_allclose(p.psi[m, :-1], ref, rtol=1e-10)
+    # the Fisher is the covariance of the score: Monte-Carlo check of the closed form
+    F = expl.fisher(theta)
+    emp = p.psi.T @ p.psi / len(seeds)
+    assert F[-1, -1] == pytest.approx(1 / sd**2) and emp[-1, -1] == pytest.approx(
+        F[-1, -1], rel=0.05
+    )
+    d = np.diag(F)[:-1]
+    np.testing.assert_allclose(np.diag(emp)[:-1], d, rtol=0.06)
+    np.testing.assert_allclose(emp[-1, :-1], 0.0, atol=0.06 * np.sqrt(d * F[-1, -1]).max())

@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _learn_swing_standin import make_scripted_imitation  # noqa: E402
 
 from nac_robot.cli import main  # noqa: E402
+from nac_robot.dmp import DMP  # noqa: E402
 from nac_robot.errors import InvalidInputError  # noqa: E402
 from nac_robot.learn_swing import replay_episode  # noqa: E402
 from nac_robot.recording import read_recording  # noqa: E402
@@ -88,3 +89,20 @@ def test_replay_of_a_parameter_exploration_run_is_exact_too(run_dir: Path, tmp_p
     assert res.identical, res.differences
     a = replay_episode(out, 0, record=False)
     assert a.outcome["distance_m"] != res.outcome["distance_m"]  # the perturbations differ
+
+
+def test_replay_of_a_learned_duration_run_is_exact_too(run_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "timed"
+    assert main(["learn-swing", "--episodes", "2", "--batch-size", "2", "--seed", "4",
+                 "--learn-duration", "--duration-sigma", "0.1", "--no-record",
+                 "--out-dir", str(out), "--imitation-dir", str(run_dir.parent / "imitation"),
+                 "--n-threads", "2", "--no-progress"]) == 0  # fmt: skip
+    res = replay_episode(out, 1, record=False)
+    assert res.identical, res.differences
+    # the stored policy carries its learned duration
+    theta = json.loads((out / "updates" / "update_0000.json").read_text())["theta"]
+    assert theta[-1] == 0.0  # the first update explores around the imitation's duration
+    final = DMP.load(out / "policy_final.npz")
+    initial = DMP.load(out / "policies" / "initial.npz")
+    assert final.duration_s != initial.duration_s
+    assert final.duration_s / final.dt_s == pytest.approx(initial.duration_s / initial.dt_s)
