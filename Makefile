@@ -44,6 +44,13 @@ imitate: $(STAMP)
 learn-swing: $(STAMP)
 	$(VENV)/bin/nac-robot learn-swing
 
+# The paper's other results at full budget (Figs. 1, 3, 4) plus the slow tests (~30 min on 2 cores).
+reproduce: $(STAMP)
+	$(PY) experiments/lqr_landscape.py --full --out runs/reproduce/lqr_landscape
+	$(PY) experiments/cartpole.py --full --out runs/reproduce/cartpole
+	$(PY) experiments/motor_primitive_toy.py --full --out runs/reproduce/motor_primitive_toy
+	$(PY) -m pytest -q -m slow
+
 # Opens runs/learn-swing/episodes.rrd in the rerun viewer (headless: says how to serve it).
 replay: $(STAMP)
 	$(VENV)/bin/nac-robot replay
