@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     fo = summary["final_outcome"]
     init = summary["initial_distance_m"]
     final = summary["final_distance_m"]
-    factor = f"{final / init:.2f}x" if init > 0 else "n/a (imitation did not send the ball forward)"
+    factor = f"{final / init:.2f}x" if init > 0 else "the imitation did not send the ball forward"
     print(
         f"learn-swing: {summary['updates']} updates, {summary['episodes']} episodes, "
         f"{summary['wall_seconds']:.0f} s\n"
@@ -138,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
         f"  learned swing: hit={fo.get('hit')}, peak sweet-spot speed "
         f"{_fmt(fo.get('peak_sweet_spot_speed_mps'))} m/s, "
         f"launch {_fmt(fo.get('launch_speed_mps'))} m/s at {_fmt(fo.get('launch_angle_deg'))} deg\n"
-        f"  outputs in {config.out_dir}/ (summary.json, learning_curve.png, episodes.rrd)"
+        f"  outputs in {config.out_dir}/ (summary.json, learning_curve.png"
+        f"{', episodes.rrd' if config.record else ''})"
     )
     return 0
 
