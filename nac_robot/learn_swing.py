@@ -28,6 +28,25 @@ Layout of the output folder (default ``runs/learn-swing/``)::
     episodes.rrd             all parts merged: every episode (decimated) + scalars + blueprint
     summary.json, learning_curve.png
 
+What was measured to work (default imitation, 300 episodes; the README has the final figures):
+
+* **Parameters**: the imitation's 7 x 10 DMP weights plus the log time scale of the swing
+  (``learn_duration``). Weights alone: the mean policy's distance 2.3-2.4x the imitation's over
+  seeds 0-2, mostly by raising the launch angle (5 -> 24 deg) at an unchanged bat speed
+  (13 m/s). With the duration: 3.4-3.6x; the swing gets faster (17 m/s). Learning the goals
+  too did not help (2.2-2.6x); 5 instead of 10 basis functions helped little (2.5x, 1 seed).
+* **Batch**: 10 rollouts per update, far fewer than the 72 unknowns of Eq. 12: the
+  ridge-regularised estimate is a subspace natural gradient, and 30 KL-bounded steps from
+  10 rollouts each beat a few exact ones (batch 5: about as good; 72 would allow 4 updates).
+* **Step**: KL bound 1 nat per update in the exact Fisher metric of the exploration
+  (``nac_robot.policies.primitive``); 0.5 is slower, 2.0 less steady.
+* **Exploration**: per-step noise of 50 rad/s^2 on the acceleration (the paper's setting);
+  parameter exploration (sigma 0.05-0.2 rad on the weights) learns as well (2.8-2.9x without
+  the duration, 1 seed each).
+* From an imitation that **misses** (a scripted 0.9 s swing, 4.5 cm too high), the shaping on the
+  closest bat-ball approach makes every rollout hit within 5 updates; then distance grows
+  (25 m after 300 episodes).
+
 The generic loop (:func:`run_learning`) knows nothing about the arm: it drives any
 :class:`SwingTask` with any :class:`~nac_robot.learner.Learner`, which is how the tests run it on a
 quadratic stand-in and how the comparison of issue 6 will run other learners.

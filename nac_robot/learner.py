@@ -174,8 +174,11 @@ class EpisodicNAC:
     for ``batch_size >= n + 1`` rollouts. Smaller batches are allowed (``ridge`` regularises the
     regression, :func:`nac_robot.gradient.solve_regression`): the estimate is then the minimum-norm
     natural gradient within the span of the batch's ``psi``, a random-subspace ascent direction,
-    which with a KL-bounded step still improves the return on average. See
-    :mod:`nac_robot.learn_swing` for the batch sizes measured on the swing.
+    which with a KL-bounded step still improves the return on average (tested on a 30-parameter
+    quadratic with 8 rollouts per update). On the T-ball swing (71 parameters, 300 episodes) this
+    is what works: 30 updates of 10 rollouts beat 4 updates of 72; see
+    :mod:`nac_robot.learn_swing` for the measurements. Reusing older rollouts would need
+    importance weights (their ``psi`` belong to older policies) and is not done.
 
     Args:
         theta0: ``(n,)`` initial parameters (the imitated primitive's).
