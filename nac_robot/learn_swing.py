@@ -44,7 +44,7 @@ What was measured to work (default imitation, 300 episodes; the README has the f
   parameter exploration (sigma 0.05-0.2 rad on the weights) learns as well (2.8-2.9x without
   the duration, 1 seed each).
 * From an imitation that **misses** (a scripted 0.9 s swing, 4.5 cm too high), the shaping on the
-  closest bat-ball approach makes every rollout hit within 5 updates; then distance grows
+  closest bat-ball approach makes the rollouts hit (90 % at update 5, all at 7); then distance grows
   (25 m after 300 episodes).
 
 The generic loop (:func:`run_learning`) knows nothing about the arm: it drives any
