@@ -527,7 +527,8 @@ def run_learning(
             hits = [bool(e["outcome"].get("hit", True)) for e in episodes]
             for e in [*episodes, {**mean_rec, "episode": None, "mean_policy_of_update": u}]:
                 d = e["outcome"]["distance_m"]
-                if d is not None and (best is None or d > best["distance_m"]):
+                counts = e["outcome"].get("hit", True) and e["outcome"].get("valid", True)
+                if counts and d is not None and (best is None or d > best["distance_m"]):
                     best = {
                         "distance_m": float(d),
                         "episode": e["episode"],
@@ -639,7 +640,8 @@ def _finish(
     }
     best = state["best"]
     fd = final_rec["outcome"]["distance_m"] or 0.0
-    if best is None or fd > best["distance_m"]:
+    final_hit = final_rec["outcome"].get("hit", True) and final_rec["outcome"].get("valid", True)
+    if best is None or (final_hit and fd > best["distance_m"]):
         best = {
             "distance_m": float(fd),
             "episode": None,
