@@ -53,8 +53,13 @@ from nac_robot.errors import ConfigError
 DEFAULT_HYPERPARAMETERS: dict[str, dict[str, Any]] = {
     "enac_step": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5},
     "enac_param": {"batch_size": 10, "param_sigma": 1.0, "step_size": 0.5},
-    "reinforce": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5},
-    "gpomdp": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5},
+    "reinforce": {
+        "batch_size": 10,
+        "accel_sigma_radps2": 20.0,
+        "step_size": 0.5,
+        "step_rule": "kl",
+    },
+    "gpomdp": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5, "step_rule": "kl"},
     "cma_es": {"batch_size": 15, "sigma0": 1.0},
     "power": {"batch_size": 5, "param_sigma": 1.0, "n_best": 10, "beta": 5.0},
 }
@@ -120,7 +125,15 @@ def hyperparameters(learner: str, overrides: Mapping[str, Any] | None = None) ->
             raise ConfigError(
                 f"learner {learner!r} has no hyperparameter {k!r}; it has: {', '.join(sorted(hp))}"
             )
-        hp[k] = type(hp[k])(v)
+        try:
+            hp[k] = type(hp[k])(v)
+        except ValueError as exc:
+            raise ConfigError(f"{learner}.{k} must be a {type(hp[k]).__name__}, got {v!r}") from exc
+    if hp.get("step_rule", "kl") not in ("kl", "fixed"):
+        raise ConfigError(f"{learner}.step_rule must be 'kl' or 'fixed', got {hp['step_rule']!r}")
+    positive = [k for k, v in hp.items() if isinstance(v, int | float) and not v > 0]
+    if positive:
+        raise ConfigError(f"{learner}: {', '.join(positive)} must be > 0")
     if int(hp["batch_size"]) < 2:
         raise ConfigError(f"{learner}: batch_size must be >= 2, got {hp['batch_size']}")
     return hp
@@ -161,6 +174,7 @@ def compare_jobs(
                     seed=int(seed),
                     config={
                         "episodes": int(episodes),
+                        "learn_duration": False,
                         "hyperparameters": hp,
                         "reward": asdict(weights),
                         "primitive": dmp_to_json(dmp),
@@ -193,6 +207,7 @@ def build_compare_learner(
             exploration="per_step",
             accel_sigma_radps2=float(hp["accel_sigma_radps2"]),
             step_size=float(hp["step_size"]),
+            learn_duration=False,
             seed=seed,
         )
         return build_learner(cfg, dmp), "per_step"
@@ -202,6 +217,7 @@ def build_compare_learner(
             exploration="parameter",
             param_sigma=float(hp["param_sigma"]),
             step_size=float(hp["step_size"]),
+            learn_duration=False,
             seed=seed,
         )
         return build_learner(cfg, dmp), "parameter"
@@ -219,6 +235,7 @@ def build_compare_learner(
                 estimator=learner,  # type: ignore[arg-type]
                 batch_size=bs,
                 step_size=float(hp["step_size"]),
+                step_rule=str(hp.get("step_rule", "kl")),  # type: ignore[arg-type]
                 seed=seed,
                 fisher=expl.fisher(),
                 step_rewards=effort_step_rewards(dmp, weights.effort_per_unit)
@@ -267,8 +284,11 @@ def run_job(job: dict[str, Any], work_dir: str) -> dict[str, Any]:
     weights = SwingRewardWeights(**cfg["reward"])
     learner, kind = build_compare_learner(learner_name, dmp, hp, seed, weights)
     threads = int(os.environ.get(SIM_THREADS_ENV, "1") or 1)
+    if cfg.get("learn_duration", False):
+        raise ConfigError("the comparison learns the DMP weights only (learn_duration=False)")
     config = LearnSwingConfig(
         episodes=int(cfg["episodes"]),
+        learn_duration=False,
         batch_size=int(hp["batch_size"]),
         exploration=kind,  # type: ignore[arg-type]
         seed=seed,
@@ -305,6 +325,7 @@ def run_job(job: dict[str, Any], work_dir: str) -> dict[str, Any]:
         "final_hit": bool(fo.get("hit", False)),
         "final_launch_speed_mps": fo.get("launch_speed_mps"),
         "final_launch_angle_deg": fo.get("launch_angle_deg"),
+        "final_bat_speed_mps": fo.get("peak_sweet_spot_speed_mps"),
         "final_reward_terms": summary["final_reward_terms"],
         "wall_seconds": float(summary["wall_seconds"]),
         "sim_threads": threads,
@@ -372,6 +393,13 @@ def collect_curves(results: Sequence[Mapping[str, Any]]) -> list[LearnerCurves]:
     return out
 
 
+def _nanmean(results: Sequence[Mapping[str, Any]], key: str) -> float | None:
+    """Mean of a per-seed figure over the seeds where it exists (None/NaN: no hit)."""
+    vals = [float(r[key]) for r in results if r.get(key) is not None]
+    vals = [v for v in vals if math.isfinite(v)]
+    return float(np.mean(vals)) if vals else None
+
+
 def _first_reach(x: np.ndarray, y: np.ndarray, level: float) -> float | None:
     idx = np.nonzero(y >= level)[0]
     return float(x[idx[0]]) if idx.size else None
@@ -406,6 +434,10 @@ def summarise(
                 "final_distance_std_m": float(finals.std(ddof=1)) if finals.size > 1 else 0.0,
                 "final_distance_ci95_m": float(c.ci95[-1]),
                 "best_mean_policy_distance_m": float(np.max(c.distance_m)),
+                "final_hits": int(sum(bool(r.get("final_hit")) for r in c.results)),
+                "final_launch_speed_mean_mps": _nanmean(c.results, "final_launch_speed_mps"),
+                "final_launch_angle_mean_deg": _nanmean(c.results, "final_launch_angle_deg"),
+                "final_bat_speed_mean_mps": _nanmean(c.results, "final_bat_speed_mps"),
                 "wall_seconds_per_run_mean": float(c.wall_seconds.mean()),
                 "wall_seconds_total": float(c.wall_seconds.sum()),
             }
@@ -424,20 +456,25 @@ def table_markdown(table: Mapping[str, Any]) -> str:
     def fmt(v: float | None, spec: str = ".0f") -> str:
         return "never" if v is None else format(v, spec)
 
+    def launch(r: Mapping[str, Any]) -> str:
+        speed, angle = r.get("final_launch_speed_mean_mps"), r.get("final_launch_angle_mean_deg")
+        return "-" if speed is None or angle is None else f"{speed:.1f}, {angle:.1f}"
+
     lines = [
         f"Best distance of any method's mean policy: **{table['best_distance_m']:.2f} m**; "
         f"90 % of it: {table['level_90pct_m']:.2f} m.",
         "",
         "| learner | episodes to 90 % (seed mean) | seeds reaching 90 % | final distance [m] "
-        "(mean ± std) | best [m] | wall time per run [s] |",
-        "|---|---:|---:|---:|---:|---:|",
+        "(mean ± std) | best [m] | final launch [m/s, deg] | wall time per run [s] |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in table["rows"]:
         lines.append(
             f"| {r['learner']} | {fmt(r['episodes_to_90pct'])} | "
             f"{r['seeds_reaching_90pct']}/{len(r['seeds'])} | "
             f"{r['final_distance_mean_m']:.2f} ± {r['final_distance_std_m']:.2f} | "
-            f"{r['best_mean_policy_distance_m']:.2f} | {r['wall_seconds_per_run_mean']:.1f} |"
+            f"{r['best_mean_policy_distance_m']:.2f} | {launch(r)} | "
+            f"{r['wall_seconds_per_run_mean']:.1f} |"
         )
     ref = table.get("reference_distance_m")
     lines += [

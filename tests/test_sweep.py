@@ -115,16 +115,23 @@ def imitation(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.fixture(scope="module")
+def pool_run(imitation, tmp_path_factory) -> tuple[list[str], Path]:
+    """The tiny comparison on the process pool, run once: its CLI arguments and output folder."""
+    out = tmp_path_factory.mktemp("compare")
+    args = [*TINY, "--out", str(out), "--imitation", str(imitation)]
+    assert main(args) == 0
+    return args, out
+
+
 def _rows_without_timing(table: dict) -> list[dict]:
     return [{k: v for k, v in r.items() if not k.startswith("wall_")} for r in table["rows"]]
 
 
 def test_tiny_comparison_through_the_cli_writes_plot_and_tables_and_is_cached(
-    imitation, tmp_path, capsys
+    imitation, pool_run, capsys
 ):
-    out = tmp_path / "compare"
-    args = [*TINY, "--out", str(out), "--imitation", str(imitation)]
-    assert main(args) == 0
+    args, out = pool_run
     for name in ("learning_curves.png", "table.md", "table.json"):
         assert (out / name).stat().st_size > 0
     table = json.loads((out / "table.json").read_text())
@@ -146,13 +153,12 @@ def test_tiny_comparison_through_the_cli_writes_plot_and_tables_and_is_cached(
     assert again["rows"] == table["rows"]
 
 
-def test_same_table_on_ray_local_as_on_the_process_pool(imitation, tmp_path):
+def test_same_table_on_ray_local_as_on_the_process_pool(imitation, pool_run, tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is optional (pip install -e '.[ray]')")
     import psutil  # noqa: PLC0415 (a dependency of Ray)
 
-    pool_out, ray_out = tmp_path / "pool", tmp_path / "ray"
+    pool_out, ray_out = pool_run[1], tmp_path / "ray"
     base = [*TINY, "--imitation", str(imitation)]
-    assert main([*base, "--out", str(pool_out)]) == 0
 
     # Start Ray exactly as `--ray local` does, check that it listens on loopback only, then let
     # the CLI use it (it leaves a Ray it did not start running).
@@ -185,6 +191,9 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
         (["--learners", "power", "--set", "power.sigma=1"], "no hyperparameter 'sigma'"),
         (["--learners", "power", "--set", "enac_step.step_size=1"], "not among --learners"),
         (["--learners", "power", "--set", "power"], "LEARNER.NAME=VALUE"),
+        (["--learners", "power", "--set", "power.beta=abc"], "power.beta must be a float"),
+        (["--learners", "power", "--set", "power.beta=-1"], "beta must be > 0"),
+        (["--learners", "reinforce", "--set", "reinforce.step_rule=big"], "'kl' or 'fixed'"),
         (["--learners", "power", "--episodes", "3"], "at least power's batch size"),
     ):
         assert main([*base, *extra]) == 2
