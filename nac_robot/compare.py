@@ -49,22 +49,43 @@ import numpy as np
 
 from nac_robot.errors import ConfigError
 
-#: Default hyperparameters of each learner on the swing (see :data:`TUNING` for how they were set).
+#: Hyperparameters of each learner on the swing, tuned as :data:`TUNING` describes.
 DEFAULT_HYPERPARAMETERS: dict[str, dict[str, Any]] = {
-    "enac_step": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5},
+    # learn-swing's own per-step setting (the grid below found nothing clearly better)
+    "enac_step": {"batch_size": 10, "accel_sigma_radps2": 50.0, "step_size": 1.0},
     "enac_param": {"batch_size": 10, "param_sigma": 1.0, "step_size": 0.5},
     "reinforce": {
         "batch_size": 10,
-        "accel_sigma_radps2": 20.0,
-        "step_size": 0.5,
+        "accel_sigma_radps2": 60.0,
+        "step_size": 2.0,
         "step_rule": "kl",
     },
-    "gpomdp": {"batch_size": 10, "accel_sigma_radps2": 20.0, "step_size": 0.5, "step_rule": "kl"},
-    "cma_es": {"batch_size": 15, "sigma0": 1.0},
-    "power": {"batch_size": 5, "param_sigma": 1.0, "n_best": 10, "beta": 5.0},
+    # GPOMDP at REINFORCE's point, so the two differ in the estimator only
+    "gpomdp": {"batch_size": 10, "accel_sigma_radps2": 60.0, "step_size": 2.0, "step_rule": "kl"},
+    "cma_es": {"batch_size": 15, "sigma0": 0.3},
+    "power": {"batch_size": 5, "param_sigma": 1.0, "n_best": 10, "beta": 10.0},
 }
 
-TUNING = """(filled in from the tuning runs; see the report)"""
+TUNING = """How the hyperparameters were chosen (38 runs, 2026-12-14).
+
+One seed that is not an evaluation seed (100), half the budget (150 episodes), final distance
+of the mean policy [m] (imitation: 7.88 m). Each point is one ``nac-robot compare --learners L
+--seeds 1 --first-seed 100 --episodes 150 --set L.NAME=VALUE`` run.
+
+* enac_step (sigma [rad/s^2], KL [nats]): (20, 0.2) 10.0, (20, 0.5) 15.6, (20, 1) 18.7,
+  (20, 2) 17.8, (20, 4) 18.0, (50, 1) 18.2, (50, 2) 18.6, (60, 2) 18.7 -> every sigma >= 20 with
+  KL >= 1 plateaus at 18-19 m: kept learn-swing's (50, 1).
+* reinforce (sigma, KL step along the vanilla gradient): (20, 0.2) 5.8, (20, 0.5) 5.7, (20, 1)
+  6.9, (20, 4) 18.2, (60, 2) 19.1, (60, 4) 16.5; fixed learning rate (sigma 20): 1e-3 17.9,
+  1e-2 1.6 (diverges) -> (60, 2).
+* gpomdp: (20, 0.2) 5.8, (20, 0.5) 5.5, (20, 1) 6.9, (60, 2) 16.8 -> (60, 2), REINFORCE's.
+* enac_param (sigma [rad], KL): (0.3, 0.5) 21.3, (0.3, 1) 24.3, (0.5, 0.5) 24.6, (1, 0.25) 24.8,
+  (1, 0.5) 30.3, (1, 1) 26.9, (3, 0.5) 0.0 (misses) -> (1, 0.5).
+* cma_es (sigma0 [rad], population 15): 0.3 25.9, 0.5 16.4 (best on the way 29.9), 1.0 21.6,
+  3.0 0.0 -> 0.3.
+* power (sigma [rad], batch, beta): (0.3, 5, 5) 32.9, (0.5, 5, 5) 38.2, (1, 5, 5) 49.6,
+  (1, 10, 5) 36.0, (1, 5, 10) 56.5, (1, 5, 20) 55.6, (3, 5, 5) 0.0 -> (1, 5, 10).
+"""
 
 LEARNERS: tuple[str, ...] = tuple(DEFAULT_HYPERPARAMETERS)
 
