@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -360,3 +361,24 @@ def test_cli_killed_mid_run_keeps_its_recording_and_resumes_exactly(
     c = read_recording(out / "episodes.rrd")  # one entry per episode, none twice
     np.testing.assert_array_equal(c.episodes["metrics/return"], np.arange(9))
     assert c.rows["metrics/return"] == 9
+
+
+def test_cli_corrupt_or_mismatched_checkpoint_is_a_one_line_error(
+    cli_run: dict, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "copy"
+    shutil.copytree(cli_run["out"], out)
+    args = list(cli_run["args"])
+    args[args.index("--out-dir") + 1] = str(out)
+    ck = out / "checkpoint.npz"
+    good = ck.read_bytes()
+    ck.write_bytes(good[:-100])  # truncated, e.g. a disk that filled up
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "checkpoint" in err and "truncated or corrupt" in err
+    assert len(err.strip().splitlines()) == 1
+    ck.write_bytes(good)
+    other = [*args[:-1], "--seed", "9", args[-1]]  # same folder, another seed
+    assert main(other) == 2
+    assert "different configuration" in capsys.readouterr().err
+    assert ck.read_bytes() == good
