@@ -1,8 +1,12 @@
 """Learners side by side on the T-ball swing (issue 6): same task, same budget, same seeds.
 
 Every learner starts from the imitated primitive (``runs/imitation/primitive.npz``; the imitation
-is run first if it is missing) and learns its DMP weights on the same swing with the same reward
-(:class:`nac_robot.learn_swing.TBallSwingTask`) for the same number of exploration episodes:
+is run first if it is missing) and learns its 70 DMP weights (7 joints x 10 basis functions; goal
+and duration fixed) on the same swing with the same reward
+(:class:`nac_robot.learn_swing.TBallSwingTask`) for the same number of exploration episodes.
+learn-swing's default also learns the swing's duration (one more, parameter-explored, parameter);
+the comparison leaves it out so that every learner faces the same 70-dimensional problem, and
+every job states ``learn_duration: false``.
 
 ================  ==============================================================================
 ``enac_step``     episodic NAC, per-step Gaussian noise on the primitive's acceleration (the
@@ -150,8 +154,10 @@ def hyperparameters(learner: str, overrides: Mapping[str, Any] | None = None) ->
             hp[k] = type(hp[k])(v)
         except ValueError as exc:
             raise ConfigError(f"{learner}.{k} must be a {type(hp[k]).__name__}, got {v!r}") from exc
-    if hp.get("step_rule", "kl") not in ("kl", "fixed"):
-        raise ConfigError(f"{learner}.step_rule must be 'kl' or 'fixed', got {hp['step_rule']!r}")
+    if hp.get("step_rule", "kl") not in ("kl", "fixed", "natural"):
+        raise ConfigError(
+            f"{learner}.step_rule must be 'kl', 'fixed' or 'natural', got {hp['step_rule']!r}"
+        )
     positive = [k for k, v in hp.items() if isinstance(v, int | float) and not v > 0]
     if positive:
         raise ConfigError(f"{learner}: {', '.join(positive)} must be > 0")

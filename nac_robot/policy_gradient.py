@@ -34,6 +34,11 @@ Step rules
   on the swing the two learners differ only in the direction of the step.
 * ``"fixed"``: ``dtheta = step_size * g`` (the classic learning rate; scale-dependent: the return is
   in metres, so a learning rate that works at the start is too large or too small later).
+* ``"natural"``: the same KL-bounded step along ``F^-1 g`` with the *exact* Fisher matrix of the
+  exploration (required): a natural gradient without eNAC's regression. With fewer rollouts than
+  parameters, eNAC's regression (Eq. 12) is under-determined and its minimum-norm solution lies
+  in the span of the batch's ``psi`` -- the same subspace as the vanilla gradient; this rule
+  shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
 
 Plain numpy; never imports a simulator.
 """
@@ -116,7 +121,7 @@ class VanillaPolicyGradient:
         estimator: ``"reinforce"`` or ``"gpomdp"``.
         batch_size: rollouts per update, ``>= 2`` (the baseline is estimated from the batch).
         step_size: KL bound [nats] for ``step_rule="kl"``, learning rate for ``"fixed"``; > 0.
-        step_rule: ``"kl"`` or ``"fixed"`` (module docstring).
+        step_rule: ``"kl"``, ``"fixed"`` or ``"natural"`` (module docstring).
         seed: seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
         fisher: ``(n, n)`` exact Fisher matrix of the exploration for the ``"kl"`` step; default
             the sample second moment of the batch's ``psi``.
@@ -132,7 +137,7 @@ class VanillaPolicyGradient:
         estimator: Literal["reinforce", "gpomdp"],
         batch_size: int,
         step_size: float,
-        step_rule: Literal["kl", "fixed"] = "kl",
+        step_rule: Literal["kl", "fixed", "natural"] = "kl",
         seed: int = 0,
         fisher: np.ndarray | None = None,
         step_rewards: StepRewards | None = None,
@@ -149,8 +154,12 @@ class VanillaPolicyGradient:
             raise InvalidInputError(f"batch_size must be an integer >= 2, got {batch_size}")
         if not (np.isfinite(step_size) and step_size > 0):
             raise InvalidInputError(f"step_size must be a finite number > 0, got {step_size}")
-        if step_rule not in ("kl", "fixed"):
-            raise InvalidInputError(f"step_rule must be 'kl' or 'fixed', got {step_rule!r}")
+        if step_rule not in ("kl", "fixed", "natural"):
+            raise InvalidInputError(
+                f"step_rule must be 'kl', 'fixed' or 'natural', got {step_rule!r}"
+            )
+        if step_rule == "natural" and fisher is None:
+            raise InvalidInputError("step_rule='natural' needs the exact fisher matrix")
         if fisher is not None:
             fisher = np.asarray(fisher, dtype=float)
             if fisher.shape != (theta0.size, theta0.size) or not np.all(np.isfinite(fisher)):
@@ -234,6 +243,8 @@ class VanillaPolicyGradient:
             fisher = proposal.psi.T @ proposal.psi / len(returns)
         if self.step_rule == "kl":
             dtheta = fisher_normalised_step(g, fisher, self.step_size)
+        elif self.step_rule == "natural":
+            dtheta = fisher_normalised_step(np.linalg.solve(fisher, g), fisher, self.step_size)
         else:
             dtheta = fixed_step(g, self.step_size)
         self._theta = self._theta + dtheta

@@ -19,6 +19,7 @@ import pytest
 
 from nac_robot.cma_es import CMAES
 from nac_robot.dmp import DMP
+from nac_robot.errors import InvalidInputError
 from nac_robot.learn_swing import PrimitiveExploration
 from nac_robot.learner import EpisodicNAC, GaussianParameterExploration, Learner, Proposal
 from nac_robot.policies.primitive import StepExplorationPolicy
@@ -216,3 +217,21 @@ def test_power_moves_to_the_best_rollout_with_an_importance_set_of_one():
     np.testing.assert_array_equal(learner.mean(), p.params[np.argmax(R)])
     q = power_weights(np.array([1.0, 0.0, 0.5]), beta=4.0)
     np.testing.assert_allclose(q, [1.0, np.exp(-4.0), np.exp(-2.0)])
+
+
+def test_natural_step_rule_preconditions_the_vanilla_gradient_with_the_exact_fisher():
+    learner, p = _batch()
+    learner.step_rule = "natural"
+    R = tracking_rewards(p).sum(axis=1)
+    g = learner.gradient(p, R)
+    info = learner.tell(p, R)
+    dtheta = learner.mean() - p.theta
+    F = STEP_EXPL.fisher()
+    natural = np.linalg.solve(F, g)
+    np.testing.assert_allclose(dtheta / np.linalg.norm(dtheta), natural / np.linalg.norm(natural))
+    assert info.kl_step == pytest.approx(2.0, rel=1e-9)
+    with pytest.raises(InvalidInputError, match="needs the exact fisher"):
+        VanillaPolicyGradient(
+            np.zeros(4), STEP_EXPL, estimator="reinforce", batch_size=4, step_size=1.0,
+            step_rule="natural",
+        )  # fmt: skip

@@ -193,7 +193,10 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
         (["--learners", "power", "--set", "power"], "LEARNER.NAME=VALUE"),
         (["--learners", "power", "--set", "power.beta=abc"], "power.beta must be a float"),
         (["--learners", "power", "--set", "power.beta=-1"], "beta must be > 0"),
-        (["--learners", "reinforce", "--set", "reinforce.step_rule=big"], "'kl' or 'fixed'"),
+        (
+            ["--learners", "reinforce", "--set", "reinforce.step_rule=big"],
+            "'kl', 'fixed' or 'natural'",
+        ),
         (["--learners", "power", "--episodes", "3"], "at least power's batch size"),
     ):
         assert main([*base, *extra]) == 2
