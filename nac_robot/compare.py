@@ -439,10 +439,14 @@ def summarise(
 
     ``best_distance_m`` is the highest mean-policy distance of any learner, seed and update;
     "episodes to 90 %" is where a learner's *seed-mean* curve first reaches 0.9 of it (None:
-    never), and ``seeds_reaching_90`` counts the seeds whose own curve does.
+    never), and ``seeds_reaching_90`` counts the seeds whose own curve does;
+    ``episodes_to_2x_imitation`` is where it first reaches twice the imitated swing's distance
+    (issue 5's target).
     """
     best = max(float(np.max(c.distance_m)) for c in curves)
     level = 0.9 * best
+    # issue 5's target, 2x the imitated swing's distance (the curves' common first point)
+    start = reference_distance_m if reference_distance_m is not None else curves[0].mean[0]
     rows = []
     for c in curves:
         finals = c.distance_m[:, -1]
@@ -453,6 +457,7 @@ def summarise(
                 "episodes": int(c.episodes[-1]),
                 "batch_size": int(c.episodes[1] - c.episodes[0]) if c.episodes.size > 1 else None,
                 "episodes_to_90pct": _first_reach(c.episodes, c.mean, level),
+                "episodes_to_2x_imitation": _first_reach(c.episodes, c.mean, 2.0 * start),
                 "seeds_reaching_90pct": int(
                     sum(_first_reach(c.episodes, row, level) is not None for row in c.distance_m)
                 ),
@@ -491,14 +496,16 @@ def table_markdown(table: Mapping[str, Any]) -> str:
         f"Best distance of any method's mean policy: **{table['best_distance_m']:.2f} m**; "
         f"90 % of it: {table['level_90pct_m']:.2f} m.",
         "",
-        "| learner | episodes to 90 % (seed mean) | seeds reaching 90 % | final distance [m] "
-        "(mean ± std) | best [m] | final launch [m/s, deg] | wall time per run [s] |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| learner | episodes to 90 % of best (seed mean) | seeds reaching 90 % | episodes to 2x "
+        "imitation (seed mean) | final distance [m] (mean ± std) | best [m] | final launch "
+        "[m/s, deg] | wall time per run [s] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in table["rows"]:
         lines.append(
             f"| {r['learner']} | {fmt(r['episodes_to_90pct'])} | "
             f"{r['seeds_reaching_90pct']}/{len(r['seeds'])} | "
+            f"{fmt(r['episodes_to_2x_imitation'])} | "
             f"{r['final_distance_mean_m']:.2f} ± {r['final_distance_std_m']:.2f} | "
             f"{r['best_mean_policy_distance_m']:.2f} | {launch(r)} | "
             f"{r['wall_seconds_per_run_mean']:.1f} |"
@@ -509,7 +516,9 @@ def table_markdown(table: Mapping[str, Any]) -> str:
         "Distances are those of the mean policy (no exploration) after the learner's last update, "
         f"over seeds {table['rows'][0]['seeds']}; {table['rows'][0]['episodes']} exploration "
         "episodes per run (plus one evaluation of the mean policy per update, not counted)."
-        + (f" The imitated swing flies {ref:.2f} m." if ref is not None else ""),
+        + (f" The imitated swing flies {ref:.2f} m." if ref is not None else "")
+        + " Wall time per run: one job on one simulation thread, while the sweep ran "
+        "one job per core.",
         "",
     ]
     return "\n".join(lines)
@@ -609,7 +618,7 @@ def run_compare(
         table["hyperparameters"] = {
             name: hyperparameters(name, (overrides or {}).get(name)) for name in learners
         }
-        table["sweep_wall_seconds"] = report.wall_seconds
+        table["wall_seconds_this_call"] = report.wall_seconds  # ~0 when every job was cached
         table["backend"] = report.backend
         out_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(out_dir / "table.json", json.dumps(table, indent=1) + "\n")
