@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 help:
 	@echo "make learn-swing  # main job: imitation (if needed), then episodic NAC on the T-ball swing"
 	@echo "make test         # the test suite CI runs (headless, < 10 min)"
-	@echo "make imitate | replay | reproduce | bench | check | format | clean"
+	@echo "make imitate | replay | reproduce | compare | bench | check | format | clean"
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -50,6 +50,10 @@ reproduce: $(STAMP)
 	$(PY) experiments/cartpole.py --full --out runs/reproduce/cartpole
 	$(PY) experiments/motor_primitive_toy.py --full --out runs/reproduce/motor_primitive_toy
 	$(PY) -m pytest -q -m slow
+
+# Learners side by side on the swing (eNAC, REINFORCE, GPOMDP, CMA-ES, PoWER; 5 seeds, ~15 min).
+compare: $(STAMP)
+	$(VENV)/bin/nac-robot compare
 
 # Opens runs/learn-swing/episodes.rrd in the rerun viewer (headless: says how to serve it).
 replay: $(STAMP)
