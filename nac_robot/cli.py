@@ -17,6 +17,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+from typing import NoReturn
 
 from nac_robot.errors import NacRobotError
 
@@ -42,8 +43,15 @@ def _available_commands() -> dict[str, ModuleType]:
     return modules
 
 
+class _OneLineErrorParser(argparse.ArgumentParser):
+    """An argparse parser whose usage errors (unknown option, bad value) are one line, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineErrorParser(
         prog="nac-robot",
         description="Natural Actor-Critic for motor-skill learning: a 7-DOF arm hits a T-ball.",
     )
