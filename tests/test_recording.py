@@ -294,7 +294,7 @@ def test_killed_writer_leaves_a_readable_file_with_the_completed_episodes(tmp_pa
         assert done == last, f"writer did not get to episode {last}: {proc.stderr.read()}"  # type: ignore[union-attr]
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        proc.kill()
+        os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
 
@@ -494,7 +494,11 @@ def test_web_viewer_serves_the_recording_on_loopback_only(tmp_path, model):
     path = tmp_path / "served.rrd"
     write_episodes(path, model, [0], max_frames=10)
     cmd = serve_web_command(path, web_port=0, grpc_port=0)  # OS-chosen free ports
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # `rerun` is a Python wrapper that starts the viewer binary as its child: run it in its own
+    # process group and kill the whole group, or the binary outlives the test (and the CI run).
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    )
     try:
         grpc = web = None
         deadline = time.monotonic() + 30.0
@@ -512,5 +516,5 @@ def test_web_viewer_serves_the_recording_on_loopback_only(tmp_path, model):
             assert response.status == 200
             assert "rerun" in response.read().decode("utf-8", "replace").lower()
     finally:
-        proc.kill()
+        os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
