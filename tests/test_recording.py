@@ -294,7 +294,7 @@ def test_killed_writer_leaves_a_readable_file_with_the_completed_episodes(tmp_pa
         assert done == last, f"writer did not get to episode {last}: {proc.stderr.read()}"  # type: ignore[union-attr]
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
+        proc.kill()
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
 
@@ -516,5 +516,8 @@ def test_web_viewer_serves_the_recording_on_loopback_only(tmp_path, model):
             assert response.status == 200
             assert "rerun" in response.read().decode("utf-8", "replace").lower()
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:  # the whole group has already exited
+            pass
         proc.wait(timeout=10)
