@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.learner import SEED_HIGH, Proposal, UpdateInfo, update_rng
+from nac_robot.learner import SEED_HIGH, Proposal, UpdateInfo, checked_returns, update_rng
 
 
 class _UpdateRandn:
@@ -156,16 +156,9 @@ class CMAES:
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """Rank the population by ``-returns`` and update mean, sigma and covariance."""
-        if proposal.update != self._update:
-            raise InvalidInputError(
-                f"proposal is for update {proposal.update}, but the learner is at update "
-                f"{self._update}: tell() each proposal once, in order"
-            )
-        returns = np.asarray(returns, dtype=float)
-        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
-            raise InvalidInputError(
-                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
-            )
+        returns = checked_returns(
+            proposal, returns, update=self._update, batch_size=self.batch_size
+        )
         solutions = self._asked
         if solutions is None or not np.array_equal(np.array(solutions), proposal.params):
             solutions = [np.array(p, dtype=float) for p in proposal.params]

@@ -154,6 +154,53 @@ def update_rng(seed: int, update: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(update)]))
 
 
+def perturbation_proposal(
+    exploration: Exploration,
+    theta: np.ndarray,
+    *,
+    seed: int,
+    update: int,
+    batch_size: int,
+    rng: np.random.Generator | None = None,
+) -> Proposal:
+    """The batch a perturbation-based learner asks for at update ``update``.
+
+    ``batch_size`` noise seeds are drawn from ``rng`` (default: :func:`update_rng` of ``(seed,
+    update)``), and ``exploration`` turns them into the rollouts' parameters, scores ``psi`` and
+    per-step noise. Shared by every learner that explores around a mean (eNAC, REINFORCE/GPOMDP,
+    PoWER), so they all ask for the very same rollouts under the same seed.
+    """
+    rng = update_rng(seed, update) if rng is None else rng
+    seeds = rng.integers(0, SEED_HIGH, size=batch_size, dtype=np.int64)
+    pert = exploration.perturb(theta, seeds)
+    return Proposal(
+        update=update,
+        theta=theta.copy(),
+        noise_seeds=seeds,
+        params=pert.params,
+        psi=pert.psi,
+        accel_noise=pert.accel_noise,
+    )
+
+
+def checked_returns(
+    proposal: Proposal, returns: np.ndarray, *, update: int, batch_size: int
+) -> np.ndarray:
+    """``returns`` as a float array ``(batch_size,)``, after checking that ``proposal`` is the one
+    asked for at ``update`` and that every return is finite (:class:`InvalidInputError` if not)."""
+    if proposal.update != update:
+        raise InvalidInputError(
+            f"proposal is for update {proposal.update}, but the learner is at update "
+            f"{update}: tell() each proposal once, in order"
+        )
+    returns = np.asarray(returns, dtype=float)
+    if returns.shape != (batch_size,) or not np.all(np.isfinite(returns)):
+        raise InvalidInputError(
+            f"returns must be {batch_size} finite numbers, got shape {returns.shape}"
+        )
+    return returns
+
+
 class EpisodicNAC:
     """Episodic Natural Actor-Critic (Table 2): eNAC gradient, then a KL-bounded step.
 
@@ -243,30 +290,20 @@ class EpisodicNAC:
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """The next batch: ``batch_size`` noise seeds and the rollouts they define."""
-        rng = update_rng(self.seed, self._update) if rng is None else rng
-        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
-        pert = self.exploration.perturb(self._theta, seeds)
-        return Proposal(
+        return perturbation_proposal(
+            self.exploration,
+            self._theta,
+            seed=self.seed,
             update=self._update,
-            theta=self._theta.copy(),
-            noise_seeds=seeds,
-            params=pert.params,
-            psi=pert.psi,
-            accel_noise=pert.accel_noise,
+            batch_size=self.batch_size,
+            rng=rng,
         )
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """One eNAC update from the returns of ``proposal``'s rollouts (Table 2, Eq. 12)."""
-        if proposal.update != self._update:
-            raise InvalidInputError(
-                f"proposal is for update {proposal.update}, but the learner is at update "
-                f"{self._update}: tell() each proposal once, in order"
-            )
-        returns = np.asarray(returns, dtype=float)
-        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
-            raise InvalidInputError(
-                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
-            )
+        returns = checked_returns(
+            proposal, returns, update=self._update, batch_size=self.batch_size
+        )
         assert proposal.psi is not None
         est = enac_gradient(proposal.psi, returns, ridge=self.ridge)
         if self.fisher is not None:

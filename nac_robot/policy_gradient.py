@@ -52,7 +52,13 @@ import numpy as np
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.gradient import fisher_normalised_step, fixed_step
-from nac_robot.learner import SEED_HIGH, Exploration, Proposal, UpdateInfo, update_rng
+from nac_robot.learner import (
+    Exploration,
+    Proposal,
+    UpdateInfo,
+    checked_returns,
+    perturbation_proposal,
+)
 from nac_robot.vanilla import gpomdp_gradient, reinforce_gradient
 
 StepRewards = Callable[[Proposal, np.ndarray], np.ndarray]
@@ -191,16 +197,13 @@ class VanillaPolicyGradient:
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """The next batch, drawn exactly as :meth:`EpisodicNAC.ask` draws it."""
-        rng = update_rng(self.seed, self._update) if rng is None else rng
-        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
-        pert = self.exploration.perturb(self._theta, seeds)
-        return Proposal(
+        return perturbation_proposal(
+            self.exploration,
+            self._theta,
+            seed=self.seed,
             update=self._update,
-            theta=self._theta.copy(),
-            noise_seeds=seeds,
-            params=pert.params,
-            psi=pert.psi,
-            accel_noise=pert.accel_noise,
+            batch_size=self.batch_size,
+            rng=rng,
         )
 
     def gradient(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
@@ -226,16 +229,9 @@ class VanillaPolicyGradient:
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """One gradient step from the returns of ``proposal``'s rollouts."""
-        if proposal.update != self._update:
-            raise InvalidInputError(
-                f"proposal is for update {proposal.update}, but the learner is at update "
-                f"{self._update}: tell() each proposal once, in order"
-            )
-        returns = np.asarray(returns, dtype=float)
-        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
-            raise InvalidInputError(
-                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
-            )
+        returns = checked_returns(
+            proposal, returns, update=self._update, batch_size=self.batch_size
+        )
         assert proposal.psi is not None
         g = self.gradient(proposal, returns)
         fisher = self.fisher

@@ -36,12 +36,12 @@ import numpy as np
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.learner import (
-    SEED_HIGH,
     Exploration,
     GaussianParameterExploration,
     Proposal,
     UpdateInfo,
-    update_rng,
+    checked_returns,
+    perturbation_proposal,
 )
 
 
@@ -120,16 +120,13 @@ class PoWER:
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """``batch_size`` perturbations of the current parameters, seeded by ``(seed, update)``."""
-        rng = update_rng(self.seed, self._update) if rng is None else rng
-        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
-        pert = self.exploration.perturb(self._theta, seeds)
-        return Proposal(
+        return perturbation_proposal(
+            self.exploration,
+            self._theta,
+            seed=self.seed,
             update=self._update,
-            theta=self._theta.copy(),
-            noise_seeds=seeds,
-            params=pert.params,
-            psi=pert.psi,
-            accel_noise=None,
+            batch_size=self.batch_size,
+            rng=rng,
         )
 
     def importance_set(self) -> tuple[np.ndarray, np.ndarray]:
@@ -141,16 +138,9 @@ class PoWER:
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """Add the batch to the memory and move theta to the q-weighted mean of the best set."""
-        if proposal.update != self._update:
-            raise InvalidInputError(
-                f"proposal is for update {proposal.update}, but the learner is at update "
-                f"{self._update}: tell() each proposal once, in order"
-            )
-        returns = np.asarray(returns, dtype=float)
-        if returns.shape != (self.batch_size,) or not np.all(np.isfinite(returns)):
-            raise InvalidInputError(
-                f"returns must be {self.batch_size} finite numbers, got shape {returns.shape}"
-            )
+        returns = checked_returns(
+            proposal, returns, update=self._update, batch_size=self.batch_size
+        )
         self._memory_params = np.vstack([self._memory_params, proposal.params])
         self._memory_returns = np.concatenate([self._memory_returns, returns])
         params, best_returns = self.importance_set()
