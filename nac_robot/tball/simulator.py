@@ -20,6 +20,13 @@ Feeding the control ``u = q_des + (kv / kp) qd_des`` makes it exactly the PD tra
 ``kp (q_des - q) + kv (qd_des - qdot)``: desired velocities enter without a second actuator, and
 the implicit integrator still treats the ``kv`` damping implicitly (stable at high gains).
 
+Threads. With more than one thread the batch is split in two halves simulated at once on two
+*lanes*, each with its own ``mujoco.rollout`` thread pool (``n_threads`` threads) and ``MjData``:
+the numpy work one lane does between its phases (read-outs, landing checks, the next phase's
+inputs) then overlaps the other lane's physics, and the threads of one lane fill the cores while
+the other finishes a phase, instead of the cores idling (one lane reached ~80 % of the 2-core
+physical limit in ``make bench``, see ``benchmarks/bench_tball.py``).
+
 Determinism: every episode starts from a full physics state with a zeroed warm start, on its own
 ``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"`` runs that
 loop, for tests and benchmarks), so the same inputs give bit-identical outcomes.
@@ -30,6 +37,8 @@ from __future__ import annotations
 import copy
 import math
 import os
+import queue
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -212,6 +221,20 @@ class _Layout(NamedTuple):
     s_robot_ground: int
 
 
+class _Lane(NamedTuple):
+    """A stream of rollouts: its own thread pool and one ``MjData`` per thread of it.
+
+    A batch is split into parts that run on two lanes at once (with more than one thread). While
+    one lane does the numpy work between its rollout phases (read-outs, landing checks), the
+    other lane's rollout threads have the cores; with a single lane those cores would sit idle
+    for that serial work, and at the tail of each phase while the last episodes finish.
+    """
+
+    runner: rollout.Rollout
+    datas: list[mujoco.MjData]  # full model, one per rollout thread
+    flight_datas: list[mujoco.MjData]  # ball-only flight model, one per rollout thread
+
+
 def _layout(model: mujoco.MjModel) -> _Layout:
     def sensor(name: str) -> int:
         return int(model.sensor(name).adr[0])
@@ -269,7 +292,8 @@ class TBallSimulator:
             works on a copy with MuJoCo's automatic reset on divergence disabled, so that an
             unstable episode shows up as a non-finite state (and is flagged invalid) instead of
             silently restarting.
-        n_threads: rollout threads (default: the cores available to this process).
+        n_threads: rollout threads (default: the cores available to this process); with more
+            than one, two lanes of ``n_threads`` threads each share the cores (module docstring).
         post_swing_s: how long [s] the servos hold the last target in the swing phase.
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.
         flight_model: use the ball-only flight model once the ball is out of reach (default);
@@ -305,17 +329,27 @@ class TBallSimulator:
         self.max_batch = int(max_batch)
         self.dt = float(self.model.opt.timestep)
         self._layout = _layout(self.model)
-        self._datas = [mujoco.MjData(self.model) for _ in range(self.n_threads)]
         self._nstate = mujoco.mj_stateSize(self.model, _STATE_SPEC)
         self.flight_model = world.build_flight_model(flight_timestep_s)
         self.flight_model.opt.integrator = self.model.opt.integrator
         if flight_timestep_s is None:
             self.flight_model.opt.timestep = self.model.opt.timestep
         self.flight_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
-        self._flight_datas = [mujoco.MjData(self.flight_model) for _ in range(self.n_threads)]
-        self._runner: rollout.Rollout | None = rollout.Rollout(
-            nthread=self.n_threads if self.n_threads > 1 else 0
+        # Lanes (see _Lane): one with a single thread, else two. Episodes are handed out in parts
+        # of the batch, each simulated whole (all its phases) on whichever lane is free.
+        self._lanes = [self._make_lane() for _ in range(1 if self.n_threads == 1 else 2)]
+        self._free_lanes: queue.SimpleQueue[_Lane] = queue.SimpleQueue()
+        for lane in self._lanes:
+            self._free_lanes.put(lane)
+        self._lane_pool = (
+            ThreadPoolExecutor(len(self._lanes), thread_name_prefix="tball-lane")
+            if len(self._lanes) > 1
+            else None
         )
+        # the first lane's MjData, for the single-lane paths (python backend, initial states)
+        self._datas = self._lanes[0].datas
+        self._flight_datas = self._lanes[0].flight_datas
+        self._closed = False
         kp = self.model.actuator_gainprm[:, 0]
         kv = -self.model.actuator_biasprm[:, 2]
         self._kv_over_kp = kv / kp  # (7,) [s]
@@ -325,12 +359,22 @@ class TBallSimulator:
         self._shoulder = self._shoulder_position()
 
     # -- lifecycle ---------------------------------------------------------------------------
+    def _make_lane(self) -> _Lane:
+        return _Lane(
+            runner=rollout.Rollout(nthread=self.n_threads if self.n_threads > 1 else 0),
+            datas=[mujoco.MjData(self.model) for _ in range(self.n_threads)],
+            flight_datas=[mujoco.MjData(self.flight_model) for _ in range(self.n_threads)],
+        )
+
     def close(self) -> None:
-        """Stop the rollout thread pool (also done when the simulator is garbage-collected)."""
-        runner = getattr(self, "_runner", None)
-        if runner is not None:
-            runner.close()
-            self._runner = None
+        """Stop the rollout thread pools (also done when the simulator is garbage-collected)."""
+        if getattr(self, "_closed", True):
+            return
+        self._closed = True
+        if self._lane_pool is not None:
+            self._lane_pool.shutdown(wait=True)
+        for lane in self._lanes:
+            lane.runner.close()
 
     def __del__(self) -> None:
         try:
@@ -433,7 +477,11 @@ class TBallSimulator:
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> np.ndarray:
         """Full physics states (B, nstate): arm at ``q0`` (B, 7) [rad], ball at rest on the tee."""
-        d = self._datas[0]
+        return self._initial_states(q0, qd0, self._datas[0])
+
+    def _initial_states(
+        self, q0: np.ndarray, qd0: np.ndarray | None, d: mujoco.MjData
+    ) -> np.ndarray:
         out = np.empty((q0.shape[0], self._nstate))
         L = self._layout
         for b in range(q0.shape[0]):
@@ -451,8 +499,13 @@ class TBallSimulator:
         init: np.ndarray,
         control: np.ndarray,
         backend: str,
+        *,
+        runner: rollout.Rollout | None = None,
     ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
-        """One rollout chunk; returns states, sensordata and per-episode MuJoCo warnings."""
+        """One rollout chunk; returns states, sensordata and per-episode MuJoCo warnings.
+
+        ``datas`` and ``runner`` belong to one lane (default: the first lane's thread pool).
+        """
         for d in datas:
             for w in d.warning:
                 w.number = 0
@@ -460,10 +513,18 @@ class TBallSimulator:
             state, sens = python_rollout(model, datas[0], init, control)
         else:
             warm = np.zeros((init.shape[0], model.nv))
-            if self._runner is None:
+            if self._closed:
                 raise SimulationError("this TBallSimulator was closed; create a new one")
-            state, sens = self._runner.rollout(
-                model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
+            # chunk_size=1: the threads take episodes one at a time, so a phase ends at most one
+            # episode's rollout after the first thread runs out of work
+            state, sens = (runner or self._lanes[0].runner).rollout(
+                model,
+                datas,
+                init,
+                control,
+                control_spec=_CTRL_SPEC,
+                initial_warmstart=warm,
+                chunk_size=1,
             )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
         if any(w.number for d in datas for w in d.warning):
@@ -523,17 +584,38 @@ class TBallSimulator:
             raise InvalidInputError(f"record_every must be >= 0, got {record_every}")
         t, q, qd = self.validate(t_s, q_des_rad, qd_des_radps)
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
-        parts = [
-            self._simulate_chunk(
-                t,
-                q[s : s + self.max_batch],
-                qd[s : s + self.max_batch],
-                n_swing=n_swing,
-                record_every=record_every,
-                backend=backend,
-            )
-            for s in range(0, q.shape[0], self.max_batch)
-        ]
+        # parts of at most max_batch episodes, each max_batch split in one part per lane (an
+        # episode's outcome does not depend on the batch it is simulated in); more, smaller parts
+        # measured slower (more numpy calls per episode), not faster
+        n_lanes = len(self._lanes) if backend == "rollout" else 1
+        bounds: list[tuple[int, int]] = []
+        for s in range(0, q.shape[0], self.max_batch):
+            e = min(q.shape[0], s + self.max_batch)
+            n_parts = min(e - s, n_lanes)
+            edges = s + (np.arange(n_parts + 1) * (e - s)) // n_parts
+            bounds += [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+        def run_part(ab: tuple[int, int]) -> tuple[Any, ...]:
+            lane = self._free_lanes.get()  # a lane is free: as many workers as lanes
+            try:
+                return self._simulate_chunk(
+                    t,
+                    q[ab[0] : ab[1]],
+                    qd[ab[0] : ab[1]],
+                    n_swing=n_swing,
+                    record_every=record_every,
+                    backend=backend,
+                    lane=lane,
+                )
+            finally:
+                self._free_lanes.put(lane)
+
+        if self._closed:
+            raise SimulationError("this TBallSimulator was closed; create a new one")
+        if self._lane_pool is None or len(bounds) == 1:
+            parts = [run_part(ab) for ab in bounds]
+        else:
+            parts = list(self._lane_pool.map(run_part, bounds))
         outcomes = [o for p in parts for o in p[0]]
         n_flight = np.concatenate([p[2][0] for p in parts])
         n_cont = np.concatenate([p[2][1] for p in parts])
@@ -569,13 +651,16 @@ class TBallSimulator:
         n_swing: int,
         record_every: int,
         backend: str,
+        lane: _Lane,
     ) -> tuple[list[SwingOutcome], dict[str, Any], tuple[np.ndarray, np.ndarray]]:
         L = self._layout
         B = q.shape[0]
         r = C.BALL_RADIUS_M
         ctrl, q_at_steps = self.control_sequence(t, q, qd, n_swing)
-        init = self.initial_states(q[:, 0])
-        state, sens, warns = self._rollout(self.model, self._datas, init, ctrl, backend)
+        init = self._initial_states(q[:, 0], None, lane.datas[0])
+        state, sens, warns = self._rollout(
+            self.model, lane.datas, init, ctrl, backend, runner=lane.runner
+        )
         warnings: list[list[str]] = [list(w) for w in warns]
         bad_ctrl = np.asarray(
             ~np.all(np.isfinite(ctrl) & (np.abs(ctrl) < mujoco.mjMAXVAL), axis=(1, 2))
@@ -659,6 +744,7 @@ class TBallSimulator:
                 last,
                 flight=True,
                 backend=backend,
+                lane=lane,
                 landing=landing,
                 land_time=land_time,
                 final_pos=final_pos,
@@ -676,6 +762,7 @@ class TBallSimulator:
                 last,
                 flight=False,
                 backend=backend,
+                lane=lane,
                 landing=landing,
                 land_time=land_time,
                 final_pos=final_pos,
@@ -773,6 +860,7 @@ class TBallSimulator:
         *,
         flight: bool,
         backend: str,
+        lane: _Lane,
         landing: np.ndarray,
         land_time: np.ndarray,
         final_pos: np.ndarray,
@@ -794,7 +882,7 @@ class TBallSimulator:
         nq = self.model.nq
         bq, bv = 1 + L.ball_qpos, 1 + nq + L.ball_qvel
         if flight:
-            model, datas = self.flight_model, self._flight_datas
+            model, datas = self.flight_model, lane.flight_datas
             fstate = np.zeros((len(idx), mujoco.mj_stateSize(model, _STATE_SPEC)))
             fstate[:, 0] = last[idx, 0]
             fstate[:, 1:8] = last[idx, bq : bq + 7]
@@ -802,7 +890,7 @@ class TBallSimulator:
             cur = fstate
             mbq = 1
         else:
-            model, datas = self.model, self._datas
+            model, datas = self.model, lane.datas
             cur = last[idx].copy()
             mbq = bq
         dt = float(model.opt.timestep)
@@ -819,7 +907,9 @@ class TBallSimulator:
             else:
                 assert ctrl_hold is not None
                 control = np.repeat(ctrl_hold[idx[active], None, :], n, axis=1)
-            st, _, warns = self._rollout(model, datas, cur[active], control, backend)
+            st, _, warns = self._rollout(
+                model, datas, cur[active], control, backend, runner=lane.runner
+            )
             steps[idx[active]] += n
             still = []
             for a_i, a in enumerate(active):
