@@ -20,12 +20,15 @@ Feeding the control ``u = q_des + (kv / kp) qd_des`` makes it exactly the PD tra
 ``kp (q_des - q) + kv (qd_des - qdot)``: desired velocities enter without a second actuator, and
 the implicit integrator still treats the ``kv`` damping implicitly (stable at high gains).
 
-Threads. With more than one thread the batch is split in two halves simulated at once on two
-*lanes*, each with its own ``mujoco.rollout`` thread pool (``n_threads`` threads) and ``MjData``:
-the numpy work one lane does between its phases (read-outs, landing checks, the next phase's
-inputs) then overlaps the other lane's physics, and the threads of one lane fill the cores while
-the other finishes a phase, instead of the cores idling (one lane reached ~80 % of the 2-core
-physical limit in ``make bench``, see ``benchmarks/bench_tball.py``).
+Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*:
+a lane is a Python worker thread with its own ``MjData`` that runs each phase of its part through
+``mujoco.rollout`` on its own thread (the GIL is released while it steps). A lane's numpy work
+between its phases (read-outs, landing checks, the next phase's inputs) then overlaps the other
+lanes' physics. One ``mujoco.rollout`` thread pool over the whole batch instead leaves cores idle
+during that serial work and while the last episodes of each phase finish (~80 % of the 2-core
+physical limit in ``make bench`` against ~95 % of the 1-core limit; see
+``benchmarks/bench_tball.py``); two such pools side by side cost more CPU time (4 stepping threads
+on 2 cores) than they save.
 
 Determinism: every episode starts from a full physics state with a zeroed warm start, on its own
 ``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"`` runs that
@@ -222,17 +225,12 @@ class _Layout(NamedTuple):
 
 
 class _Lane(NamedTuple):
-    """A stream of rollouts: its own thread pool and one ``MjData`` per thread of it.
-
-    A batch is split into parts that run on two lanes at once (with more than one thread). While
-    one lane does the numpy work between its rollout phases (read-outs, landing checks), the
-    other lane's rollout threads have the cores; with a single lane those cores would sit idle
-    for that serial work, and at the tail of each phase while the last episodes finish.
-    """
+    """One stream of rollouts (module docstring, Threads): a rollout object without a thread
+    pool (it steps on the calling thread) and its own ``MjData`` of each model."""
 
     runner: rollout.Rollout
-    datas: list[mujoco.MjData]  # full model, one per rollout thread
-    flight_datas: list[mujoco.MjData]  # ball-only flight model, one per rollout thread
+    datas: list[mujoco.MjData]  # [full model]
+    flight_datas: list[mujoco.MjData]  # [ball-only flight model]
 
 
 def _layout(model: mujoco.MjModel) -> _Layout:
@@ -292,8 +290,8 @@ class TBallSimulator:
             works on a copy with MuJoCo's automatic reset on divergence disabled, so that an
             unstable episode shows up as a non-finite state (and is flagged invalid) instead of
             silently restarting.
-        n_threads: rollout threads (default: the cores available to this process); with more
-            than one, two lanes of ``n_threads`` threads each share the cores (module docstring).
+        n_threads: threads, i.e. lanes simulating parts of a batch at once (default: the
+            cores available to this process; see the module docstring).
         post_swing_s: how long [s] the servos hold the last target in the swing phase.
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.
         flight_model: use the ball-only flight model once the ball is out of reach (default);
@@ -335,9 +333,9 @@ class TBallSimulator:
         if flight_timestep_s is None:
             self.flight_model.opt.timestep = self.model.opt.timestep
         self.flight_model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
-        # Lanes (see _Lane): one with a single thread, else two. Episodes are handed out in parts
-        # of the batch, each simulated whole (all its phases) on whichever lane is free.
-        self._lanes = [self._make_lane() for _ in range(1 if self.n_threads == 1 else 2)]
+        # one lane per thread (see _Lane); each part of a batch is simulated whole (all its
+        # phases) on whichever lane is free
+        self._lanes = [self._make_lane() for _ in range(self.n_threads)]
         self._free_lanes: queue.SimpleQueue[_Lane] = queue.SimpleQueue()
         for lane in self._lanes:
             self._free_lanes.put(lane)
@@ -361,13 +359,13 @@ class TBallSimulator:
     # -- lifecycle ---------------------------------------------------------------------------
     def _make_lane(self) -> _Lane:
         return _Lane(
-            runner=rollout.Rollout(nthread=self.n_threads if self.n_threads > 1 else 0),
-            datas=[mujoco.MjData(self.model) for _ in range(self.n_threads)],
-            flight_datas=[mujoco.MjData(self.flight_model) for _ in range(self.n_threads)],
+            runner=rollout.Rollout(nthread=0),
+            datas=[mujoco.MjData(self.model)],
+            flight_datas=[mujoco.MjData(self.flight_model)],
         )
 
     def close(self) -> None:
-        """Stop the rollout thread pools (also done when the simulator is garbage-collected)."""
+        """Stop the lanes' threads (also done when the simulator is garbage-collected)."""
         if getattr(self, "_closed", True):
             return
         self._closed = True
@@ -515,8 +513,6 @@ class TBallSimulator:
             warm = np.zeros((init.shape[0], model.nv))
             if self._closed:
                 raise SimulationError("this TBallSimulator was closed; create a new one")
-            # chunk_size=1: the threads take episodes one at a time, so a phase ends at most one
-            # episode's rollout after the first thread runs out of work
             state, sens = (runner or self._lanes[0].runner).rollout(
                 model,
                 datas,
@@ -524,7 +520,6 @@ class TBallSimulator:
                 control,
                 control_spec=_CTRL_SPEC,
                 initial_warmstart=warm,
-                chunk_size=1,
             )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
         if any(w.number for d in datas for w in d.warning):
@@ -586,7 +581,7 @@ class TBallSimulator:
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
         # parts of at most max_batch episodes, each max_batch split in one part per lane (an
         # episode's outcome does not depend on the batch it is simulated in); more, smaller parts
-        # measured slower (more numpy calls per episode), not faster
+        # measured no faster (more numpy calls per episode)
         n_lanes = len(self._lanes) if backend == "rollout" else 1
         bounds: list[tuple[int, int]] = []
         for s in range(0, q.shape[0], self.max_batch):
