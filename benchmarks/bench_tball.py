@@ -23,7 +23,9 @@ import json
 import os
 import platform
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import mujoco.rollout
@@ -50,11 +52,9 @@ def make_batch(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return t, np.stack(qs), np.stack(qds)
 
 
-def raw_step_rate(
-    model: mujoco.MjModel, data: mujoco.MjData, nstep: int, repeats: int
-) -> tuple[float, float]:
-    """Steps per second of ``mj_step`` in C (``nstep`` steps per call, no Python in between),
-    from the state the caller put into ``data``; best of ``repeats``: (by wall, by CPU time)."""
+def raw_step_run(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> Callable[[], None]:
+    """A function that runs ``nstep`` ``mj_step`` in C (one call, no Python in between) from the
+    state the caller put into ``data`` now."""
     state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
 
@@ -63,8 +63,7 @@ def raw_step_rate(
         data.qacc_warmstart[:] = 0
         mujoco.mj_step(model, data, nstep=nstep)
 
-    (wall, cpu), _ = timed(run, repeats)
-    return nstep / wall, nstep / cpu
+    return run
 
 
 def timed(fn, repeats: int) -> tuple[tuple[float, float], object]:
@@ -76,6 +75,30 @@ def timed(fn, repeats: int) -> tuple[tuple[float, float], object]:
         best_wall = min(best_wall, time.perf_counter() - w0)
         best_cpu = min(best_cpu, time.process_time() - c0)
     return (best_wall, best_cpu), out
+
+
+def timed_interleaved(
+    fns: dict[str, tuple[Callable[[], Any], int]], rounds: int
+) -> dict[str, tuple[tuple[float, float], Any]]:
+    """Like :func:`timed` for several ``name: (fn, repeats)``, taking turns: round r runs every
+    fn with ``repeats > r`` once. On a machine whose speed drifts (cores shared with other
+    work, other virtual machines on the host) every figure, the raw rates of the limit included,
+    then samples the same stretch of time, instead of the limit being measured minutes after
+    the runs it is compared with."""
+    best: dict[str, list[Any]] = {k: [np.inf, np.inf, None] for k in fns}
+    for r in range(rounds):
+        for k, (fn, repeats) in fns.items():
+            if r >= repeats:
+                continue
+            w0, c0 = time.perf_counter(), time.process_time()
+            out = fn()
+            b = best[k]
+            b[0], b[1], b[2] = (
+                min(b[0], time.perf_counter() - w0),
+                min(b[1], time.process_time() - c0),
+                out,
+            )
+    return {k: ((b[0], b[1]), b[2]) for k, b in best.items()}
 
 
 def fixed_bat_rebound(speeds: list[float], n_phase: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -153,20 +176,11 @@ def main() -> int:
     sims = {n: TBallSimulator(n_threads=n) for n in (1, 2)}
     load_before = os.getloadavg()
 
-    # ---- the batched path (and what work an episode is) --------------------------------------
-    wall = {}
-    for n, sim in sims.items():
-        wall[f"rollout_{n}thread"], batch = timed(lambda s=sim: s.simulate(t, q, qd), args.repeats)
-    wall["python_loop"], batch_py = timed(
-        lambda: sims[1].simulate(t, q, qd, backend="python"), max(1, args.repeats - 1)
-    )
-    same = all(
-        json.dumps(a.to_dict()) == json.dumps(b.to_dict())
-        for a, b in zip(batch.outcomes, batch_py.outcomes, strict=True)  # type: ignore[attr-defined]
-    )
-    n_swing = batch.n_swing_steps  # type: ignore[attr-defined]
-    n_flight = float(np.mean(batch.n_flight_steps))  # type: ignore[attr-defined]
-    n_cont = float(np.mean(batch.n_continuation_steps))  # type: ignore[attr-defined]
+    # ---- what work an episode is (and a warm-up) ------------------------------------------------
+    batch = sims[1].simulate(t, q, qd)
+    n_swing = batch.n_swing_steps
+    n_flight = float(np.mean(batch.n_flight_steps))
+    n_cont = float(np.mean(batch.n_continuation_steps))
 
     # ---- raw mj_step rates of the same models ---------------------------------------------------
     # full model: the batch's own swings, stepped in C 40 steps at a time (10 ms) under each
@@ -186,12 +200,35 @@ def main() -> int:
                 d.ctrl[:] = ctrl[b, k]
                 mujoco.mj_step(full, d, nstep=min(chunk, n_swing - k))
 
-    (w_full, c_full), _ = timed(raw_full_run, args.repeats)
-    r_full = (q.shape[0] * n_swing / w_full, q.shape[0] * n_swing / c_full)
     flight, fd = sim.flight_model, mujoco.MjData(sim.flight_model)
     fd.qpos[:3] = C.BALL_REST_POSITION_M
     fd.qvel[:3] = (24.0, -9.0, 8.0)  # a typical launch; the flight lasts ~1.5 s
-    r_flight = raw_step_rate(flight, fd, max(1, int(n_flight)), args.repeats)
+    n_raw_flight = max(1, int(n_flight))
+
+    # ---- the batched paths and the raw rates, taking turns ---------------------------------------
+    runs = timed_interleaved(
+        {
+            "rollout_1thread": (lambda: sims[1].simulate(t, q, qd), args.repeats),
+            "rollout_2thread": (lambda: sims[2].simulate(t, q, qd), args.repeats),
+            "python_loop": (
+                lambda: sims[1].simulate(t, q, qd, backend="python"),
+                max(1, args.repeats - 1),
+            ),
+            "raw_full": (raw_full_run, args.repeats),
+            "raw_flight": (raw_step_run(flight, fd, n_raw_flight), args.repeats),
+        },
+        args.repeats,
+    )
+    wall = {k: runs[k][0] for k in ("rollout_1thread", "rollout_2thread", "python_loop")}
+    batch, batch_py = runs["rollout_2thread"][1], runs["python_loop"][1]
+    same = all(
+        json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+        for a, b in zip(batch.outcomes, batch_py.outcomes, strict=True)  # type: ignore[attr-defined]
+    )
+    (w_full, c_full), _ = runs["raw_full"]
+    r_full = (q.shape[0] * n_swing / w_full, q.shape[0] * n_swing / c_full)
+    (w_flight, c_flight), _ = runs["raw_flight"]
+    r_flight = (n_raw_flight / w_flight, n_raw_flight / c_flight)
     core_s_per_episode = n_swing / r_full[0] + n_flight / r_flight[0] + n_cont / r_full[0]
 
     core_s_cpu = n_swing / r_full[1] + n_flight / r_flight[1] + n_cont / r_full[1]
