@@ -66,21 +66,11 @@ def raw_step_run(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> Call
     return run
 
 
-def timed(fn, repeats: int) -> tuple[tuple[float, float], object]:
-    """Best-of-``repeats`` (wall-clock [s], process CPU [s]) of ``fn()`` and its result."""
-    best_wall, best_cpu, out = np.inf, np.inf, None
-    for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
-        best_wall = min(best_wall, time.perf_counter() - w0)
-        best_cpu = min(best_cpu, time.process_time() - c0)
-    return (best_wall, best_cpu), out
-
-
 def timed_interleaved(
     fns: dict[str, tuple[Callable[[], Any], int]], rounds: int
 ) -> dict[str, tuple[tuple[float, float], Any]]:
-    """Like :func:`timed` for several ``name: (fn, repeats)``, taking turns: round r runs every
+    """Best-of-``repeats`` (wall-clock [s], process CPU [s]) and result of several
+    ``name: (fn, repeats)``, taking turns: round r runs every
     fn with ``repeats > r`` once. On a machine whose speed drifts (cores shared with other
     work, other virtual machines on the host) every figure, the raw rates of the limit included,
     then samples the same stretch of time, instead of the limit being measured minutes after
