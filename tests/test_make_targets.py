@@ -1,0 +1,51 @@
+"""Contract: every make target the README names exists, and `make bench` runs on a tiny budget."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_make_target_named_in_the_readme_exists() -> None:
+    readme = (ROOT / "README.md").read_text()
+    makefile = (ROOT / "Makefile").read_text()
+    named = set(re.findall(r"`make ([a-z-]+)`", readme)) | {"learn-swing", "test"}
+    defined = set(re.findall(r"^([a-z][a-z-]*):", makefile, flags=re.MULTILINE))
+    missing = named - defined
+    assert not missing, f"README names make targets the Makefile lacks: {sorted(missing)}"
+    assert {"test", "check", "bench", "imitate", "learn-swing", "replay", "reproduce"} <= defined
+
+
+def test_ci_runs_make_test() -> None:
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
+    out = tmp_path / "tball.json"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "bench_tball.py"),
+            "--episodes",
+            "4",
+            "--repeats",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "mujoco.rollout, 2 threads" in proc.stdout
+    figures = json.loads(out.read_text())
+    assert figures["episodes"] == 4
+    assert figures["python_loop_outcomes_identical"] is True
+    assert all(v > 0 for v in figures["episodes_per_s"].values())
