@@ -48,4 +48,4 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
     figures = json.loads(out.read_text())
     assert figures["episodes"] == 4
     assert figures["python_loop_outcomes_identical"] is True
-    assert all(v > 0 for v in figures["episodes_per_s"].values())
+    assert all(v > 0 for v in figures["episodes_per_s"]["wall"].values())
