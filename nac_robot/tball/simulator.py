@@ -733,42 +733,30 @@ class TBallSimulator:
         fly = pending & out_of_reach & self.use_flight_model
         cont = pending & ~fly
 
-        if fly.any():
-            self._continue(
-                np.nonzero(fly)[0],
-                last,
-                flight=True,
-                backend=backend,
-                lane=lane,
-                landing=landing,
-                land_time=land_time,
-                final_pos=final_pos,
-                end_time=end_time,
-                ball_t=ball_t,
-                ball_p=ball_p,
-                warnings=warnings,
-                valid=valid,
-                ctrl_hold=None,
-                steps=n_flight,
-            )
-        if cont.any():
-            self._continue(
-                np.nonzero(cont)[0],
-                last,
-                flight=False,
-                backend=backend,
-                lane=lane,
-                landing=landing,
-                land_time=land_time,
-                final_pos=final_pos,
-                end_time=end_time,
-                ball_t=ball_t,
-                ball_p=ball_p,
-                warnings=warnings,
-                valid=valid,
-                ctrl_hold=ctrl[:, -1],
-                steps=n_cont,
-            )
+        # Ball beyond the arm's reach: finish in the ball-only flight model; otherwise in the full
+        # model with the servos holding their last target.
+        for mask, flight, ctrl_hold, steps in (
+            (fly, True, None, n_flight),
+            (cont, False, ctrl[:, -1], n_cont),
+        ):
+            if mask.any():
+                self._continue(
+                    np.nonzero(mask)[0],
+                    last,
+                    flight=flight,
+                    backend=backend,
+                    lane=lane,
+                    landing=landing,
+                    land_time=land_time,
+                    final_pos=final_pos,
+                    end_time=end_time,
+                    ball_t=ball_t,
+                    ball_p=ball_p,
+                    warnings=warnings,
+                    valid=valid,
+                    ctrl_hold=ctrl_hold,
+                    steps=steps,
+                )
 
         # ---- outcome records ---------------------------------------------------------------
         outcomes = []
