@@ -275,16 +275,7 @@ class DMP:
         assert self.weights is not None and self.goal is not None
         if params is None:
             return self.weights[None].copy(), self.goal[None].copy()
-        p = np.asarray(params, dtype=float)
-        if p.ndim == 1:
-            p = p[None]
-        if p.ndim != 2 or p.shape[1] != self.n_params:
-            raise InvalidInputError(
-                f"params must have shape ({self.n_params},) or (B, {self.n_params}), got "
-                f"{np.shape(params)}"
-            )
-        if not np.all(np.isfinite(p)):
-            raise InvalidInputError("params must be finite (got NaN or inf)")
+        p = self._as_rows(params, "params", self.n_params)
         nw = self.n_dofs * self.n_basis
         w = p[:, :nw].reshape(-1, self.n_dofs, self.n_basis)
         if self.learn_goal:
@@ -401,18 +392,18 @@ class DMP:
             np.broadcast_to(y0, (batch, self.n_dofs)),
         )
 
-    def _as_rows(self, value: np.ndarray, name: str) -> np.ndarray:
-        """A (D,) or (B, D) array as (B, D), validated."""
+    def _as_rows(self, value: np.ndarray, name: str, width: int | None = None) -> np.ndarray:
+        """A (W,) or (B, W) array as (B, W), validated; W defaults to the number of DOFs."""
+        width = self.n_dofs if width is None else width
         arr = np.asarray(value, dtype=float)
         if arr.ndim == 1:
             arr = arr[None]
-        if arr.ndim != 2 or arr.shape[1] != self.n_dofs:
+        if arr.ndim != 2 or arr.shape[1] != width:
             raise InvalidInputError(
-                f"{name} must have shape ({self.n_dofs},) or (B, {self.n_dofs}), "
-                f"got {np.shape(value)}"
+                f"{name} must have shape ({width},) or (B, {width}), got {np.shape(value)}"
             )
         if not np.all(np.isfinite(arr)):
-            raise InvalidInputError(f"{name} must be finite")
+            raise InvalidInputError(f"{name} must be finite (got NaN or inf)")
         return arr
 
     def rollout(
