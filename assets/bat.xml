@@ -15,8 +15,9 @@
   2.6 in maximum barrel diameter of the rules). The sweet spot, where a hit gives the highest
   exit speed, is 0.16 m from the barrel end (Cross 2011: 0.13-0.18 m).
 
-  Contact with the ball is governed by the ball geom (priority 1, scene.xml), so that the
-  bat-ball coefficient of restitution is set in one place.
+  Contact with the ball is governed by the `ball_bat` pair class of scene.xml (its explicit
+  pairs are added by nac_robot.tball.world), so that the bat-ball coefficient of restitution and
+  the contact's onset are set in one place.
 -->
 <mujoco model="bat">
   <compiler angle="radian"/>

@@ -20,9 +20,9 @@
 
   <!-- Air at 20 C: density 1.2 kg/m^3, dynamic viscosity 1.8e-5 Pa s; both enable MuJoCo's fluid
        forces (ellipsoid model on the ball geom, inertia-box model on the other bodies).
-       timestep 0.25 ms: the bat-ball contact lasts ~1.5 ms (a real impact ~0.7 ms), so it is
-       resolved by ~6 steps; a sweet spot at 35 m/s moves 9 mm per step, a quarter of the ball's
-       radius, so the contact is caught before the ball can pass through the barrel.
+       timestep 0.25 ms: the bat-ball contact lasts ~2.3 ms (a real impact ~0.7 ms), so it is
+       resolved by ~9 steps (the ball_bat class below); a sweet spot at 35 m/s moves 9 mm per
+       step, a quarter of the ball's radius, so the contact is caught before the ball can pass through the barrel.
        Integrator: semi-implicit Euler (MuJoCo's "Euler", joint damping implicit). The explicit
        servo damping is stable by a wide margin (largest kv/I x dt: 0.16, shoulder roll with the
        arm straight; largest sqrt(kp/I) dt: 0.03; both must stay below 2), and Euler skips the
@@ -45,6 +45,29 @@
     <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.1 0.15 0.25"
              width="512" height="512"/>
   </asset>
+
+  <!-- Bat-ball contact (nac_robot.tball.world adds one explicit <pair> of this class for each
+       bat geom and excludes the bat-ball contacts that contype/conaffinity would make).
+       Restitution: solref = (timeconst 2.5 ms, dampratio 0.25) makes the contact a damped spring
+       whose rebound gives a coefficient of restitution ~0.5 (a baseball on a wood bat: 0.50-0.55,
+       Nathan 2003).
+       Onset: solimp = (dmin 0.001, dmax 0.99, width 20 mm) raises the contact's impedance from ~0
+       to full over the first 20 mm of penetration, so the force grows smoothly with depth. With a
+       stiff onset (dmin 0.95, width 1 mm) the impulse depends on where within a 0.25 ms time step
+       the surfaces meet: the launch speed jumps by 3.5-8 % and the carry by ~2.3 m along
+       0.01 rad lines in a swing's parameters, a sawtooth that misleads every gradient estimate.
+       With the ramp those jumps fall below 0.1 % and 0.1 m (tests/test_contact_smoothness.py).
+       Measured against a fixed bat (ball fired at 5-60 m/s, random contact phase within a time
+       step): 0.46 at 5 m/s, 0.51 at 15 m/s, 0.55 at 30-60 m/s, spread over contact phases below
+       0.02 (tests/test_tball_physics.py). The contact lasts ~2.3 ms at 20-30 m/s (a real one
+       ~0.7 ms); at 60 m/s the ball penetrates the barrel by ~29 mm at most, less than the ball's
+       radius, so it cannot tunnel through. Friction: leather on wood, 0.5. -->
+  <default>
+    <default class="ball_bat">
+      <pair condim="3" friction="0.5 0.5 0.005 0.0001 0.0001" solref="0.0025 0.25"
+            solimp="0.001 0.99 0.020 0.5 2"/>
+    </default>
+  </default>
 
   <worldbody>
     <light name="sun" pos="0 0 20" dir="0 0 -1" directional="true" diffuse="0.8 0.8 0.8"/>
@@ -157,12 +180,11 @@
     <!-- Regulation baseball: 0.145 kg (5-5.25 oz), radius 0.0366 m (9-9.25 in circumference).
          priority 2 (above the tee's 1 and the robot's 0): every contact of the ball uses the
          ball's contact parameters.
-         Restitution: solref = (timeconst 2.5 ms, dampratio 0.25) makes the contact a damped
-         spring whose rebound gives a coefficient of restitution ~0.5 (a baseball on a wood bat:
-         0.50-0.55, Nathan 2003). Measured (ball fired at a fixed bat, 5-60 m/s, random contact
-         phase within a time step): 0.45-0.56, mean 0.49; tests/test_tball_physics.py checks it.
-         The contact lasts ~1.5 ms (6 time steps); at 60 m/s the ball penetrates the barrel by
-         ~29 mm at most, less than the ball's radius, so it cannot tunnel through.
+         Its contacts with the bat follow the `ball_bat` pair class (see <default> above); its
+         contacts with tee, ground and arm follow this geom: solref = (timeconst 2.5 ms,
+         dampratio 0.25), a damped spring that rebounds with a coefficient of restitution ~0.5,
+         with a stiff onset (solimp width 1 mm) so that the ball rests on the tee's rim only
+         micrometres deep.
          Friction 0.5: leather on wood.
          Fluid: the ellipsoid model. Its blunt-drag force is C_blunt rho pi r^2 |v| v, i.e. a drag
          coefficient Cd = 2 C_blunt: fluidcoef[0] = 0.175 gives Cd = 0.35 (a baseball at

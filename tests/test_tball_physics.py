@@ -222,29 +222,37 @@ def _fire_at_fixed_bat(speeds, x_on_bat, n_phase=8, seed=0):
 
 
 def test_restitution_against_the_fixed_bat_is_that_of_a_baseball():
+    """A baseball on a wood bat: e ~ 0.5 (Nathan 2003). The contact's ramped onset (scene.xml)
+    makes the rebound independent of where within a time step the surfaces meet: the spread
+    over contact phases at one speed is a hundredth, where a stiff onset gives ~0.09."""
     speeds, e, _gap, _r = _fire_at_fixed_bat([5.0, 15.0, 30.0, 45.0], C.SWEET_SPOT_X_ON_BAT_M)
     assert np.all((e >= 0.4) & (e <= 0.6)), e
     assert 0.45 <= e.mean() <= 0.55
-    # the coefficient does not drift with impact speed (a linear damped-spring contact)
-    per_speed = e.reshape(4, -1).mean(axis=1)
-    assert np.ptp(per_speed) < 0.05
+    per_phase = e.reshape(4, -1)
+    assert np.all(np.ptp(per_phase, axis=1) < 0.02), np.ptp(per_phase, axis=1)
+    # a linear damped spring with a ramped onset: e grows a little with speed, then levels off
+    per_speed = per_phase.mean(axis=1)
+    assert np.ptp(per_speed) < 0.12, per_speed
+    assert np.ptp(per_speed[1:]) < 0.05, per_speed
 
 
-def _top_bat_speed(sim):
-    """The fastest sweet-spot speed the arm reaches in torque-saturated swings [m/s]."""
-    swings = [min_jerk_swing(d, ABOVE_AIM) for d in (0.2, 0.25, 0.3)]
-    return max(sim.simulate(s[0], s[1], s[2]).outcomes[0].peak_sweet_spot_speed_mps for s in swings)
-
-
-def test_top_bat_speed_is_plausible_and_does_not_tunnel(sim):
-    v_top = _top_bat_speed(sim)
-    assert 15.0 < v_top < 45.0  # human batters ~30 m/s; a few tens of m/s at most
-    # fire at 1.5x the top speed at the handle, taper, sweet spot and near the barrel end:
-    # the ball must bounce back (vz > 0) without its centre ever reaching the bat's axis
+def test_no_tunnelling_at_one_and_a_half_times_the_top_speed_at_contact():
+    """Fire the ball at 1.5x the arm's top sweet-spot speed at contact
+    (C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS; points beyond the sweet spot move up to ~1.3x
+    faster) at the handle, taper, sweet spot and near the barrel end: it must bounce back
+    (vz > 0) without its centre ever reaching the bat's axis."""
+    v = 1.5 * C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS
     for x_on_bat in (0.0, 0.30, C.SWEET_SPOT_X_ON_BAT_M, 0.70):
-        _v, e, gap, rsum = _fire_at_fixed_bat([1.5 * v_top], x_on_bat, n_phase=6)
+        _v, e, gap, rsum = _fire_at_fixed_bat([v], x_on_bat, n_phase=6)
         assert np.all(e > 0.3), (x_on_bat, e)
         assert np.all(gap > 0.25 * rsum), (x_on_bat, gap)
+
+
+def test_scripted_swings_stay_below_the_top_sweet_spot_speed(sim):
+    """Torque-saturated scripted swings are fast, and the searched top bounds them."""
+    swings = [min_jerk_swing(d, ABOVE_AIM) for d in (0.2, 0.25, 0.3)]
+    peaks = [sim.simulate(*s[:3]).outcomes[0].peak_sweet_spot_speed_mps for s in swings]
+    assert 15.0 < max(peaks) <= 1.01 * C.TOP_SWEET_SPOT_SPEED_MPS, peaks
 
 
 # ---- the arm's servos and the scripted swings -----------------------------------------------

@@ -1,5 +1,6 @@
 """The tee never makes a hit longer: swings that strike it fly no farther than the same swings with
-the tee out of the robot's way, and no hit leaves the tee faster than a ball with nothing under it.
+the tee out of the robot's way (a dribble of under 2 m may be flicked on by the sprung tube, but
+stays a dribble), and no hit leaves the tee faster than a ball with nothing under it.
 
 The swing set: low scripted swings whose barrel passes through the tee post during impact (a grid
 of min-jerk swings below the level hit) and two swings learned by PoWER (``nac-robot compare``,
@@ -22,6 +23,8 @@ from nac_robot.tball.simulator import TBallSimulator
 
 DATA = Path(__file__).parent / "data" / "learned_tee_strike_swings.npz"
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+DRIBBLE_M = 2.0
+"""Carry below which a struck ball is a dribble off the tee, not a hit [m]."""
 # (duration [s], (shoulder pitch, wrist pitch, elbow, wrist yaw) aim [rad]): the level hit is
 # (0.06, 0.2); a larger shoulder pitch lowers the swing into the post
 LOW_SWINGS = [
@@ -61,10 +64,18 @@ def test_a_tee_strike_never_lengthens_the_flight(with_and_without_tee):
     strikes = [(a, b) for a, b in zip(tee, free, strict=True) if a.hit and a.tee_strike]
     assert len(strikes) >= 20  # the set does strike the tee, mostly
     assert not any(b.robot_tee_contact for b in free)
+    hits = [(a, b) for a, b in strikes if b.distance_m >= DRIBBLE_M]
+    assert len(hits) >= 15
     for a, b in strikes:
         assert a.valid and b.valid and b.hit
+    for a, b in hits:
         assert a.distance_m <= b.distance_m + 0.01 * abs(b.distance_m), (a, b)
         assert a.launch_speed_mps <= 1.01 * b.launch_speed_mps
+    # a bat that grazes the ball's top and strikes the tube lets the sprung tube flick the ball
+    # off (measured: 1.0 m instead of 0.3 m); such a dribble stays a dribble
+    for a, b in strikes:
+        if b.distance_m < DRIBBLE_M:
+            assert a.distance_m < DRIBBLE_M, (a, b)
     # the two learned swings: they strike the tee and lose distance by it
     for a, b in zip(tee[:2], free[:2], strict=True):
         assert a.tee_strike and a.distance_m > 50.0

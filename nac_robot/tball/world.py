@@ -8,6 +8,8 @@ sensors the simulator reads (:data:`SENSORS`) and compiles to a ``mujoco.MjModel
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
 from typing import NamedTuple
 
 import mujoco
@@ -34,7 +36,30 @@ def build_mjcf() -> mjcf.RootElement:
         raise SimulationError(f"could not parse the T-ball assets: {exc}") from exc
     arm.find("site", "grip").attach(bat)
     scene.find("site", C.ARM_MOUNT_SITE.split("/")[-1]).attach(arm)
+    add_ball_bat_pairs(scene, bat)
     return scene
+
+
+def add_ball_bat_pairs(scene: mjcf.RootElement, bat: mjcf.RootElement) -> None:
+    """Make every bat-ball contact an explicit pair of scene.xml's ``ball_bat`` class.
+
+    The pair class sets the bat-ball restitution and a contact onset ramped over 20 mm of
+    penetration (scene.xml explains both); the ball's own geom parameters keep a stiff onset for
+    its contacts with the tee, the ground and the arm. The dynamic bat-ball contacts that
+    contype/conaffinity would generate are excluded, so each touch is counted once.
+
+    Args:
+        scene: the scene tree (scene.xml) to which ``bat`` (bat.xml) is already attached.
+        bat: the attached bat tree.
+    """
+    ball_body = scene.find("body", C.BALL_BODY)
+    ball_geom = scene.find("geom", C.BALL_GEOM)
+    pair_class = scene.find("default", "ball_bat")
+    if ball_body is None or ball_geom is None or pair_class is None:
+        raise SimulationError("scene.xml lacks the ball or its `ball_bat` contact class")
+    scene.contact.add("exclude", body1=ball_body, body2=bat.find("body", "bat"))
+    for geom in bat.find_all("geom"):
+        scene.contact.add("pair", dclass=pair_class, geom1=ball_geom, geom2=geom)
 
 
 class SensorSpec(NamedTuple):
@@ -248,6 +273,21 @@ FIXED_BAT_ORIGIN_M = (-0.6, 0.0, 1.0)
 """Where :func:`build_fixed_bat_model` puts the bat's grip point [m]; its axis is +x."""
 
 
+def world_digest() -> str:
+    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``.
+
+    Everything that decides what a swing's outcome is (geometry, contact, air, the simulator and
+    its read-outs) lives there, so cached results (the comparison's jobs) carry this digest and
+    are recomputed when the world changes.
+    """
+    h = hashlib.sha256()
+    package = Path(__file__).resolve().parent
+    for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML, *sorted(package.glob("*.py"))):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def build_fixed_bat_model() -> mujoco.MjModel:
     """The bat welded to the world, horizontal along +x with its grip at
     :data:`FIXED_BAT_ORIGIN_M`, and the free ball (no tee, no arm): for restitution and
@@ -258,6 +298,7 @@ def build_fixed_bat_model() -> mujoco.MjModel:
     scene.find("body", C.TEE_BODY).remove()
     bat = mjcf.from_path(str(C.BAT_XML))
     scene.worldbody.add("site", name="bat_mount", pos=list(FIXED_BAT_ORIGIN_M)).attach(bat)
+    add_ball_bat_pairs(scene, bat)
     return compile_mjcf(scene, add_sensors=False)
 
 
@@ -265,6 +306,7 @@ __all__ = [
     "FIXED_BAT_ORIGIN_M",
     "SENSORS",
     "SensorSpec",
+    "add_ball_bat_pairs",
     "build_fixed_bat_model",
     "build_flight_model",
     "build_mjcf",
@@ -272,4 +314,5 @@ __all__ = [
     "compile_mjcf",
     "disable_robot_tee_collisions",
     "tee_geom_ids",
+    "world_digest",
 ]
