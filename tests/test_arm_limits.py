@@ -4,6 +4,7 @@ budget."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -12,6 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _learn_swing_standin import make_scripted_imitation
+
+from nac_robot.policies.exploration import PrimitiveExploration
+from nac_robot.policies.primitive import ParameterExplorationPolicy, StepExplorationPolicy
+from nac_robot.primitives import DMP
+from nac_robot.primitives.timing import LOG_TIME_SCALE_BOUNDS
+from nac_robot.swing.reward import SwingRewardWeights
+from nac_robot.swing.task import TBallSwingTask
+from nac_robot.tball import constants as C
+from nac_robot.tball.simulator import TBallSimulator
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,3 +58,35 @@ def test_arm_limits_experiment_on_its_ci_budget(tmp_path):
     assert (tmp_path / "out" / "arm_limits.png").is_file()
     swings = np.load(tmp_path / "out" / "best_swings.npz")
     assert swings["peak_knots_q_rad"].shape[1] == 7
+
+
+def test_exploration_episodes_never_beat_the_top_sweet_spot_speed():
+    """The learners' exploration (learn-swing and the comparison): per-step noise of 50 rad/s^2
+    on the primitive's acceleration and parameter noise of 1 rad on its weights (PoWER's, the
+    largest), the time scale explored by 0.1, from the imitation and a learned swing, sped up
+    to 1/2 and to learn-swing's fastest 0.3 of their duration. None of them may pass the
+    searched top (C.TOP_SWEET_SPOT_SPEED_MPS) by more than 1 %."""
+    # episodes end just after the swing phase: the peak speed is a swing-phase read-out
+    sim = TBallSimulator(time_limit_s=1.2)  # > the longest swing, 0.66 s x exp(4.5 x 0.1)
+    peaks = []
+    try:
+        for name in ("imitation", "learned_seed0"):
+            dmp = DMP.load(ROOT / "tests" / "data" / "swings" / f"{name}.npz")
+            task = TBallSwingTask(
+                dmp, weights=SwingRewardWeights(), learn_duration=True, simulator=sim
+            )
+            w = dmp.get_params()
+            for policy in (StepExplorationPolicy(dmp, 50.0), ParameterExplorationPolicy(dmp, 1.0)):
+                explore = PrimitiveExploration(policy, duration_sigma=0.1)
+                for k, scale in enumerate((1.0, 0.5, 0.3)):
+                    theta = np.append(w, max(math.log(scale), LOG_TIME_SCALE_BOUNDS[0]))
+                    p = explore.perturb(theta, np.arange(6) + 100 * k)
+                    t, q, qd, _ = task.targets(p.params, p.accel_noise)
+                    out = sim.simulate(t, q, qd).outcomes
+                    assert all(o.valid for o in out)
+                    peaks += [o.peak_sweet_spot_speed_mps for o in out]
+    finally:
+        sim.close()
+    peaks = np.array(peaks)
+    assert peaks.max() <= 1.01 * C.TOP_SWEET_SPOT_SPEED_MPS, peaks.max()
+    assert peaks.max() > 20.0  # the batch does swing fast (the imitation itself peaks ~13 m/s)

@@ -96,6 +96,13 @@ BAT_GRIP_FROM_KNOB_M = 0.08
 SWEET_SPOT_FROM_BARREL_END_M = 0.16
 BAT_BARREL_RADIUS_M = 0.033
 
+# The arm's limits within its torque limits, measured by CMA-ES over swings
+# (`python experiments/arm_limits.py --full`, seed 0; its summary.json says where they occur).
+TOP_SWEET_SPOT_SPEED_MPS = 53.58
+"""The largest sweet-spot speed any swing of servo targets reaches [m/s]."""
+TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS = 39.43
+"""The largest sweet-spot speed at the first bat-ball contact of a swing that hits [m/s]."""
+
 # --- scene -------------------------------------------------------------------------------------
 GROUND_GEOM = "ground"
 TEE_BODY = "tee"
