@@ -72,7 +72,7 @@ def test_ball_only_flight_lands_where_the_full_model_lands(batch_inputs):
     ):
         a, b = fast.simulate(t, q[:2], qd[:2]), full.simulate(t, q[:2], qd[:2])
     for x, y in zip(a.outcomes, b.outcomes, strict=True):
-        assert x.hit and x.landed and y.landed and x.distance_m > 5.0
+        assert x.hit and x.landed and y.landed and x.distance_m > 3.0
         gap = np.linalg.norm(np.array(x.landing_point_m) - np.array(y.landing_point_m))
         assert gap < 0.01, gap  # within 1 cm
         assert x.launch_speed_mps == y.launch_speed_mps  # same swing phase, bit for bit

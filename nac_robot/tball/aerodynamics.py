@@ -72,6 +72,12 @@ KRPM_TO_RADPS = 1000.0 * 2.0 * math.pi / 60.0
 """One thousand revolutions per minute in [rad/s]."""
 
 
+def _squared_norms(x: np.ndarray) -> np.ndarray:
+    """Squared norms of the columns of ``x`` (3, B), element by element: each ball's value is
+    then bit for bit the same whatever the batch's size (a reduction's vectorised paths are not)."""
+    return x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
+
+
 @dataclass(frozen=True)
 class BaseballAero:
     """A baseball and the air it flies through; the defaults are the published model above.
@@ -220,10 +226,10 @@ class BaseballAero:
         """
         v = state[3:6]
         w = state[6:9]
-        v2 = np.einsum("ij,ij->j", v, v)
+        v2 = _squared_norms(v)
         speed = np.sqrt(v2)
         cross = w[_ROLL1] * v[_ROLL2] - w[_ROLL2] * v[_ROLL1]  # omega x v, (3, B)
-        cross_norm = np.sqrt(np.einsum("ij,ij->j", cross, cross))
+        cross_norm = np.sqrt(_squared_norms(cross))
         k = self.k_per_m
         with np.errstate(invalid="ignore", divide="ignore"):
             # C_L / S; offset / S = offset v^2 / (r |omega x v|); fmin drops the NaN of 0/0.
@@ -232,7 +238,7 @@ class BaseballAero:
                 self.lift_slope_high + (self.lift_offset / self.radius_m) * v2 / cross_norm,
             )
         cd = self.drag_coefficient_0 + (self.drag_coefficient_per_krpm / KRPM_TO_RADPS) * np.sqrt(
-            np.einsum("ij,ij->j", w, w)
+            _squared_norms(w)
         )
         acc = (-k * cd * speed) * v + (k * self.radius_m * lift_per_s) * cross
         acc[2] -= self.gravity_mps2

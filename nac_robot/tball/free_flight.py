@@ -254,6 +254,9 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     lo = np.zeros(len(idx))  # g(lo) > 0
     hi = np.ones(len(idx))  # g(hi) <= 0
     s = np.clip(g0 / np.where(g0 - g1 > 0, g0 - g1, 1.0), 0.0, 1.0)
+    # each ball stops iterating when its own step is below 1e-14, so that its landing does not
+    # depend on which other balls share the batch
+    done = np.zeros(len(idx), dtype=bool)
     for _ in range(_MAX_ROOT_ITERATIONS):
         g, dg = _hermite_scalar(s, g0, gd0, g1, gd1)
         positive = g > 0
@@ -263,9 +266,10 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
             newton = s - g / dg
         inside = (newton >= lo) & (newton <= hi) & np.isfinite(newton)
         s_next = np.where(inside, newton, 0.5 * (lo + hi))
-        converged = np.max(np.abs(s_next - s)) < 1e-14
-        s = s_next
-        if converged:
+        now = ~done & (np.abs(s_next - s) < 1e-14)
+        s = np.where(done, s, s_next)
+        done |= now
+        if done.all():
             break
     y_land = _hermite_state(s, y0, d0, y1, d1)
     y_land[2] = np.where(above, r, y_land[2])
