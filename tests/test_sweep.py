@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -12,8 +13,12 @@ import pytest
 
 from nac_robot.cli import main
 from nac_robot.comparison import sweep
+from nac_robot.comparison.jobs import compare_jobs
 from nac_robot.comparison.sweep import Job, job_key, run_sweep
 from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.primitives import DMP
+from nac_robot.tball import constants as C
+from nac_robot.tball import world
 
 WORKER = f"{__name__}:toy_worker"
 CALLS_FILE = "calls.txt"
@@ -209,3 +214,24 @@ def test_ray_absent_is_a_clear_error(monkeypatch):
     monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "1")
     with pytest.raises(ConfigError, match=r"--ray needs the optional Ray extra: pip install"):
         sweep._import_ray("local")
+
+
+def test_a_changed_world_gets_new_job_keys(tmp_path, monkeypatch):
+    """The comparison's jobs carry the world's digest: edit one byte of an asset (or of the
+    simulator's source) and no old result is read back."""
+    dmp = DMP.load(Path(__file__).parent / "data" / "swings" / "imitation.npz")
+
+    def keys():
+        return [j.key for j in compare_jobs(dmp, learners=["power"], seeds=[0, 1], episodes=20)]
+
+    before = keys()
+    assert before == keys()  # deterministic
+    scene = tmp_path / "scene.xml"
+    shutil.copy(C.SCENE_XML, scene)
+    scene.write_text(scene.read_text().replace('solref="0.0025 0.25"', 'solref="0.0026 0.25"', 1))
+    monkeypatch.setattr(C, "SCENE_XML", scene)
+    digest = world.world_digest()
+    after = keys()
+    assert all(a != b for a, b in zip(before, after, strict=True))
+    assert all(j.config["world"] == digest for j in compare_jobs(
+        dmp, learners=["power"], seeds=[0], episodes=20))  # fmt: skip

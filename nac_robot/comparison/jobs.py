@@ -53,6 +53,7 @@ from nac_robot.swing.loop import run_learning
 from nac_robot.swing.records import RunSummary
 from nac_robot.swing.reward import SwingRewardWeights
 from nac_robot.swing.task import TBallSwingTask
+from nac_robot.tball import world
 
 WORKER = "nac_robot.comparison.jobs:run_job"
 """The sweep worker that runs one job (named so a fresh process or a Ray worker imports it)."""
@@ -77,6 +78,7 @@ def compare_jobs(
     if int(episodes) != episodes or episodes < 2:
         raise ConfigError(f"episodes must be an integer >= 2, got {episodes!r}")
     weights = SwingRewardWeights(**(reward or {}))
+    digest = world.world_digest()  # a changed world never reads old results back
     jobs = []
     for learner in learners:
         hp = hyperparameters(learner, (overrides or {}).get(learner))
@@ -96,6 +98,7 @@ def compare_jobs(
                         "hyperparameters": hp,
                         "reward": asdict(weights),
                         "primitive": dmp.to_json(),
+                        "world": digest,
                     },
                 )
             )
