@@ -14,6 +14,12 @@ import os
 # imported and, with MUJOCO_GL unset, tries GLFW first, which warns on machines with no display;
 # with MUJOCO_GL=egl it fails where libEGL is missing. Unless the user chose a backend, say "none".
 os.environ.setdefault("MUJOCO_GL", "disable")
+# The numerical core's linear algebra is on matrices of at most a few hundred rows, where BLAS
+# threads gain nothing; on a loaded machine they spin against the simulator's lanes and each
+# other. Unless the user chose a thread count, use one. (Takes effect only if numpy was not
+# imported before nac_robot.)
+for _blas in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_blas, "1")
 
 from nac_robot.errors import (  # noqa: E402
     CheckpointError,

@@ -1,4 +1,4 @@
-"""Policy-gradient estimators: eNAC, LSTD-Q, REINFORCE/GPOMDP, their regression and step rules."""
+"""Policy-gradient estimators: eNAC, its Fisher ridge and importance weights, LSTD-Q, vanilla."""
 
 from nac_robot.estimators.enac import enac_gradient, episode_sums
 from nac_robot.estimators.estimate import (
@@ -6,6 +6,16 @@ from nac_robot.estimators.estimate import (
     GradientEstimate,
     RegressionSolution,
     solve_regression,
+)
+from nac_robot.estimators.fisher_ridge import (
+    RegressionEstimate,
+    enac_fisher_ridge,
+    fisher_angle_deg,
+)
+from nac_robot.estimators.importance import (
+    effective_sample_size,
+    mixture_log_weights,
+    normalised_weights,
 )
 from nac_robot.estimators.lstdq import (
     LSTDQCritic,
@@ -20,14 +30,20 @@ __all__ = [
     "MAX_CONDITION",
     "GradientEstimate",
     "LSTDQCritic",
+    "RegressionEstimate",
     "RegressionSolution",
     "angle_between",
+    "effective_sample_size",
+    "enac_fisher_ridge",
     "enac_gradient",
     "episode_sums",
+    "fisher_angle_deg",
     "fisher_normalised_step",
     "fixed_step",
     "gpomdp_gradient",
     "lstdq_gradient",
+    "mixture_log_weights",
+    "normalised_weights",
     "quadratic_features",
     "reinforce_gradient",
     "solve_regression",

@@ -7,6 +7,11 @@ from nac_robot.policies.exploration import (
     Perturbation,
     PrimitiveExploration,
 )
+from nac_robot.policies.learned_exploration import (
+    LearnedGaussianExploration,
+    RolloutStats,
+    primitive_exploration,
+)
 from nac_robot.policies.linear_gaussian import LinearGaussianPolicy
 from nac_robot.policies.primitive import (
     ParameterExplorationPolicy,
@@ -18,10 +23,13 @@ __all__ = [
     "Exploration",
     "ExplorationPolicy",
     "GaussianParameterExploration",
+    "LearnedGaussianExploration",
     "LinearGaussianPolicy",
     "ParameterExplorationPolicy",
     "Perturbation",
     "PrimitiveExploration",
     "PrimitiveRollouts",
+    "RolloutStats",
     "StepExplorationPolicy",
+    "primitive_exploration",
 ]
