@@ -1,4 +1,4 @@
-"""Learners: the ask/tell interface, episodic NAC and the baselines, and Table 1's online NAC."""
+"""Learners: the ask/tell interface, episodic NAC (batch, Table 2), baselines, online NAC."""
 
 from nac_robot.learners.actor_critic import ActorCriticSettings, NaturalActorCritic
 from nac_robot.learners.cma_es import CMAES
@@ -14,6 +14,7 @@ from nac_robot.learners.interface import (
     update_rng,
 )
 from nac_robot.learners.power import PoWER
+from nac_robot.learners.table2 import Table2NAC, Table2Settings, Table2UpdateInfo
 from nac_robot.learners.vanilla import VanillaPolicyGradient
 
 __all__ = [
@@ -26,6 +27,9 @@ __all__ = [
     "NaturalActorCritic",
     "PoWER",
     "Proposal",
+    "Table2NAC",
+    "Table2Settings",
+    "Table2UpdateInfo",
     "UpdateInfo",
     "VanillaPolicyGradient",
     "checked_returns",

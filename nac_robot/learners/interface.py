@@ -63,6 +63,31 @@ class UpdateInfo(NamedTuple):
     regularised: bool  # a ridge had to be added
 
 
+class UpdateReport(Protocol):
+    """What :meth:`Learner.tell` reports: the fields of :class:`UpdateInfo`, which a learner may
+    extend with its own (:class:`~nac_robot.learners.table2.Table2UpdateInfo`)."""
+
+    @property
+    def update(self) -> int: ...
+    @property
+    def mean_return(self) -> float: ...
+    @property
+    def max_return(self) -> float: ...
+    @property
+    def J(self) -> float: ...  # noqa: N802 (the paper's symbol)
+    @property
+    def gradient_norm(self) -> float: ...
+    @property
+    def step_norm(self) -> float: ...
+    @property
+    def kl_step(self) -> float: ...
+    @property
+    def condition_number(self) -> float: ...
+    @property
+    def regularised(self) -> bool: ...
+    def _asdict(self) -> dict[str, Any]: ...
+
+
 @runtime_checkable
 class Learner(Protocol):
     """The ask/tell contract every episodic learner follows (see the module docstring).
@@ -80,7 +105,7 @@ class Learner(Protocol):
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
 
-    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateReport: ...
 
     def mean(self) -> np.ndarray: ...
 
@@ -313,6 +338,7 @@ __all__ = [
     "MeanLearner",
     "Proposal",
     "UpdateInfo",
+    "UpdateReport",
     "check_positive",
     "check_state",
     "checked_returns",

@@ -1,0 +1,142 @@
+"""The Table-2 episodic NAC: it learns (quadratic, 1-DOF toy), learns its exploration (sigma
+shrinks as the cost converges), its reuse is exact, and it resumes bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nac_robot.errors import InvalidInputError
+from nac_robot.estimators.importance import effective_sample_size
+from nac_robot.learners.table2 import Table2NAC, Table2Settings
+from nac_robot.policies.learned_exploration import LearnedGaussianExploration, primitive_exploration
+from nac_robot.testbeds.motor_toy import MotorToyTask
+
+THETA_STAR = np.array([1.0, -2.0, 0.5, 1.5, -1.0, 0.0])
+
+
+def quadratic_returns(params: np.ndarray) -> np.ndarray:
+    return -np.sum((params - THETA_STAR) ** 2, axis=1)
+
+
+def _quadratic_learner(seed: int, **kw: object) -> Table2NAC:
+    ex = LearnedGaussianExploration(kind="parameter", n_w=6, sigma0=0.5)
+    settings = Table2Settings(**{"batch_size": 6, "step_size": 0.5, **kw})  # type: ignore[arg-type]
+    return Table2NAC(np.zeros(6), ex, settings, seed=seed)
+
+
+def _drive(learner: Table2NAC, episodes: int, returns_of) -> list:
+    infos = []
+    while learner.update * learner.batch_size < episodes:
+        p = learner.ask()
+        infos.append(learner.tell(p, returns_of(p)))
+    return infos
+
+
+@pytest.mark.parametrize("reuse", ["importance", "none"])
+def test_learns_the_quadratic_and_shrinks_its_sigma(reuse):
+    """J = -||theta - theta*||^2 from theta = 0 (J = -8.5): close to the optimum, and the learned
+    sigma falls well below its start (exploring costs sigma^2 per parameter at the optimum)."""
+    learner = _quadratic_learner(0, reuse=reuse, max_critic_batches=3)
+    infos = _drive(learner, 600, lambda p: quadratic_returns(p.params))
+    err = float(np.sum((learner.mean() - THETA_STAR) ** 2))
+    assert err < 0.05
+    assert infos[-1].sigma[0] < 0.2
+    assert sum(i.stepped for i in infos) >= 20
+
+
+def test_reuse_makes_successive_steps_agree():
+    """With importance reuse the critic's estimates overlap in data and the steps point the same
+    way (median Fisher angle well below 90 deg); with fresh batches of 6 for 7 unknowns they do
+    not."""
+
+    def med_angle(reuse: str) -> float:
+        learner = _quadratic_learner(1, reuse=reuse, max_critic_batches=1, step_size=0.05)
+        infos = _drive(learner, 120, lambda p: quadratic_returns(p.params))
+        return float(np.nanmedian([i.step_angle_deg for i in infos]))
+
+    assert med_angle("importance") < 45.0
+    assert med_angle("none") > med_angle("importance") + 15.0
+
+
+def test_ess_reported_is_that_of_the_exact_mixture_weights():
+    """Right after the batch is told, the ESS reported is Kong's ESS of the balance-heuristic
+    weights computed from the exploration's own log-likelihoods."""
+    learner = _quadratic_learner(2, max_critic_batches=1)
+    _drive(learner, 18, lambda p: quadratic_returns(p.params))  # three batches, three steps
+    p = learner.ask()
+    info = learner.tell(p, quadratic_returns(p.params))
+    ex = learner.exploration
+    stats, batch_of = learner._stats, learner._batch_of  # noqa: SLF001 (white-box check)
+    theta_before = learner._batch_theta[-1]  # noqa: SLF001 (the theta the batch was told at)
+    batches, counts = np.unique(batch_of, return_counts=True)
+    num = np.exp(ex.log_prob(theta_before, stats))
+    den = np.stack([np.exp(ex.log_prob(learner._batch_theta[b], stats)) for b in batches], 1)  # noqa: SLF001
+    w = num / (den @ (counts / counts.sum()))
+    assert info.ess == pytest.approx(float(w.sum() ** 2 / np.sum(w**2)), rel=1e-9)
+    assert info.ess == pytest.approx(effective_sample_size(np.log(w)), rel=1e-9)
+
+
+def test_the_critic_waits_until_determined_and_converged():
+    """Without reuse, 7 unknowns and batches of 6: no step before the regression is determined
+    (ESS >= 7, i.e. two batches), and a step after max_critic_batches at the latest."""
+    learner = _quadratic_learner(3, reuse="none", max_critic_batches=4, angle_deg=1.0)
+    infos = _drive(learner, 6 * 12, lambda p: quadratic_returns(p.params))
+    gaps = np.diff([-1] + [i.update for i in infos if i.stepped])
+    assert gaps.min() >= 2 and gaps.max() <= 4
+    assert not infos[0].stepped
+
+
+def test_toy_task_sigma_shrinks_as_the_cost_converges():
+    """Fig. 4's 1-DOF task with per-step exploration and learned sigma (Table 2's fixed rate
+    alpha = 3, batches of 22): the expected cost comes within 2 % of the best the primitive can
+    reach at the initial sigma, and sigma falls below half its start while doing so."""
+    task = MotorToyTask()
+    dmp = task.dmp()
+    ex = primitive_exploration(dmp, "per_step", 10.0, learn_sigma=True)
+    settings = Table2Settings(
+        batch_size=22, step_size=3.0, step_rule="fixed", reuse="none", max_critic_batches=1
+    )
+    learner = Table2NAC(np.zeros(task.n_params), ex, settings, seed=0)
+    j_star = float(task.expected_cost(task.primitive_optimum().theta, 10.0))
+    costs, sigmas = [], []
+
+    def returns(p):  # noqa: ANN001, ANN202
+        r = dmp.rollout(p.params, p.accel_noise)
+        return -task.cost(r.q, r.qd)
+
+    while learner.update * 22 < 880:
+        p = learner.ask()
+        learner.tell(p, returns(p))
+        sig = float(ex.split(learner.theta)[2][0])
+        sigmas.append(sig)
+        costs.append(float(task.expected_cost(learner.mean(), sig)))
+    assert costs[-1] < 1.02 * j_star
+    assert sigmas[-1] < 5.0
+    # sigma decreases as the cost converges: larger in the first half than in the last quarter
+    assert np.mean(sigmas[: len(sigmas) // 2]) > np.mean(sigmas[-len(sigmas) // 4 :])
+
+
+def test_resumes_bit_for_bit():
+    a = _quadratic_learner(4, max_critic_batches=2)
+    _drive(a, 60, lambda p: quadratic_returns(p.params))
+    b = _quadratic_learner(4, max_critic_batches=2)
+    _drive(b, 30, lambda p: quadratic_returns(p.params))
+    c = _quadratic_learner(4, max_critic_batches=2)
+    c.load_state_dict(b.state_dict())
+    _drive(c, 60, lambda p: quadratic_returns(p.params))
+    np.testing.assert_array_equal(a.theta, c.theta)
+    with pytest.raises(InvalidInputError, match="step_size"):
+        _quadratic_learner(4, step_size=0.7).load_state_dict(b.state_dict())
+
+
+def test_bad_settings():
+    with pytest.raises(InvalidInputError, match="reuse"):
+        Table2Settings(reuse="all")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="memory"):
+        Table2Settings(batch_size=10, memory=5)
+    with pytest.raises(InvalidInputError, match="forget"):
+        Table2Settings(forget=0.0)
+    assert math.isfinite(Table2Settings().step_size)
