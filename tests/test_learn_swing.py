@@ -274,16 +274,18 @@ def cli_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
 
 
 def test_learning_on_the_real_swing_more_than_doubles_the_distance(tmp_path: Path) -> None:
-    """Episodic NAC in the T-ball world itself: four updates of 10 rollouts, from a scripted swing
-    that hits but launches the ball too steeply. Every update's mean policy must score a higher
-    return and fly farther than the start, one of them more than twice as far, the learned swing
-    at least 1.5x; a learner that does not ascend (a flipped gradient, a broken step) cannot
-    pass. (The return, not the distance, is what it ascends: a step can trade distance for a
-    penalty avoided, or the reverse, so the distance is not checked at every update.)"""
+    """Episodic NAC (the batch critic) in the T-ball world itself: four updates of 10 rollouts,
+    from a scripted swing that hits but launches the ball too steeply. Every update's mean
+    policy must score a higher return and fly farther than the start, one of them more than
+    twice as far, the learned swing at least 1.5x; a learner that does not ascend (a flipped
+    gradient, a broken step) cannot pass. (The return, not the distance, is what it ascends: a
+    step can trade distance for a penalty avoided, or the reverse, so the distance is not
+    checked at every update.)"""
     make_scripted_imitation(tmp_path / "imitation", duration_s=0.6)
     out = tmp_path / "run"
     args = ["learn-swing", "--episodes", "40", "--batch-size", "10", "--seed", "0",
-            "--out-dir", str(out), "--imitation-dir", str(tmp_path / "imitation"),
+            "--critic", "batch", "--out-dir", str(out),
+            "--imitation-dir", str(tmp_path / "imitation"),
             "--no-record", "--no-progress"]  # fmt: skip
     assert main(args) == 0
     s = json.loads((out / "summary.json").read_text())

@@ -18,6 +18,7 @@ from nac_robot.cli.options import add_config_options, config_values
 
 if TYPE_CHECKING:
     from nac_robot.swing.config import LearnSwingConfig
+    from nac_robot.swing.records import StepStatistics
 
 HELP = "learn the swing with episodic NAC from the imitated primitive (resumes if interrupted)"
 
@@ -81,10 +82,29 @@ def run(args: argparse.Namespace) -> int:
         f"  learned swing: hit={fo.get('hit')}, peak sweet-spot speed "
         f"{_fmt(fo.get('peak_sweet_spot_speed_mps'))} m/s, "
         f"launch {_fmt(fo.get('launch_speed_mps'))} m/s at {_fmt(fo.get('launch_angle_deg'))} deg\n"
+        f"{_steps_line(summary.steps)}"
         f"  outputs in {config.out_dir}/ (summary.json, learning_curve.png"
         f"{', episodes.rrd' if config.record else ''})"
     )
     return 0
+
+
+def _steps_line(steps: StepStatistics) -> str:
+    """The summary's line on the actor's steps (empty where no angle was measured)."""
+    if steps.median_step_angle_deg is None:
+        return ""
+    line = (
+        f"  successive natural-gradient steps: median angle {steps.median_step_angle_deg:.1f} deg"
+        f" in the Fisher metric ({steps.step_angles_measured} pairs)"
+    )
+    if steps.median_ess is not None:
+        line += f"; {steps.actor_steps} actor steps, median critic ESS {steps.median_ess:.1f}"
+    if steps.sigma_first is not None and steps.sigma_last is not None:
+        line += (
+            f"; sigma {min(steps.sigma_first):.3g}-{max(steps.sigma_first):.3g} -> "
+            f"{min(steps.sigma_last):.3g}-{max(steps.sigma_last):.3g}"
+        )
+    return line + "\n"
 
 
 def _fmt(x: object) -> str:

@@ -118,6 +118,13 @@ class EpisodicNAC(MeanLearner):
         self._update += 1
         return info
 
+    def step_metric(self, theta: np.ndarray) -> np.ndarray | None:
+        """``(n, n)`` the exact Fisher matrix at ``theta``, the metric in which the angle between
+        successive steps is measured; None if this learner was given none."""
+        if self.fisher is None:
+            return None
+        return self._fisher_at(np.asarray(theta, dtype=float))
+
     def _fisher_at(self, theta: np.ndarray) -> np.ndarray:
         assert self.fisher is not None
         f = self.fisher(theta) if callable(self.fisher) else self.fisher

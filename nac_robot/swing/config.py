@@ -18,6 +18,22 @@ MIN_BATCH_SIZE = 2
 gradient from the constant ``J``."""
 
 
+TABLE2_KEYS: tuple[str, ...] = (
+    "learn_sigma",
+    "mirrored",
+    "critic_angle_deg",
+    "reuse",
+    "memory",
+    "min_ess",
+    "ess_floor",
+    "max_critic_batches",
+    "fisher_ridge",
+    "forget",
+    "returns",
+)
+"""The fields that only the Table-2 critic reads (``critic="table2"``)."""
+
+
 @dataclass(frozen=True)
 class LearnSwingConfig:
     """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option).
@@ -26,7 +42,7 @@ class LearnSwingConfig:
     they were chosen.
     """
 
-    episodes: int = 300
+    episodes: int = 500
     """Budget of exploration episodes (rollouts the learner learns from). The run makes
     ``episodes // batch_size`` updates. The mean policy is also simulated once per update and
     once at the end, without exploration, to report its distance; those evaluation episodes are
@@ -75,6 +91,54 @@ class LearnSwingConfig:
     duration_sigma: float = 0.1
     """Standard deviation of the log time scale's exploration (learn_duration): 0.1 varies the
     duration by about 10 %."""
+
+    critic: Literal["batch", "table2"] = "table2"
+    """``batch``: one eNAC regression per batch of fresh rollouts, then a step
+    (:class:`nac_robot.learners.EpisodicNAC`); ``table2``: the critic of Table 2 as written, which
+    gathers (and with ``reuse=importance`` re-weights earlier) rollouts until its estimate is
+    determined and has converged, then steps (:class:`nac_robot.learners.Table2NAC`). The options
+    below, up to ``returns``, apply to ``table2`` only."""
+
+    learn_sigma: bool = True
+    """``table2``: the exploration's log standard deviations (one per joint, and the duration's)
+    are policy parameters moved by the same natural gradient."""
+
+    mirrored: bool = False
+    """``table2``: mirrored (antithetic) exploration: rollouts come in pairs with opposite noise;
+    batch_size must be even."""
+
+    critic_angle_deg: float = 30.0
+    """``table2``: the critic has converged when the Fisher-metric angle between successive
+    estimates is below this [deg]."""
+
+    reuse: Literal["importance", "none"] = "importance"
+    """``table2``: reuse rollouts of earlier policies with exact importance weights (``none``:
+    fresh rollouts only, the memory emptied after each step)."""
+
+    memory: int = 300
+    """``table2``: most rollouts the critic keeps (whole batches, oldest dropped first)."""
+
+    min_ess: float = 0.0
+    """``table2``: effective sample size at which the regression counts as determined (0: the
+    number of unknowns)."""
+
+    ess_floor: float = 50.0
+    """``table2``: a step is halved until the memory's effective sample size under the new policy
+    is at least this (0: never shortened)."""
+
+    max_critic_batches: int = 1
+    """``table2``: the actor steps after at most this many batches, converged or not (a large
+    value gives Table 2 as written: it waits until the estimate is determined and converged)."""
+
+    fisher_ridge: float = 0.0
+    """``table2``: ridge lambda0 in the Fisher metric (covariant); lambda = lambda0 n / ESS."""
+
+    forget: float = 1.0
+    """``table2``: weight factor per actor step of age of a reused batch (1: no forgetting)."""
+
+    returns: Literal["raw", "standardised", "rank"] = "raw"
+    """``table2``: the returns the critic regresses on; ``rank`` (centred ranks) is fitness
+    shaping, not the paper's estimator."""
 
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""
@@ -140,6 +204,7 @@ class LearnSwingConfig:
             isinstance(self.ridge, int | float) and math.isfinite(self.ridge) and self.ridge >= 0,
             f"ridge must be a finite number >= 0, got {self.ridge!r}",
         )
+        self._check_table2(need, is_int)
         need(
             is_int(self.n_basis) and self.n_basis >= 0,
             f"n_basis must be an integer >= 0 (0: keep the imitation's), got {self.n_basis!r}",
@@ -159,6 +224,47 @@ class LearnSwingConfig:
         need(isinstance(self.reward, SwingRewardWeights), "reward must be a SwingRewardWeights")
         object.__setattr__(self, "out_dir", Path(self.out_dir))
         object.__setattr__(self, "imitation_dir", Path(self.imitation_dir))
+
+    def _check_table2(self, need: Any, is_int: Any) -> None:
+        """The checks of the Table-2 critic's fields."""
+        need(
+            self.critic in ("batch", "table2"),
+            f"critic must be 'batch' or 'table2', got {self.critic!r}",
+        )
+        need(
+            not self.mirrored or (self.critic == "table2" and self.batch_size % 2 == 0),
+            "mirrored needs critic='table2' and an even batch_size",
+        )
+        need(
+            self.reuse in ("importance", "none"),
+            f"reuse must be 'importance' or 'none', got {self.reuse!r}",
+        )
+        need(
+            self.returns in ("raw", "standardised", "rank"),
+            f"returns must be 'raw', 'standardised' or 'rank', got {self.returns!r}",
+        )
+        need(
+            is_int(self.memory) and self.memory >= self.batch_size,
+            f"memory must be an integer >= batch_size, got {self.memory!r}",
+        )
+        need(
+            is_int(self.max_critic_batches) and self.max_critic_batches >= 1,
+            f"max_critic_batches must be an integer >= 1, got {self.max_critic_batches!r}",
+        )
+        for name in ("min_ess", "ess_floor", "fisher_ridge"):
+            v = getattr(self, name)
+            need(
+                isinstance(v, int | float) and math.isfinite(v) and v >= 0,
+                f"{name} must be a finite number >= 0, got {v!r}",
+            )
+        need(
+            isinstance(self.critic_angle_deg, int | float) and 0 < self.critic_angle_deg <= 180,
+            f"critic_angle_deg must be in (0, 180], got {self.critic_angle_deg!r}",
+        )
+        need(
+            isinstance(self.forget, int | float) and 0 < self.forget <= 1,
+            f"forget must be in (0, 1], got {self.forget!r}",
+        )
 
     @property
     def n_updates(self) -> int:
@@ -188,7 +294,9 @@ class LearnSwingConfig:
         """What must be equal for a run to resume another: everything that changes the numbers.
 
         Not included: the episode budget (a run stopped by its budget may be extended), the
-        folders, the thread count, recording and progress settings.
+        folders, the thread count, recording and progress settings. The Table-2 critic's fields
+        (:data:`TABLE2_KEYS`) enter only for ``critic="table2"``; a batch-critic run has the
+        fingerprint it had before those fields existed, so such a run resumes.
         """
         d = self.to_json()
         for k in (
@@ -201,8 +309,11 @@ class LearnSwingConfig:
             "progress",
         ):
             d.pop(k)
+        if self.critic == "batch":
+            for k in ("critic", *TABLE2_KEYS):
+                d.pop(k)
         d["initial_policy_sha256"] = initial_policy_digest
         return d
 
 
-__all__ = ["MIN_BATCH_SIZE", "LearnSwingConfig"]
+__all__ = ["MIN_BATCH_SIZE", "TABLE2_KEYS", "LearnSwingConfig"]

@@ -49,6 +49,7 @@ from typing import Protocol
 import numpy as np
 
 from nac_robot.errors import CheckpointError, InvalidInputError
+from nac_robot.estimators.fisher_ridge import fisher_angle_deg
 from nac_robot.learners.interface import Learner, Proposal
 from nac_robot.storage import jsonable, load_checkpoint, read_json, save_checkpoint, write_json
 from nac_robot.swing.config import LearnSwingConfig
@@ -58,6 +59,7 @@ from nac_robot.swing.records import (
     Rollout,
     RunState,
     RunSummary,
+    StepStatistics,
     Stopped,
     UpdateRecord,
     distance_or_zero,
@@ -117,8 +119,9 @@ def update_diagnostics(record: UpdateRecord, learner: Learner) -> dict[str, floa
     """The figures of an update worth a plot each: every finite number its record carries (one
     level of mappings flattened as ``name/key``) but its counters, the mean policy's distance
     (plotted on its own) and the batch's means and maxima (the episodes' own values show them),
-    and the exploration's standard deviations where the record has none (``exploration_sigma``,
-    the mean over its dimensions, and ``duration_sigma``). A condition number, which spans
+    and the exploration's standard deviations (``exploration_sigma``, the mean over its
+    dimensions, and ``duration_sigma``): the learned ones a record carries, else the fixed ones
+    of the learner's exploration. A condition number, which spans
     orders of magnitude, is given as its log10 (``log10_condition_number``)."""
     values: dict[str, float] = {}
 
@@ -133,7 +136,12 @@ def update_diagnostics(record: UpdateRecord, learner: Learner) -> dict[str, floa
             continue
         if isinstance(v, Mapping):
             for key, inner in v.items():
-                add(f"{name}/{key}", inner)
+                if key == "sigma" and inner:  # a learner that learns its exploration
+                    add("exploration_sigma", float(np.mean(inner)))
+                elif key == "duration_sigma":
+                    add("duration_sigma", inner)
+                else:
+                    add(f"{name}/{key}", inner)
         else:
             add(name, v)
     if not any("sigma" in name for name in values):
@@ -316,12 +324,15 @@ def _update(
 ) -> RunState:
     """One update: ask, simulate, tell, and write its records; returns the state after it."""
     out = config.out_dir
+    policy_theta = getattr(learner, "theta", None)  # the full policy, where it holds more
+    mean_before = learner.mean()
     proposal = learner.ask()
     u = proposal.update
     m = len(proposal.noise_seeds)
     params, noise = _batch_inputs(proposal)
     result = task.run(params, noise, record=recording is not None)
     info = learner.tell(proposal, result.returns[:m])
+    step_angle, last_step = _step_angle(learner, mean_before, state.last_step)
 
     first = state.episodes
     episodes = [
@@ -336,13 +347,14 @@ def _update(
             "update": u,
             "exploration": None if exploration is None else exploration.kind,
             "theta": proposal.theta,
+            **({} if policy_theta is None else {"policy_theta": policy_theta}),
             "episodes": [e.to_json() for e in episodes],
             "mean_policy": mean_policy.to_json(),
             "info": info._asdict(),
         },
     )
     task.save_policy(out / "policies" / f"{update_name(u)}.npz", learner.mean())
-    record = UpdateRecord.of(info, episodes, mean_policy, first + m)
+    record = UpdateRecord.of(info, episodes, mean_policy, first + m, step_angle_deg=step_angle)
     if recording is not None:
         diagnostics = update_diagnostics(record, learner)
         part = recording.open(u, list(diagnostics))
@@ -362,7 +374,27 @@ def _update(
         episodes=first + m,
         evaluation_episodes=state.evaluation_episodes + 1,
         best=best,
+        last_step=last_step,
     )
+
+
+def _step_angle(
+    learner: Learner, mean_before: np.ndarray, last_step: tuple[float, ...] | None
+) -> tuple[float | None, tuple[float, ...] | None]:
+    """The Fisher-metric angle [deg] between the step just made and the previous non-zero one,
+    for learners with an exact metric (``learner.step_metric(theta)``, the exploration's Fisher
+    matrix), and the step to remember for the next update. ``None`` where it cannot be measured
+    (the learner has no exact metric, took no step, or there is no previous step)."""
+    metric = getattr(learner, "step_metric", None)
+    fisher = None if metric is None else metric(mean_before)
+    step = learner.mean() - mean_before
+    if fisher is None or not np.any(step):
+        return None, last_step
+    angle = None
+    if last_step is not None and len(last_step) == step.size:
+        a = fisher_angle_deg(step, np.asarray(last_step, dtype=float), fisher)
+        angle = a if math.isfinite(a) else None
+    return angle, tuple(float(v) for v in step)
 
 
 def _frames(result: BatchResult, i: int) -> Frames | None:
@@ -458,6 +490,7 @@ def _finish(
         best=best,
         config=config.to_json(),
         history=history,
+        steps=StepStatistics.of(history),
         recording=None if recording is None else str(recording.merge()),
     )
     write_json(out / "summary.json", summary.to_json())

@@ -15,7 +15,8 @@ from typing import Protocol
 
 import numpy as np
 
-from nac_robot.learners.interface import UpdateInfo
+from nac_robot.learners.interface import UpdateReport
+from nac_robot.learners.table2 import Table2UpdateInfo
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.reward import RewardTerms
 
@@ -106,6 +107,50 @@ class BestEpisode:
         )
 
 
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+@dataclass(frozen=True)
+class CriticRecord:
+    """What the Table-2 critic and actor did in one update
+    (:class:`~nac_robot.learners.Table2NAC`; None in the records of other learners)."""
+
+    stepped: bool  # the actor stepped after this batch
+    actor_steps: int  # actor steps so far, this one included
+    critic_batches: int  # batches gathered since the last step (0 after a step)
+    ess: float  # effective sample size of the critic's memory under the policy it estimated at
+    ess_after_step: float | None  # the memory's ESS under the new policy (None: no step)
+    memory_size: int  # rollouts in the memory
+    critic_angle_deg: float | None  # Fisher angle to the previous estimate (None: none yet)
+    effective_dof: float  # directions the weighted data determine
+    ridge: float  # the Fisher ridge's lambda
+    sigma: tuple[float, ...]  # exploration standard deviation per joint after the update
+    duration_sigma: float | None  # the log time scale's (None: the duration is not learned)
+
+    @classmethod
+    def of(cls, info: Table2UpdateInfo) -> CriticRecord:
+        return cls(
+            stepped=bool(info.stepped),
+            actor_steps=int(info.actor_steps),
+            critic_batches=int(info.critic_batches),
+            ess=float(info.ess),
+            ess_after_step=_finite_or_none(info.ess_after_step),
+            memory_size=int(info.memory_size),
+            critic_angle_deg=_finite_or_none(info.critic_angle_deg),
+            effective_dof=float(info.effective_dof),
+            ridge=float(info.ridge),
+            sigma=tuple(float(v) for v in info.sigma),
+            duration_sigma=_finite_or_none(info.duration_sigma),
+        )
+
+    @classmethod
+    def from_json(cls, values: Mapping[str, JSON]) -> CriticRecord:
+        kwargs = {f.name: values[f.name] for f in fields(cls)}
+        kwargs["sigma"] = tuple(float(v) for v in values["sigma"])
+        return cls(**kwargs)
+
+
 @dataclass(frozen=True)
 class UpdateRecord:
     """One update of the run (an entry of the summary's history)."""
@@ -125,16 +170,27 @@ class UpdateRecord:
     kl_step: float
     condition_number: float | None  # None where it is not finite
     regularised: bool
+    step_angle_deg: float | None = None  # Fisher angle between this step and the previous one
+    critic: CriticRecord | None = None  # the Table-2 critic's figures
 
     @classmethod
     def of(
         cls,
-        info: UpdateInfo,
+        info: UpdateReport,
         episodes: Sequence[EpisodeRecord],
         mean_policy: Rollout,
         total_episodes: int,
+        step_angle_deg: float | None = None,
     ) -> UpdateRecord:
-        """The record of an update from the learner's report, the batch and the mean policy."""
+        """The record of an update from the learner's report, the batch and the mean policy.
+
+        ``step_angle_deg``: the angle between this update's step and the previous one in the
+        exploration's exact Fisher metric, where the loop measured it (a Table-2 learner reports
+        its own).
+        """
+        critic = CriticRecord.of(info) if isinstance(info, Table2UpdateInfo) else None
+        if isinstance(info, Table2UpdateInfo):
+            step_angle_deg = _finite_or_none(info.step_angle_deg)
         distances = [distance_or_zero(e.rollout.outcome.distance_m) for e in episodes]
         hits = [bool(e.rollout.outcome.hit) for e in episodes]
         return cls(
@@ -155,6 +211,8 @@ class UpdateRecord:
             if math.isfinite(info.condition_number)
             else None,
             regularised=info.regularised,
+            step_angle_deg=step_angle_deg,
+            critic=critic,
         )
 
     def to_json(self) -> dict[str, JSON]:
@@ -162,12 +220,44 @@ class UpdateRecord:
 
     @classmethod
     def from_json(cls, values: Mapping[str, JSON]) -> UpdateRecord:
-        """Inverse of :meth:`to_json` (a non-finite float was written as None: NaN again)."""
-        kwargs = {f.name: values[f.name] for f in fields(cls)}
+        """Inverse of :meth:`to_json` (a non-finite float was written as None: NaN again; the
+        optional fields may be missing, as in the records of runs made before they existed)."""
+        kwargs = {f.name: values[f.name] for f in fields(cls) if f.name in values}
         for name in ("mean_return", "max_return", "J", "gradient_norm", "step_norm", "kl_step"):
             if kwargs[name] is None:
                 kwargs[name] = math.nan
+        if kwargs.get("critic") is not None:
+            kwargs["critic"] = CriticRecord.from_json(kwargs["critic"])
         return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class StepStatistics:
+    """A run's actor steps in figures (``summary.json``).
+
+    The median angle between successive steps in the Fisher metric tells a gradient from noise:
+    independent random directions in n dimensions are about 90 deg apart.
+    """
+
+    median_step_angle_deg: float | None  # None: no angle measured (black-box learners)
+    step_angles_measured: int
+    actor_steps: int | None  # Table-2 learners: steps made (others step on every update)
+    median_ess: float | None  # Table-2 learners: median effective sample size of the critic
+    sigma_first: tuple[float, ...] | None  # exploration sigma per joint after the first update
+    sigma_last: tuple[float, ...] | None  # ... and after the last one
+
+    @classmethod
+    def of(cls, history: Sequence[UpdateRecord]) -> StepStatistics:
+        angles = [h.step_angle_deg for h in history if h.step_angle_deg is not None]
+        critics = [h.critic for h in history if h.critic is not None]
+        return cls(
+            median_step_angle_deg=float(np.median(angles)) if angles else None,
+            step_angles_measured=len(angles),
+            actor_steps=critics[-1].actor_steps if critics else None,
+            median_ess=float(np.median([c.ess for c in critics])) if critics else None,
+            sigma_first=critics[0].sigma if critics else None,
+            sigma_last=critics[-1].sigma if critics else None,
+        )
 
 
 @dataclass(frozen=True)
@@ -179,9 +269,11 @@ class RunState:
     evaluation_episodes: int = 0
     wall_seconds: float = 0.0
     best: BestEpisode | None = None
+    last_step: tuple[float, ...] | None = None  # the last non-zero step, for the next's angle
 
     def to_json(self) -> dict[str, JSON]:
         return {
+            "last_step": None if self.last_step is None else list(self.last_step),
             "history": [h.to_json() for h in self.history],
             "episodes": self.episodes,
             "evaluation_episodes": self.evaluation_episodes,
@@ -192,7 +284,9 @@ class RunState:
     @classmethod
     def from_json(cls, values: Mapping[str, JSON]) -> RunState:
         best = values["best"]
+        last = values.get("last_step")
         return cls(
+            last_step=None if last is None else tuple(float(v) for v in last),
             history=tuple(UpdateRecord.from_json(h) for h in values["history"]),
             episodes=int(values["episodes"]),
             evaluation_episodes=int(values["evaluation_episodes"]),
@@ -232,6 +326,7 @@ class RunSummary:
     best: BestEpisode
     config: Mapping[str, JSON]
     history: tuple[UpdateRecord, ...]
+    steps: StepStatistics
     recording: str | None = None  # the merged recording, if the run was recorded
 
     def to_json(self) -> dict[str, JSON]:
@@ -242,6 +337,7 @@ class RunSummary:
         out["best"] = self.best.to_json()
         out["config"] = dict(self.config)
         out["history"] = [h.to_json() for h in self.history]
+        out["steps"] = asdict(self.steps)
         if self.recording is None:
             del out["recording"]
         return out
@@ -249,11 +345,13 @@ class RunSummary:
 
 __all__ = [
     "BestEpisode",
+    "CriticRecord",
     "EpisodeRecord",
     "Outcome",
     "Rollout",
     "RunState",
     "RunSummary",
+    "StepStatistics",
     "Stopped",
     "UpdateRecord",
     "distance_or_zero",

@@ -86,8 +86,10 @@ class _Run:
     def update_batch(self, rec: dict[str, JSON], record: bool) -> BatchResult:
         """The batch of update ``rec`` again: its M explorative rollouts, then its mean policy."""
         theta = np.asarray(rec["theta"], dtype=float)
+        # a learner whose policy holds more than the task's parameters (learned sigmas) wrote it
+        policy_theta = np.asarray(rec.get("policy_theta", rec["theta"]), dtype=float)
         seeds = np.array([e["noise_seed"] for e in rec["episodes"]], dtype=np.int64)
-        pert = self.exploration.perturb(theta, seeds)
+        pert = self.exploration.perturb(policy_theta, seeds)
         params = np.vstack([pert.params, theta[None]])
         noise = pert.accel_noise
         if noise is not None:  # the mean policy without exploration: zero noise
