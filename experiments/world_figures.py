@@ -4,7 +4,8 @@ Each figure is measured the way its test measures it (the tests' own set-ups are
 ``tests/``, so the numbers printed are those the tests bound): the ball resting in the tee's cup,
 the tee's stiffness, frequencies and strike, the fairness of tee strikes (each swing with and
 without robot-tee collisions), MuJoCo's ballistics during the swing phase, the bat-ball
-restitution, the exit speed of a square sweet-spot hit with the arm holding the bat, the baseball
+restitution, the exit speed of a square sweet-spot hit with the arm holding the bat, the
+bat-ball contact's smoothness along parameter lines (against the former stiff onset), the baseball
 aerodynamics against the published lift relation and an independent scipy integration (landing
 error per RK4 step), the flights of real swings re-integrated from their recorded launch states,
 and MuJoCo's own flight against the free flight.
@@ -29,6 +30,7 @@ from _common import make_parser, write_summary  # experiments/_common.py, beside
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import _flight_reference as ref  # noqa: E402
+import test_contact_smoothness as smoothness  # noqa: E402
 import test_exit_speed as exit_speed  # noqa: E402
 import test_launch as launch_tests  # noqa: E402
 import test_tball_physics as physics  # noqa: E402
@@ -36,6 +38,7 @@ import test_tee as tee  # noqa: E402
 import test_tee_fairness as fairness  # noqa: E402
 from test_free_flight import _corner_launches  # noqa: E402
 
+from nac_robot.primitives import DMP  # noqa: E402
 from nac_robot.tball import BaseballAero, TBallSimulator, integrate_flight, world  # noqa: E402
 from nac_robot.tball import constants as C  # noqa: E402
 from nac_robot.tball.scripted import hold_pose  # noqa: E402
@@ -104,11 +107,15 @@ def tee_fairness() -> dict:
             ]
     pairs = [(a, b) for a, b in zip(res["tee"], res["free"], strict=True)]
     strikes = [(a, b) for a, b in pairs if a.hit and a.tee_strike and b.hit]
-    ratio = np.array([a.carry_m / b.carry_m for a, b in strikes if b.carry_m > 0.1])
+    hits = [(a, b) for a, b in strikes if b.distance_m >= fairness.DRIBBLE_M]
+    dribbles = [(a, b) for a, b in strikes if b.distance_m < fairness.DRIBBLE_M]
+    ratio = np.array([a.carry_m / b.carry_m for a, b in hits])
     return {
         "swings": len(pairs),
         "hits_that_strike_the_tee": len(strikes),
+        "of_them_carrying_at_least_2m_without_the_tee": len(hits),
         "carry_with_over_without_tee": {"max": float(ratio.max()), "min": float(ratio.min())},
+        "dribbles_carry_m": [{"tee": a.carry_m, "free": b.carry_m} for a, b in dribbles],
         "learned_swings_carry_m": [
             {"tee": a.carry_m, "no_robot_tee_collisions": b.carry_m, "fair": a.fair}
             for a, b in pairs[:2]
@@ -131,6 +138,54 @@ def exit_speeds() -> dict:
             "ratio": float(np.mean(ratios)),
             "expected_(1+e)m/(m+m_ball)": float((1 + e.mean()) * m_eff / (m_eff + C.BALL_MASS_KG)),
         }
+    return out
+
+
+STIFF_ONSET = (0.95, 0.99, 0.001, 0.5, 2.0)
+"""The bat-ball contact's former solimp (a stiff onset), for the smoothness comparison."""
+
+
+def contact_figures() -> dict:
+    """Bat-ball contact: restitution per impact speed and its spread over contact phases,
+    penetration at 1.5x the arm's top speed at contact, and the roughness of launch speed,
+    angle and carry along parameter lines through learned swings, the ramped onset (the world)
+    against the former stiff one."""
+    speeds = [5.0, 15.0, 30.0, 45.0, 60.0]
+    _v, e, _gap, _r = physics._fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M)
+    e = e.reshape(len(speeds), -1)
+    v_fast = 1.5 * C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS
+    _v, _e, gap, rsum = physics._fire_at_fixed_bat([v_fast], C.SWEET_SPOT_X_ON_BAT_M, n_phase=6)
+    out: dict = {
+        "restitution_per_speed": {f"{v:.0f}mps": float(x) for v, x in zip(speeds, e.mean(1))},
+        "restitution_phase_spread_max": float(np.ptp(e, axis=1).max()),
+        "penetration_at_1.5x_top_at_contact_mm": float(1e3 * (rsum - gap.min())),
+        "speed_1.5x_top_at_contact_mps": v_fast,
+    }
+    lines = {}
+    for onset in ("ramped", "stiff"):
+        model = world.build_model()
+        if onset == "stiff":
+            model.pair_solimp[:] = STIFF_ONSET
+        with TBallSimulator(model, n_threads=2) as sim:
+            for name, line in (("learned_seed0", 0), ("learned_seed2", 1)):
+                dmp = DMP.load(smoothness.SWINGS / f"{name}.npz")
+                theta = dmp.get_params()
+                d = np.random.default_rng(line).standard_normal(theta.size)
+                x = smoothness.OFFSETS_RAD
+                r = dmp.rollout(theta[None] + x[:, None] * d[None], None)
+                q = np.clip(r.q, C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD)
+                outs = sim.simulate(r.t_s, q, r.qd).outcomes
+                sp = np.array([o.launch_speed_mps for o in outs])
+                an = np.array([o.launch_angle_deg for o in outs])
+                ca = np.array([o.carry_m for o in outs])
+                lines[f"{onset}_{name}"] = {
+                    "launch_speed_mps": float(sp.mean()),
+                    "speed_roughness_pct": 100 * smoothness._roughness(x, sp) / float(sp.mean()),
+                    "angle_roughness_deg": smoothness._roughness(x, an),
+                    "carry_m": float(ca.mean()),
+                    "carry_roughness_m": smoothness._roughness(x, ca),
+                }
+    out["parameter_lines"] = lines
     return out
 
 
@@ -236,6 +291,7 @@ def main() -> int:
         "tee": tee_figures(),
         "tee_fairness": tee_fairness(),
         "exit_speed": exit_speeds(),
+        "contact": contact_figures(),
         "mujoco_ballistics": mujoco_ballistics(),
         "aerodynamics": aerodynamics(args.full),
         "launches_and_flights": launches_and_flights(),

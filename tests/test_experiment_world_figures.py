@@ -25,11 +25,17 @@ def test_world_figures_runs_and_reports_every_figure(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert set(s) >= {"ball_at_rest", "tee", "tee_fairness", "exit_speed", "mujoco_ballistics",
-                      "aerodynamics", "launches_and_flights"}  # fmt: skip
+    assert set(s) >= {"ball_at_rest", "tee", "tee_fairness", "exit_speed", "contact",
+                      "mujoco_ballistics", "aerodynamics", "launches_and_flights"}  # fmt: skip
     assert s["ball_at_rest"]["drift_m"] < 1e-4
     assert s["tee_fairness"]["carry_with_over_without_tee"]["max"] <= 1.01
     assert all(1.1 <= s["exit_speed"][k]["ratio"] <= 1.35 for k in ("10mps", "20mps", "30mps"))
+    contact = s["contact"]
+    assert contact["restitution_phase_spread_max"] < 0.02
+    lines = contact["parameter_lines"]
+    for name in ("learned_seed0", "learned_seed2"):
+        assert lines[f"ramped_{name}"]["speed_roughness_pct"] < 0.5
+        assert lines[f"stiff_{name}"]["speed_roughness_pct"] > 1.0
     assert s["aerodynamics"]["rk4_0.05s"]["max_landing_error_m"] < 0.01
     flights = s["launches_and_flights"]
     assert flights["scripted_reintegrated_worst_relative_error"] < 0.01
