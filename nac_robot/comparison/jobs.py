@@ -17,6 +17,12 @@ every job states ``learn_duration: false``.
 ``cma_es``        CMA-ES on the parameters (:mod:`nac_robot.learners.cma_es`, the ``cma`` package)
 ``power``         PoWER, parameter exploration, importance sampling of the best rollouts
                   (:mod:`nac_robot.learners.power`)
+``enac_table2``   episodic NAC as Table 2 writes it (:mod:`nac_robot.learners.table2`): the
+                  critic reuses earlier rollouts with exact importance weights and the actor
+                  steps once its estimate is determined and has converged; learned exploration
+``enac_table2_reuse``  the same critic, one step per batch on the whole reweighted memory
+``enac_table2_ess``  one step per batch, each shortened to keep the reweighted memory's
+                  effective sample size at ``ess_floor``
 ================  ==============================================================================
 
 Each job is a learn-swing run (:func:`nac_robot.swing.loop.run_learning`, without recording) in
@@ -34,7 +40,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Literal
 
-from nac_robot.comparison.hyperparameters import LEARNERS, hyperparameters
+from nac_robot.comparison.hyperparameters import LEARNERS, TABLE2_LEARNERS, hyperparameters
 from nac_robot.comparison.sweep import Job
 from nac_robot.errors import ConfigError
 from nac_robot.learners import CMAES, Learner, PoWER, VanillaPolicyGradient
@@ -121,8 +127,32 @@ def build_compare_learner(
             step_size=float(hp["step_size"]),
             learn_duration=False,
             seed=seed,
+            critic="batch",
         )
         return build_learner(cfg, dmp), cfg.exploration
+    if learner in TABLE2_LEARNERS:
+        kind: Literal["per_step", "parameter"] = (
+            "per_step" if hp["exploration"] == "per_step" else "parameter"
+        )
+        default = LearnSwingConfig()
+        sigma = float(hp["sigma"])
+        cfg = LearnSwingConfig(
+            batch_size=bs,
+            exploration=kind,
+            accel_sigma_radps2=sigma if kind == "per_step" else default.accel_sigma_radps2,
+            param_sigma=sigma if kind == "parameter" else default.param_sigma,
+            step_size=float(hp["step_size"]),
+            learn_duration=False,
+            seed=seed,
+            critic="table2",
+            learn_sigma=bool(hp["learn_sigma"]),
+            critic_angle_deg=float(hp["angle_deg"]),
+            memory=int(hp["memory"]),
+            ess_floor=float(hp["ess_floor"]),
+            max_critic_batches=int(hp["max_critic_batches"]),
+            fisher_ridge=float(hp["ridge"]),
+        )
+        return build_learner(cfg, dmp), kind
     if learner in ("reinforce", "gpomdp"):
         expl = PrimitiveExploration(StepExplorationPolicy(dmp, float(hp["accel_sigma_radps2"])))
         return (
@@ -219,6 +249,10 @@ def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
         "final_reward_terms": dict(summary.final_reward_terms),
         "wall_seconds": float(summary.wall_seconds),
         "sim_threads": threads,
+        "median_step_angle_deg": summary.steps.median_step_angle_deg,
+        "median_ess": summary.steps.median_ess,
+        "actor_steps": summary.steps.actor_steps,
+        "sigma_last": None if summary.steps.sigma_last is None else list(summary.steps.sigma_last),
     }
 
 
