@@ -45,8 +45,9 @@ class EpisodicNAC(MeanLearner):
     regression, :func:`~nac_robot.estimators.estimate.solve_regression`): the estimate is then
     the minimum-norm natural gradient within the span of the batch's ``psi``, a random-subspace
     ascent direction, which with a KL-bounded step still improves the return on average (tested
-    on a 30-parameter quadratic with 8 rollouts per update). Reusing older rollouts would need
-    importance weights (their ``psi`` belong to older policies) and is not done.
+    on a 30-parameter quadratic with 8 rollouts per update). Older rollouts are not reused here:
+    :class:`~nac_robot.learners.table2.Table2NAC` reuses them with importance weights and waits
+    for the critic to converge, as Table 2 writes it.
 
     Args:
         theta0: Initial parameters (the imitated primitive's). # (n,)

@@ -49,8 +49,10 @@ class LearnSwingConfig:
     not counted here (``summary.json`` reports them as ``evaluation_episodes``)."""
 
     batch_size: int = 10
-    """Rollouts per update (M >= 2). With fewer rollouts than parameters + 1 the eNAC regression is
-    under-determined and ridge-regularised (see :class:`nac_robot.learners.EpisodicNAC`)."""
+    """Rollouts per update (M >= 2). The batch critic regresses on these alone (with fewer
+    rollouts than parameters + 1 under-determined and ridge-regularised, see
+    :class:`nac_robot.learners.EpisodicNAC`); the Table-2 critic adds them to its memory of
+    reweighted earlier rollouts."""
 
     exploration: Literal["per_step", "parameter"] = "per_step"
     """``per_step``: Gaussian noise on the primitive's acceleration at every integration step (the
@@ -73,7 +75,8 @@ class LearnSwingConfig:
     """``kl``: step of fixed length in the Fisher metric; ``fixed``: theta += step_size * w."""
 
     ridge: float = 1e-6
-    """Relative ridge of the eNAC regression when it is singular or ill-conditioned."""
+    """Relative ridge of the batch critic's eNAC regression when it is singular or
+    ill-conditioned (the Table-2 critic's ridge, in the Fisher metric, is fisher_ridge)."""
 
     n_basis: int = 0
     """Basis functions per joint of the learned primitive; 0 keeps the imitation's. A smaller
