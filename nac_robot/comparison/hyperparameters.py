@@ -31,7 +31,7 @@ DEFAULT_HYPERPARAMETERS: dict[str, dict[str, Any]] = {
     "enac_table2": {
         "batch_size": 10,
         "exploration": "parameter",
-        "sigma": 0.5,
+        "sigma": 0.1,
         "learn_sigma": True,
         "step_size": 0.5,
         "angle_deg": 60.0,
