@@ -1,19 +1,21 @@
 """The physical figures of the T-ball world that ``make bench`` reports beside its timings.
 
 The same quantities the tests check (``tests/test_tball_physics.py``, ``tests/test_tee.py``,
-``tests/test_free_flight.py``), measured once more in the benchmark's run so that the README's
-table of the world comes from one command: MuJoCo's drag on the ball during the swing phase, the
-bat-ball restitution against a fixed bat, the deepest penetration at 1.5x the top sweet-spot
-speed, the ball's drift on the tee, the free flight against a fine reference, and the scripted
-hit in each flight model.
+``tests/test_free_flight.py``), measured once more in the benchmark's run as a sanity check beside
+its timings (the README's table of the world comes from ``experiments/world_figures.py``):
+MuJoCo's drag on the ball during the swing phase, the bat-ball restitution against a fixed bat
+and the deepest penetration at 1.5x the arm's top sweet-spot speed at contact (both fired as the
+test fires them), the ball's drift on the tee, the free flight against a fine reference, and the
+scripted hit in each flight model.
 """
 
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import mujoco
-import mujoco.rollout
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -21,29 +23,16 @@ from nac_robot.tball import BaseballAero, TBallSimulator, world
 from nac_robot.tball import constants as C
 from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
 
-STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import test_tball_physics as physics_tests  # noqa: E402
 
 
 def fixed_bat_rebound(speeds: list[float], n_phase: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Ball fired straight down at the fixed bat's sweet spot (no gravity, no air) with random
-    contact phases: (rebound / incoming speed, deepest penetration [m]) per shot."""
-    model = world.build_fixed_bat_model()
-    model.opt.gravity[:] = 0.0
-    model.opt.density = model.opt.viscosity = 0.0
-    d = mujoco.MjData(model)
-    axis = np.array(world.FIXED_BAT_ORIGIN_M) + [C.SWEET_SPOT_X_ON_BAT_M, 0, 0]
-    rsum = C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M
-    rng = np.random.default_rng(0)
-    v = np.repeat(np.asarray(speeds, float), n_phase)
-    init = np.empty((v.size, mujoco.mj_stateSize(model, STATE)))
-    for i, vi in enumerate(v):
-        mujoco.mj_resetData(model, d)
-        d.qpos[:3] = axis + [0, 0, rsum + 1e-3 + rng.uniform(0, vi * model.opt.timestep)]
-        d.qvel[:3] = [0, 0, -vi]
-        mujoco.mj_getState(model, d, init[i], STATE)
-    n = int(0.006 / model.opt.timestep)
-    st, _ = mujoco.rollout.rollout(model, d, init, np.zeros((v.size, n, 0)))
-    return st[:, -1, 10] / v, rsum - (st[:, :, 3] - axis[2]).min(axis=1)
+    contact phases, exactly as ``tests/test_tball_physics.py`` fires it: (rebound / incoming
+    speed, deepest penetration [m]) per shot."""
+    _v, e, gap, rsum = physics_tests._fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M, n_phase)
+    return e, rsum - gap
 
 
 def fine_reference_landing(
@@ -118,7 +107,8 @@ def physics_figures(sim: TBallSimulator) -> dict:
         sim.simulate(*min_jerk_swing(d, ABOVE_AIM)).outcomes[0].peak_sweet_spot_speed_mps
         for d in (0.2, 0.25, 0.3)
     )
-    _, pen = fixed_bat_rebound([1.5 * top])
+    fast = 1.5 * C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS
+    _, pen = fixed_bat_rebound([fast])
     t, q = hold_pose(C.READY_POSE_RAD, 3.0)
     with TBallSimulator(n_threads=1, post_swing_s=0.0) as s1:
         rest = s1.simulate(t, q, record_every=40)
@@ -132,7 +122,7 @@ def physics_figures(sim: TBallSimulator) -> dict:
             "max": float(cor.max()),
         },
         "top_sweet_spot_speed_scripted_mps": float(top),
-        "max_penetration_at_1.5x_top_speed_mm": float(pen.max() * 1e3),
+        "max_penetration_at_1.5x_top_speed_at_contact_mm": float(pen.max() * 1e3),
         "ball_rest_drift_3s_mm": float(drift.max() * 1e3),
         "scripted_hit": _scripted_hit(sim),
     }
@@ -142,12 +132,13 @@ def print_physics(phys: dict) -> None:
     """The physical figures, as measured in this run."""
     c = phys["restitution_fixed_bat_5_to_60mps"]
     h = phys["scripted_hit"]
+    pen = phys["max_penetration_at_1.5x_top_speed_at_contact_mm"]
     print(
         f"  physics: MuJoCo's Cd on the ball {phys['mujoco_drag_coefficient_at_30mps']:.3f}; "
         f"bat-ball COR {c['min']:.3f}-{c['max']:.3f} (mean {c['mean']:.3f}); top sweet-spot "
-        f"speed of the scripted swings {phys['top_sweet_spot_speed_scripted_mps']:.1f} m/s, "
-        f"penetration at 1.5x {phys['max_penetration_at_1.5x_top_speed_mm']:.1f} mm (ball "
-        f"radius 36.6 mm); ball drift on the tee in 3 s {phys['ball_rest_drift_3s_mm']:.2e} mm"
+        f"speed of the scripted swings {phys['top_sweet_spot_speed_scripted_mps']:.1f} m/s; "
+        f"penetration at 1.5x the arm's top at contact {pen:.1f} mm (ball radius 36.6 mm); "
+        f"ball drift on the tee in 3 s {phys['ball_rest_drift_3s_mm']:.2e} mm"
     )
     print(
         f"  scripted hit: {h['distance_m']:.2f} m (MuJoCo's flight: {h['carry_mujoco_m']:.2f} m), "
