@@ -94,8 +94,8 @@ def run_learner(
     All seeds are integrated in one DMP batch of S * batch rollouts; seed s draws its noise from
     ``np.random.default_rng([seed_s, 1 if gpomdp else 0])``.
     """
-    policy = task.policy(sigma)
-    dmp = policy.dmp
+    exploration = task.exploration(sigma)
+    dmp = task.dmp()
     n, m = task.n_params, learner.batch
     n_updates = learner.episodes // m
     rngs = [np.random.default_rng([s, int(learner.name == "gpomdp")]) for s in seeds]
@@ -103,13 +103,16 @@ def run_learner(
     costs = np.empty((len(seeds), n_updates))
     per_step = learner.name == "gpomdp"
     for u in range(n_updates):
-        noise = np.concatenate([policy.sample_noise(m, rng) for rng in rngs])  # (S*m, N, 1)
+        noise = np.concatenate(
+            [rng.standard_normal((m, dmp.n_steps(), 1)) * sigma for rng in rngs]
+        )  # (S*m, N, 1) [rad/s^2]
+        pert = exploration.from_noise(np.zeros(n), noise)
         r = dmp.rollout(np.repeat(theta, m, axis=0), noise)
         rewards = -task.step_costs(r.q, r.qd).reshape(len(seeds), m, -1)  # (S, m, N)
         if per_step:
-            glp = policy.grad_log_prob_steps(noise).reshape(len(seeds), m, -1, n)
+            glp = exploration.step_scores(np.zeros(n), pert).reshape(len(seeds), m, -1, n)
         else:
-            psi = policy.psi(noise).reshape(len(seeds), m, n)
+            psi = pert.psi.reshape(len(seeds), m, n)
         for s in range(len(seeds)):
             if per_step:
                 w = gpomdp_gradient(glp[s], rewards[s]).w

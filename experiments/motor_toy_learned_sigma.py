@@ -2,7 +2,7 @@
 
 The 1-DOF DMP of :mod:`nac_robot.testbeds.motor_toy` (10 weights + goal, zero at the start) learns
 with per-step exploration on its acceleration, sigma0 = 10 rad/s^2, through
-:class:`nac_robot.learners.table2.Table2NAC`. Three learners:
+:class:`nac_robot.learners.EpisodicNAC`. Three learners:
 
 * ``fixed sigma``: fresh batches of 22, Table 2's fixed rate alpha = 3, one step per batch --
   the configuration of ``experiments/motor_primitive_toy.py`` (same estimator, same numbers up to
@@ -34,26 +34,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from nac_robot.learners.table2 import Table2NAC, Table2Settings  # noqa: E402
-from nac_robot.policies.learned_exploration import primitive_exploration  # noqa: E402
+from nac_robot.learners import ENACSettings, build_learner  # noqa: E402
 from nac_robot.testbeds.motor_toy import MotorToyTask  # noqa: E402
 
 SIGMA0 = 10.0
 THRESHOLDS = (0.10, 0.05, 0.02, 0.01)
+_FIXED_STEP = {"accel_sigma_radps2": SIGMA0, "step_size": 3.0, "step_rule": "fixed", "ess_floor": 0}
+_BATCH = {**_FIXED_STEP, "batch_size": 22, "reuse": "none", "max_critic_batches": 1}
 LEARNERS = {
-    "fixed sigma": (False, Table2Settings(22, 3.0, "fixed", reuse="none", max_critic_batches=1)),
-    "learned sigma": (True, Table2Settings(22, 3.0, "fixed", reuse="none", max_critic_batches=1)),
-    "learned sigma, reuse": (
-        True,
-        Table2Settings(12, 3.0, "fixed", angle_deg=30.0, max_critic_batches=4),
-    ),
+    "fixed sigma": ENACSettings(**_BATCH, learn_sigma=False),
+    "learned sigma": ENACSettings(**_BATCH, learn_sigma=True),
+    "learned sigma, reuse": ENACSettings(**_FIXED_STEP, batch_size=12, max_critic_batches=4),
 }
 
 
-def run(task: MotorToyTask, learn_sigma: bool, settings: Table2Settings, seed: int, episodes: int):
+def run(task: MotorToyTask, settings: ENACSettings, seed: int, episodes: int):
     dmp = task.dmp()
-    ex = primitive_exploration(dmp, "per_step", SIGMA0, learn_sigma=learn_sigma)
-    learner = Table2NAC(np.zeros(task.n_params), ex, settings, seed=seed)
+    learner = build_learner(settings, dmp, seed=seed)
+    ex = learner.exploration
+    assert ex is not None
     x, cost, sigma = [], [], []
     while learner.update * learner.batch_size < episodes:
         p = learner.ask()
@@ -76,11 +75,11 @@ def main() -> None:
     j_star = float(task.expected_cost(task.primitive_optimum().theta, SIGMA0))
     summary: dict[str, dict] = {"J_star_at_sigma0": j_star, "sigma0": SIGMA0, "learners": {}}
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for i, (name, (learn, settings)) in enumerate(LEARNERS.items()):
+    for i, (name, settings) in enumerate(LEARNERS.items()):
         reach = {t: [] for t in THRESHOLDS}
         finals, sigmas = [], []
         for seed in range(args.seeds):
-            x, cost, sigma = run(task, learn, settings, seed, args.episodes)
+            x, cost, sigma = run(task, settings, seed, args.episodes)
             for t in THRESHOLDS:
                 idx = np.nonzero(cost <= (1 + t) * j_star)[0]
                 reach[t].append(float(x[idx[0]]) if idx.size else float("nan"))

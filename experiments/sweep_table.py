@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from nac_robot.comparison.hyperparameters import DEFAULT_HYPERPARAMETERS
+from nac_robot.comparison.hyperparameters import ROWS, hyperparameters
+from nac_robot.comparison.jobs import settings_json
 
 
 def rows(caches: list[Path], seeds: set[int] | None) -> dict[tuple[str, str, str, int], list[dict]]:
@@ -35,7 +36,8 @@ def rows(caches: list[Path], seeds: set[int] | None) -> dict[tuple[str, str, str
             if seeds is not None and int(j["seed"]) not in seeds:
                 continue
             hp = j["config"]["hyperparameters"]
-            base = DEFAULT_HYPERPARAMETERS.get(j["learner"], {})
+            row = j["learner"]
+            base = settings_json(hyperparameters(row)) if row in ROWS else {}
             diff = ",".join(f"{k}={v}" for k, v in sorted(hp.items()) if base.get(k) != v)
             world = str(j["config"].get("world", "-"))[:8]  # the world's digest
             key = (j["learner"], diff or "-", world, int(j["config"]["episodes"]))

@@ -14,8 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from nac_robot.learners import EpisodicNAC
-from nac_robot.policies.exploration import GaussianParameterExploration
+from nac_robot.learners import ENACSettings, EpisodicNAC
+from nac_robot.policies.exploration import GaussianExploration
 from nac_robot.storage import config_fingerprint
 from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.loop import run_learning
@@ -77,27 +77,34 @@ class QuadraticTask:
 
 def make(config: LearnSwingConfig) -> tuple[QuadraticTask, EpisodicNAC, str]:
     task = QuadraticTask()
-    expl = GaussianParameterExploration(sigma=config.param_sigma, n_params=N_PARAMS)
-    learner = EpisodicNAC(
-        task.initial_params(),
-        expl,
-        batch_size=config.batch_size,
-        step_size=config.step_size,
-        step_rule=config.step_rule,
-        ridge=config.ridge,
-        seed=config.seed,
+    settings = config.learner
+    assert isinstance(settings, ENACSettings)
+    expl = GaussianExploration(
+        kind="parameter",
+        n_w=N_PARAMS,
+        sigma0=settings.param_sigma,
+        learn_sigma=settings.learn_sigma,
+        mirrored=settings.mirrored,
     )
+    learner = EpisodicNAC(task.initial_params(), expl, settings, seed=config.seed)
     fp = config_fingerprint(config.fingerprint_values("standin"))
     return task, learner, fp
 
 
+BATCH_CRITIC = {"learn_sigma": False, "reuse": "none", "max_critic_batches": 1, "ess_floor": 0.0}
+"""Episodic NAC's batch critic (each fresh batch regressed alone, then a step)."""
+
+
 def standin_config(out_dir: Path, **kw: object) -> LearnSwingConfig:
-    base = dict(
-        episodes=60, batch_size=6, exploration="parameter", param_sigma=0.3, step_size=0.2,
-        seed=7, out_dir=out_dir, record=False, progress=False,
-    )  # fmt: skip
-    base.update(kw)
-    return LearnSwingConfig(**base)  # type: ignore[arg-type]
+    """A run of the stand-in; ``kw`` sets the config's fields and the learner's settings (the
+    batch critic's unless told otherwise)."""
+    learner_fields = set(ENACSettings.__dataclass_fields__)
+    learner = {"batch_size": 6, "exploration": "parameter", "param_sigma": 0.3, "step_size": 0.5}
+    learner.update(BATCH_CRITIC)
+    learner.update({k: v for k, v in kw.items() if k in learner_fields})
+    base = dict(episodes=60, seed=7, out_dir=out_dir, record=False, progress=False)
+    base.update({k: v for k, v in kw.items() if k not in learner_fields})
+    return LearnSwingConfig(learner=ENACSettings(**learner), **base)  # type: ignore[arg-type]
 
 
 if __name__ == "__main__":  # subprocess used by the SIGKILL test: a slow task, no progress bar

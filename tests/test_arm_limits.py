@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 from _learn_swing_standin import make_scripted_imitation
 
-from nac_robot.policies.exploration import PrimitiveExploration
-from nac_robot.policies.primitive import ParameterExplorationPolicy, StepExplorationPolicy
+from nac_robot.policies.exploration import primitive_exploration
 from nac_robot.primitives import DMP
 from nac_robot.primitives.timing import LOG_TIME_SCALE_BOUNDS
 from nac_robot.swing.reward import SwingRewardWeights
@@ -76,8 +75,8 @@ def test_exploration_episodes_never_beat_the_top_sweet_spot_speed():
                 dmp, weights=SwingRewardWeights(), learn_duration=True, simulator=sim
             )
             w = dmp.get_params()
-            for policy in (StepExplorationPolicy(dmp, 50.0), ParameterExplorationPolicy(dmp, 1.0)):
-                explore = PrimitiveExploration(policy, duration_sigma=0.1)
+            for kind, sigma in (("per_step", 50.0), ("parameter", 1.0)):
+                explore = primitive_exploration(dmp, kind, sigma, duration_sigma0=0.1)
                 for k, scale in enumerate((1.0, 0.5, 0.3)):
                     theta = np.append(w, max(math.log(scale), LOG_TIME_SCALE_BOUNDS[0]))
                     p = explore.perturb(theta, np.arange(6) + 100 * k)

@@ -21,6 +21,7 @@ from _learn_swing_standin import D_MAX, make, make_scripted_imitation, standin_c
 
 from nac_robot.cli import main  # noqa: E402
 from nac_robot.errors import CheckpointError, ConfigError  # noqa: E402
+from nac_robot.learners import ENACSettings  # noqa: E402
 from nac_robot.primitives import DMP  # noqa: E402
 from nac_robot.recording import chunk_stats, read_recording  # noqa: E402
 from nac_robot.storage import jsonable, load_checkpoint  # noqa: E402
@@ -232,10 +233,10 @@ def test_ctrl_c_stops_after_a_checkpoint_and_the_same_run_resumes(tmp_path: Path
     "kwargs,match",
     [
         ({"episodes": -1}, "episodes must be an integer >= 0"),
-        ({"batch_size": 1}, "batch_size must be an integer >= 2"),
+        ({"batch_size": 1}, "batch_size must be >= 2"),
         ({"episodes": 5, "batch_size": 10}, "at least batch_size"),
         ({"exploration": "random"}, "exploration must be"),
-        ({"step_size": 0.0}, "step_size must be a finite number > 0"),
+        ({"step_size": 0.0}, "step_size must be > 0"),
         ({"accel_sigma_radps2": float("nan")}, "accel_sigma_radps2"),
         ({"step_rule": "adam"}, "step_rule"),
         ({"seed": -3}, "seed"),
@@ -245,11 +246,18 @@ def test_ctrl_c_stops_after_a_checkpoint_and_the_same_run_resumes(tmp_path: Path
 )
 def test_bad_config_values_raise_config_error(kwargs: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
-        LearnSwingConfig(**kwargs)
+        _config(**kwargs)
+
+
+def _config(**kw: object) -> LearnSwingConfig:
+    """A config with ``kw`` set, the learner's settings among them."""
+    fields = ENACSettings.__dataclass_fields__
+    learner = {k: kw.pop(k) for k in list(kw) if k in fields}
+    return LearnSwingConfig(learner=ENACSettings(**learner), **kw)  # type: ignore[arg-type]
 
 
 def test_config_json_roundtrip_and_unknown_key() -> None:
-    cfg = LearnSwingConfig(seed=3, batch_size=12)
+    cfg = _config(seed=3, batch_size=12)
     assert LearnSwingConfig.from_json(json.loads(json.dumps(cfg.to_json()))) == cfg
     with pytest.raises(ConfigError, match="unknown config keys"):
         LearnSwingConfig.from_json({"batchsize": 3})
@@ -284,7 +292,8 @@ def test_learning_on_the_real_swing_more_than_doubles_the_distance(tmp_path: Pat
     make_scripted_imitation(tmp_path / "imitation", duration_s=0.6)
     out = tmp_path / "run"
     args = ["learn-swing", "--episodes", "40", "--batch-size", "10", "--seed", "0",
-            "--critic", "batch", "--out-dir", str(out),
+            "--reuse", "none", "--max-critic-batches", "1", "--ess-floor", "0",
+            "--no-learn-sigma", "--out-dir", str(out),
             "--imitation-dir", str(tmp_path / "imitation"),
             "--no-record", "--no-progress"]  # fmt: skip
     assert main(args) == 0
@@ -385,7 +394,7 @@ def test_cli_bad_values_are_one_line_errors(
 ) -> None:
     cases = [
         (["--episodes", "-5"], "episodes must be an integer >= 0"),
-        (["--batch-size", "1"], "batch_size must be an integer >= 2"),
+        (["--batch-size", "1"], "batch_size must be >= 2"),
         (["--batch-size", "ten"], "invalid int value"),
         (["--exploration", "random"], "invalid choice"),
         (["--reward-miss", "-1"], "reward weight miss=-1.0 must be a finite number >= 0"),
@@ -415,8 +424,8 @@ def test_cli_help_lists_every_config_field() -> None:
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert proc.returncode == 0
-    for f in fields(LearnSwingConfig):
-        if f.name != "reward":
+    for f in [*fields(LearnSwingConfig), *fields(ENACSettings)]:
+        if f.name not in ("reward", "learner"):
             assert "--" + f.name.replace("_", "-") in proc.stdout, f.name
     for f in fields(SwingRewardWeights):
         assert "--reward-" + f.name.replace("_", "-") in proc.stdout, f.name

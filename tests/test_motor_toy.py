@@ -7,10 +7,15 @@ import pytest
 
 from nac_robot.errors import ConfigError, InvalidInputError
 from nac_robot.estimators import enac_gradient, gpomdp_gradient
-from nac_robot.policies.primitive import ParameterExplorationPolicy
+from nac_robot.policies.exploration import GaussianExploration
 from nac_robot.testbeds.motor_toy import MotorToyTask
 
 SIGMA = 10.0  # [rad/s^2], the experiment's default exploration
+
+
+def per_step_noise(task: MotorToyTask, m: int, rng: np.random.Generator) -> np.ndarray:
+    """(m, N, 1) per-step acceleration noise of std SIGMA [rad/s^2]."""
+    return rng.standard_normal((m, task.n_steps, 1)) * SIGMA
 
 
 @pytest.fixture(scope="module")
@@ -34,8 +39,7 @@ def test_closed_form_costs_equal_simulated_costs(task):
     # per-step costs sum to the rollout cost
     np.testing.assert_allclose(task.step_costs(r.q, r.qd).sum(1), task.cost(r.q, r.qd))
     # expected cost under noise: Monte Carlo within 4 standard errors
-    policy = task.policy(SIGMA)
-    ro = policy.sample(theta[0], 20000, rng)
+    ro = task.dmp().rollout(theta[0], per_step_noise(task, 20000, rng))
     c = task.cost(ro.q, ro.qd)
     se = c.std() / np.sqrt(c.size)
     assert abs(c.mean() - task.expected_cost(theta[0], SIGMA)) < 4 * se
@@ -80,19 +84,42 @@ def test_unconstrained_optimum_matches_numerical_least_squares(task):
     assert task.cost(free.q[None], free.qd[None])[0] == pytest.approx(free.cost, rel=1e-10)
 
 
+def test_exploration_is_the_per_step_gaussian_of_the_toy_primitive(task):
+    """psi = sum_k J_k^T eps_k / sigma^2 with the DMP's Jacobian, the per-step scores sum to it,
+    and the exact Fisher sum_k J_k^T J_k / sigma^2 is the covariance of psi (Monte Carlo)."""
+    expl = task.exploration(SIGMA)
+    assert expl.kind == "per_step" and expl.n_params == task.n_params and not expl.learn_sigma
+    theta = 0.5 * task.primitive_optimum().theta
+    noise = per_step_noise(task, 4000, np.random.default_rng(3))
+    pert = expl.from_noise(theta, noise)
+    jac = task.dmp().acceleration_jacobian()  # (N, 1, n)
+    np.testing.assert_allclose(pert.psi, np.einsum("kdn,mkd->mn", jac, noise) / SIGMA**2)
+    steps = expl.step_scores(theta, pert)
+    assert steps.shape == (4000, task.n_steps, task.n_params)
+    np.testing.assert_allclose(steps.sum(axis=1), pert.psi, rtol=1e-10, atol=1e-12)
+    F = np.einsum("kdn,kdm->nm", jac, jac) / SIGMA**2
+    np.testing.assert_allclose(expl.fisher(theta), F, rtol=1e-12)
+    emp = pert.psi.T @ pert.psi / len(noise)
+    scale = np.sqrt(np.outer(np.diag(F), np.diag(F)))
+    assert np.max(np.abs(emp - F) / scale) < 0.1  # ~ 3/sqrt(M) per entry
+
+
 def test_enac_and_gpomdp_estimate_the_exact_natural_and_vanilla_gradients(task):
     """With the per-step rewards aligned to the actions, both estimators are unbiased."""
     rng = np.random.default_rng(2)
     theta = 0.5 * task.primitive_optimum().theta
-    policy = task.policy(SIGMA)
+    expl = task.exploration(SIGMA)
     grad = -task.hessian() @ (theta - task.primitive_optimum().theta)  # d(-J)/d theta, exact
-    natural = np.linalg.solve(policy.fisher(), grad)
+    natural = np.linalg.solve(expl.fisher(theta), grad)
+    dmp = task.dmp()
     errors = []
     for m in (500, 8000):
-        ro = policy.sample(theta, m, rng, per_step=True)
+        noise = per_step_noise(task, m, rng)
+        ro = dmp.rollout(theta, noise)
+        pert = expl.from_noise(theta, noise)
         rewards = -task.step_costs(ro.q, ro.qd)
-        w = enac_gradient(ro.psi, rewards.sum(1)).w
-        g = gpomdp_gradient(ro.grad_log_pi, rewards).w
+        w = enac_gradient(pert.psi, rewards.sum(1)).w
+        g = gpomdp_gradient(expl.step_scores(theta, pert), rewards).w
         errors.append(
             (
                 np.linalg.norm(w - natural) / np.linalg.norm(natural),
@@ -110,26 +137,37 @@ def test_enac_with_parameter_exploration_estimates_sigma_times_the_gradient(task
     opt = task.primitive_optimum().theta
     theta = 0.5 * opt
     std = 0.02 * (np.abs(opt) + 0.1)  # [rad], per parameter
-    policy = ParameterExplorationPolicy(task.dmp(), std)
+    n = task.n_params
+    expl = GaussianExploration(
+        kind="parameter", groups=tuple((i,) for i in range(n)), sigma0=std, learn_sigma=False
+    )
+    np.testing.assert_allclose(expl.fisher(theta), np.diag(1.0 / std**2), rtol=1e-12)
     natural = -np.diag(std**2) @ task.hessian() @ (theta - opt)
-    ro = policy.sample(theta, 8000, rng)
-    w = enac_gradient(ro.psi, -task.cost(ro.q, ro.qd)).w
+    noise = rng.standard_normal((8000, n)) * std
+    pert = expl.from_noise(theta, noise)
+    np.testing.assert_allclose(pert.params, theta + noise)
+    np.testing.assert_allclose(pert.psi, noise / std**2, rtol=1e-12)
+    ro = task.dmp().rollout(pert.params)
+    w = enac_gradient(pert.psi, -task.cost(ro.q, ro.qd)).w
     assert np.linalg.norm(w - natural) < 0.02 * np.linalg.norm(natural)  # ~0.3% measured
 
 
 def _learn(task, kind, *, alpha, episodes, batch, seed):
     """Fixed-step learning from theta = 0; returns the exact expected cost after each update."""
     rng = np.random.default_rng(seed)
-    policy = task.policy(SIGMA)
+    expl = task.exploration(SIGMA)
+    dmp = task.dmp()
     theta = np.zeros(task.n_params)
     costs = []
     for _ in range(episodes // batch):
-        ro = policy.sample(theta, batch, rng, per_step=kind == "gpomdp")
+        noise = per_step_noise(task, batch, rng)
+        ro = dmp.rollout(theta, noise)
+        pert = expl.from_noise(theta, noise)
         rewards = -task.step_costs(ro.q, ro.qd)
         if kind == "enac":
-            w = enac_gradient(ro.psi, rewards.sum(1)).w
+            w = enac_gradient(pert.psi, rewards.sum(1)).w
         else:
-            w = gpomdp_gradient(ro.grad_log_pi, rewards).w
+            w = gpomdp_gradient(expl.step_scores(theta, pert), rewards).w
         theta = theta + alpha * w
         costs.append(float(task.expected_cost(theta, SIGMA)))
     return np.array(costs)

@@ -193,10 +193,10 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
     for extra, match in (
         (["--learners", "enac_step,nope"], "unknown learners"),
         (["--seeds", "0"], "--seeds must be >= 1"),
-        (["--learners", "power", "--set", "power.sigma=1"], "no hyperparameter 'sigma'"),
+        (["--learners", "power", "--set", "power.sigma=1"], "has no setting 'sigma'"),
         (["--learners", "power", "--set", "enac_step.step_size=1"], "not among --learners"),
         (["--learners", "power", "--set", "power"], "LEARNER.NAME=VALUE"),
-        (["--learners", "power", "--set", "power.beta=abc"], "power.beta must be a float"),
+        (["--learners", "power", "--set", "power.beta=abc"], "power.beta must be a number"),
         (["--learners", "power", "--set", "power.beta=-1"], "beta must be > 0"),
         (
             ["--learners", "reinforce", "--set", "reinforce.step_rule=big"],

@@ -26,10 +26,13 @@ _REWARD_PREFIX = "reward_"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from nac_robot.learners import ENACSettings  # noqa: PLC0415
     from nac_robot.swing.config import LearnSwingConfig  # noqa: PLC0415 (keep --help fast)
     from nac_robot.swing.reward import SwingRewardWeights  # noqa: PLC0415
 
-    add_config_options(parser.add_argument_group("run"), LearnSwingConfig, skip=("reward",))
+    run = parser.add_argument_group("run")
+    add_config_options(run, LearnSwingConfig, skip=("reward", "learner"))
+    add_config_options(parser.add_argument_group("episodic NAC"), ENACSettings)
     reward = parser.add_argument_group(
         "reward weights",
         "costs of the reward terms, in metres of ball flight (nac_robot.swing.reward)",
@@ -39,12 +42,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args: argparse.Namespace) -> LearnSwingConfig:
     """The :class:`~nac_robot.swing.config.LearnSwingConfig` of parsed arguments (validated)."""
+    from nac_robot.learners import ENACSettings  # noqa: PLC0415
     from nac_robot.swing.config import LearnSwingConfig  # noqa: PLC0415
     from nac_robot.swing.reward import SwingRewardWeights  # noqa: PLC0415
 
     reward = SwingRewardWeights(**config_values(args, SwingRewardWeights, prefix=_REWARD_PREFIX))
+    learner = ENACSettings(**config_values(args, ENACSettings))
     return LearnSwingConfig(
-        **config_values(args, LearnSwingConfig, skip=("reward",)), reward=reward
+        **config_values(args, LearnSwingConfig, skip=("reward", "learner")),
+        learner=learner,
+        reward=reward,
     )
 
 

@@ -1,6 +1,6 @@
 """Learners side by side on the swing: hyperparameters, jobs, a cached sweep, table and curves."""
 
-from nac_robot.comparison.hyperparameters import DEFAULT_HYPERPARAMETERS, LEARNERS, hyperparameters
+from nac_robot.comparison.hyperparameters import LEARNERS, ROWS, hyperparameters
 from nac_robot.comparison.jobs import build_compare_learner, compare_jobs, run_job
 from nac_robot.comparison.run import CompareConfig, CompareResult, run_compare
 from nac_robot.comparison.sweep import Job, JobResult, SweepReport, job_key, run_sweep
@@ -13,7 +13,7 @@ from nac_robot.comparison.table import (
 )
 
 __all__ = [
-    "DEFAULT_HYPERPARAMETERS",
+    "ROWS",
     "LEARNERS",
     "CompareConfig",
     "CompareResult",

@@ -7,23 +7,27 @@ learn-swing's default also learns the swing's duration (one more, parameter-expl
 the comparison leaves it out so that every learner faces the same 70-dimensional problem, and
 every job states ``learn_duration: false``.
 
-================  ==============================================================================
-``enac_step``     episodic NAC, per-step Gaussian noise on the primitive's acceleration (the
-                  paper's setting; :func:`nac_robot.swing.learn.build_learner`)
-``enac_param``    episodic NAC, Gaussian noise on the parameters held for the episode
-``reinforce``     vanilla gradient, REINFORCE with the optimal baseline, per-step exploration
-``gpomdp``        vanilla gradient, GPOMDP with the time-dependent optimal baseline, per-step
-                  exploration, effort credited per step (:mod:`nac_robot.learners.vanilla`)
-``cma_es``        CMA-ES on the parameters (:mod:`nac_robot.learners.cma_es`, the ``cma`` package)
-``power``         PoWER, parameter exploration, importance sampling of the best rollouts
-                  (:mod:`nac_robot.learners.power`)
-``enac_table2``   episodic NAC as Table 2 writes it (:mod:`nac_robot.learners.table2`): the
-                  critic reuses earlier rollouts with exact importance weights and the actor
-                  steps once its estimate is determined and has converged; learned exploration
+The rows (:data:`~nac_robot.comparison.hyperparameters.ROWS`):
+
+=====================  =========================================================================
+``enac_step``          episodic NAC's batch critic (each fresh batch regressed alone, then a
+                       step), per-step Gaussian noise on the primitive's acceleration (the paper's
+                       setting)
+``enac_param``         the same, Gaussian noise on the parameters held for the episode
+``reinforce``          vanilla gradient, REINFORCE with the optimal baseline, per-step exploration
+``gpomdp``             vanilla gradient, GPOMDP with the time-dependent optimal baseline, per-step
+                       exploration, effort credited per step (:mod:`nac_robot.learners.vanilla`)
+``cma_es``             CMA-ES on the parameters (:mod:`nac_robot.learners.cma_es`, ``cma``)
+``power``              PoWER, parameter exploration, importance sampling of the best rollouts
+                       (:mod:`nac_robot.learners.power`)
+``enac_table2``        episodic NAC as Table 2 writes it (:mod:`nac_robot.learners.enac`): the
+                       critic reuses earlier rollouts with exact importance weights and the actor
+                       steps once its estimate is determined and has converged; learned
+                       exploration
 ``enac_table2_reuse``  the same critic, one step per batch on the whole reweighted memory
-``enac_table2_ess``  one step per batch, each shortened to keep the reweighted memory's
-                  effective sample size at ``ess_floor``
-================  ==============================================================================
+``enac_table2_ess``    one step per batch, each shortened to keep the reweighted memory's
+                       effective sample size at ``ess_floor``
+=====================  =========================================================================
 
 Each job is a learn-swing run (:func:`nac_robot.swing.loop.run_learning`, without recording) in
 the job's cache folder, so a killed job resumes from its last update and a finished one is never
@@ -38,27 +42,20 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import Literal
+from typing import Any
 
-from nac_robot.comparison.hyperparameters import LEARNERS, TABLE2_LEARNERS, hyperparameters
+from nac_robot.comparison.hyperparameters import hyperparameters
 from nac_robot.comparison.sweep import Job
 from nac_robot.errors import ConfigError
-from nac_robot.learners import CMAES, Learner, PoWER, VanillaPolicyGradient
-from nac_robot.learners.vanilla import effort_step_rewards
-from nac_robot.policies import (
-    ParameterExplorationPolicy,
-    PrimitiveExploration,
-    StepExplorationPolicy,
-)
+from nac_robot.learners import Learner, LearnerSettings, learner_name, make_settings
 from nac_robot.primitives import DMP
 from nac_robot.storage import config_fingerprint
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.config import LearnSwingConfig
-from nac_robot.swing.learn import build_learner
+from nac_robot.swing.learn import build_learner, build_task
 from nac_robot.swing.loop import run_learning
 from nac_robot.swing.records import RunSummary
 from nac_robot.swing.reward import SwingRewardWeights
-from nac_robot.swing.task import TBallSwingTask
 from nac_robot.tball import world
 
 WORKER = "nac_robot.comparison.jobs:run_job"
@@ -67,6 +64,11 @@ WORKER = "nac_robot.comparison.jobs:run_job"
 SIM_THREADS_ENV = "NAC_ROBOT_SIM_THREADS"
 """Simulation threads per job (default 1: the sweep runs one job per core). Results do not
 depend on it, so it is not part of a job's key."""
+
+
+def settings_json(settings: LearnerSettings) -> dict[str, Any]:
+    """A learner's settings as JSON: the registry's name and every field."""
+    return {"name": learner_name(settings), **asdict(settings)}
 
 
 def compare_jobs(
@@ -86,22 +88,21 @@ def compare_jobs(
     weights = SwingRewardWeights(**(reward or {}))
     digest = world.world_digest()  # a changed world never reads old results back
     jobs = []
-    for learner in learners:
-        hp = hyperparameters(learner, (overrides or {}).get(learner))
-        if episodes < hp["batch_size"]:
+    for row in learners:
+        settings = hyperparameters(row, (overrides or {}).get(row))
+        if episodes < settings.batch_size:
             raise ConfigError(
-                f"episodes ({episodes}) must be at least {learner}'s batch size "
-                f"({hp['batch_size']})"
+                f"episodes ({episodes}) must be at least {row}'s batch size ({settings.batch_size})"
             )
         for seed in seeds:
             jobs.append(
                 Job(
-                    learner=learner,
+                    learner=row,
                     seed=int(seed),
                     config={
                         "episodes": int(episodes),
                         "learn_duration": False,
-                        "hyperparameters": hp,
+                        "hyperparameters": settings_json(settings),
                         "reward": asdict(weights),
                         "primitive": dmp.to_json(),
                         "world": digest,
@@ -111,82 +112,29 @@ def compare_jobs(
     return jobs
 
 
-def build_compare_learner(
-    learner: str, dmp: DMP, hp: Mapping[str, JSON], seed: int, weights: SwingRewardWeights
-) -> tuple[Learner, Literal["per_step", "parameter"]]:
-    """The learner object of ``learner`` and the exploration kind recorded for it."""
-    theta0 = dmp.get_params()
-    bs = int(hp["batch_size"])
-    if learner in ("enac_step", "enac_param"):  # learn-swing's own learner
-        default = LearnSwingConfig()  # the sigma a learner does not explore with is unused
-        cfg = LearnSwingConfig(
-            batch_size=bs,
-            exploration="per_step" if learner == "enac_step" else "parameter",
-            accel_sigma_radps2=float(hp.get("accel_sigma_radps2", default.accel_sigma_radps2)),
-            param_sigma=float(hp.get("param_sigma", default.param_sigma)),
-            step_size=float(hp["step_size"]),
-            learn_duration=False,
-            seed=seed,
-            critic="batch",
-        )
-        return build_learner(cfg, dmp), cfg.exploration
-    if learner in TABLE2_LEARNERS:
-        kind: Literal["per_step", "parameter"] = (
-            "per_step" if hp["exploration"] == "per_step" else "parameter"
-        )
-        default = LearnSwingConfig()
-        sigma = float(hp["sigma"])
-        cfg = LearnSwingConfig(
-            batch_size=bs,
-            exploration=kind,
-            accel_sigma_radps2=sigma if kind == "per_step" else default.accel_sigma_radps2,
-            param_sigma=sigma if kind == "parameter" else default.param_sigma,
-            step_size=float(hp["step_size"]),
-            learn_duration=False,
-            seed=seed,
-            critic="table2",
-            learn_sigma=bool(hp["learn_sigma"]),
-            critic_angle_deg=float(hp["angle_deg"]),
-            memory=int(hp["memory"]),
-            ess_floor=float(hp["ess_floor"]),
-            max_critic_batches=int(hp["max_critic_batches"]),
-            fisher_ridge=float(hp["ridge"]),
-        )
-        return build_learner(cfg, dmp), kind
-    if learner in ("reinforce", "gpomdp"):
-        expl = PrimitiveExploration(StepExplorationPolicy(dmp, float(hp["accel_sigma_radps2"])))
-        return (
-            VanillaPolicyGradient(
-                theta0,
-                expl,
-                estimator=learner,  # type: ignore[arg-type]
-                batch_size=bs,
-                step_size=float(hp["step_size"]),
-                step_rule=str(hp.get("step_rule", "kl")),  # type: ignore[arg-type]
-                seed=seed,
-                fisher=expl.fisher(),
-                step_rewards=effort_step_rewards(dmp, weights.effort_per_unit)
-                if learner == "gpomdp"
-                else None,
-            ),
-            "per_step",
-        )
-    if learner == "cma_es":
-        return CMAES(theta0, float(hp["sigma0"]), batch_size=bs, seed=seed), "parameter"
-    if learner == "power":
-        expl = PrimitiveExploration(ParameterExplorationPolicy(dmp, float(hp["param_sigma"])))
-        return (
-            PoWER(
-                theta0,
-                batch_size=bs,
-                n_best=int(hp["n_best"]),
-                beta=float(hp["beta"]),
-                seed=seed,
-                exploration=expl,
-            ),
-            "parameter",
-        )
-    raise ConfigError(f"unknown learner {learner!r}; known: {', '.join(LEARNERS)}")
+def job_config(job: Mapping[str, JSON], work_dir: Path | None = None) -> LearnSwingConfig:
+    """The learn-swing run of a job: its learner's settings on the DMP weights alone (the
+    duration fixed), without recording."""
+    cfg = job["config"]
+    if cfg.get("learn_duration", False):
+        raise ConfigError("the comparison learns the DMP weights only (learn_duration=False)")
+    values = dict(cfg["hyperparameters"])
+    return LearnSwingConfig(
+        episodes=int(cfg["episodes"]),
+        learner=make_settings(str(values.pop("name")), values),
+        learn_duration=False,
+        seed=int(job["seed"]),
+        out_dir=Path(work_dir or ".") / "run",
+        n_threads=int(os.environ.get(SIM_THREADS_ENV, "1") or 1),
+        record=False,
+        progress=False,
+        reward=SwingRewardWeights(**cfg["reward"]),
+    )
+
+
+def build_compare_learner(job: Mapping[str, JSON]) -> Learner:
+    """The learner object of a job, as :func:`run_job` runs it."""
+    return build_learner(job_config(job), DMP.from_json(job["config"]["primitive"]))
 
 
 def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
@@ -195,34 +143,18 @@ def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
     Runs :func:`nac_robot.swing.loop.run_learning` in ``work_dir/run`` (resumed if a killed run
     left a checkpoint there), without a recording.
     """
-    learner_name = str(job["learner"])
-    seed = int(job["seed"])
-    cfg = job["config"]
-    hp = dict(cfg["hyperparameters"])
-    dmp = DMP.from_json(cfg["primitive"])
-    weights = SwingRewardWeights(**cfg["reward"])
-    learner, kind = build_compare_learner(learner_name, dmp, hp, seed, weights)
-    threads = int(os.environ.get(SIM_THREADS_ENV, "1") or 1)
-    if cfg.get("learn_duration", False):
-        raise ConfigError("the comparison learns the DMP weights only (learn_duration=False)")
-    config = LearnSwingConfig(
-        episodes=int(cfg["episodes"]),
-        learn_duration=False,
-        batch_size=int(hp["batch_size"]),
-        exploration=kind,
-        seed=seed,
-        out_dir=Path(work_dir) / "run",
-        n_threads=threads,
-        record=False,
-        progress=False,
-        reward=weights,
-    )
-    task = TBallSwingTask(dmp, weights=weights, n_threads=threads, record_max_frames=None)
+    config = job_config(job, Path(work_dir))
+    dmp = DMP.from_json(job["config"]["primitive"])
+    task = build_task(config, dmp)
     summary = run_learning(
-        config, task, learner, fingerprint=config_fingerprint({"job": job}), recording=None
+        config,
+        task,
+        build_learner(config, dmp),
+        fingerprint=config_fingerprint({"job": job}),
+        recording=None,
     )
     assert isinstance(summary, RunSummary)
-    bs = int(hp["batch_size"])
+    bs = config.learner.batch_size
     history = summary.history
     # history[u] holds the mean policy *before* update u's step, i.e. after u * bs episodes.
     curve_x = [h.episodes - bs for h in history] + [summary.episodes]
@@ -230,8 +162,8 @@ def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
     curve_y.append(float(summary.final_distance_m))
     fo = summary.final_outcome
     return {
-        "learner": learner_name,
-        "seed": seed,
+        "learner": str(job["learner"]),
+        "seed": config.seed,
         "episodes": summary.episodes,
         "updates": summary.updates,
         "evaluation_episodes": summary.evaluation_episodes,
@@ -248,7 +180,7 @@ def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
         "final_bat_speed_mps": fo.get("peak_sweet_spot_speed_mps"),
         "final_reward_terms": dict(summary.final_reward_terms),
         "wall_seconds": float(summary.wall_seconds),
-        "sim_threads": threads,
+        "sim_threads": config.n_threads,
         "median_step_angle_deg": summary.steps.median_step_angle_deg,
         "median_ess": summary.steps.median_ess,
         "actor_steps": summary.steps.actor_steps,

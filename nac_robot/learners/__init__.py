@@ -1,38 +1,50 @@
-"""Learners: the ask/tell interface, episodic NAC (batch, Table 2), baselines, online NAC."""
+"""Learners: the ask/tell interface, episodic NAC (Table 2), baselines, online NAC, the registry."""
 
 from nac_robot.learners.actor_critic import ActorCriticSettings, NaturalActorCritic
-from nac_robot.learners.cma_es import CMAES
-from nac_robot.learners.enac import EpisodicNAC
+from nac_robot.learners.cma_es import CMAES, CMAESSettings
+from nac_robot.learners.enac import ENACSettings, EpisodicNAC
 from nac_robot.learners.interface import (
     SEED_HIGH,
+    CriticInfo,
     Learner,
     MeanLearner,
     Proposal,
     UpdateInfo,
     checked_returns,
-    perturbation_proposal,
     update_rng,
 )
-from nac_robot.learners.power import PoWER
-from nac_robot.learners.table2 import Table2NAC, Table2Settings, Table2UpdateInfo
-from nac_robot.learners.vanilla import VanillaPolicyGradient
+from nac_robot.learners.power import PoWER, PoWERSettings
+from nac_robot.learners.registry import (
+    SETTINGS,
+    LearnerSettings,
+    build_learner,
+    learner_name,
+    make_settings,
+)
+from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings
 
 __all__ = [
     "CMAES",
     "SEED_HIGH",
+    "SETTINGS",
     "ActorCriticSettings",
+    "CMAESSettings",
+    "CriticInfo",
+    "ENACSettings",
     "EpisodicNAC",
     "Learner",
+    "LearnerSettings",
     "MeanLearner",
     "NaturalActorCritic",
     "PoWER",
+    "PoWERSettings",
     "Proposal",
-    "Table2NAC",
-    "Table2Settings",
-    "Table2UpdateInfo",
     "UpdateInfo",
     "VanillaPolicyGradient",
+    "VanillaSettings",
+    "build_learner",
     "checked_returns",
-    "perturbation_proposal",
+    "learner_name",
+    "make_settings",
     "update_rng",
 ]

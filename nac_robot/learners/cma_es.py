@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import pickle
 import warnings
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -45,6 +46,7 @@ from nac_robot.learners.interface import (
     update_info,
     update_rng,
 )
+from nac_robot.policies.exploration import GaussianExploration
 
 
 class _UpdateRandn:
@@ -70,6 +72,16 @@ def _cma() -> Any:
 def default_popsize(n_params: int) -> int:
     """pycma's default population size ``4 + floor(3 ln n)`` (16 for the swing's 70 weights)."""
     return 4 + int(3 * np.log(n_params))
+
+
+@dataclass(frozen=True)
+class CMAESSettings:
+    """Settings of :class:`CMAES` (values are checked where it is built)."""
+
+    batch_size: int = 15
+    """Population size lambda (>= 2)."""
+    sigma0: float = 0.3
+    """Initial step size [units of theta]."""
 
 
 class CMAES:
@@ -129,6 +141,17 @@ class CMAES:
             self._es = cma.CMAEvolutionStrategy(theta0.copy(), self.sigma0, opts)
         self._update = 0
         self._asked: list[np.ndarray] | None = None
+
+    exploration: GaussianExploration | None = None  # CMA-ES samples its own population
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The distribution's mean (CMA-ES's step size and covariance are its own state)."""
+        return self.mean()
+
+    def step_metric(self, theta: np.ndarray) -> None:
+        """None: CMA-ES has no exact Fisher metric of its steps."""
+        return None
 
     @property
     def update(self) -> int:
@@ -217,4 +240,4 @@ class CMAES:
         self._asked = None
 
 
-__all__ = ["CMAES", "default_popsize"]
+__all__ = ["CMAES", "CMAESSettings", "default_popsize"]

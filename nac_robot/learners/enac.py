@@ -1,150 +1,392 @@
-"""Episodic Natural Actor-Critic (Table 2) as an ask/tell learner: eNAC gradient, then a step.
+r"""Episodic Natural Actor-Critic as Table 2 writes it: the critic converges, then the actor steps.
+
+Table 2 (Peters & Schaal 2008) runs rollouts, evaluates the critic (the regression of Eq. 12 on
+``[psi, 1]``) and updates the policy only "when the natural gradient is converged,
+``angle(w_{t+1}, w_t) <= epsilon``". With ``n`` parameters the regression has ``n + 1`` unknowns,
+so fresh rollouts alone allow one update per ``n + 1`` or more episodes. This learner makes the
+critic affordable by **reusing the rollouts of earlier policies** (``reuse="importance"``):
+
+* every rollout is kept with the sufficient statistics of its exploration
+  (:class:`nac_robot.policies.exploration.RolloutStats`); under the current ``theta`` its
+  log-likelihood and its ``psi`` are re-evaluated exactly in closed form, and it is weighted with
+  the balance-heuristic importance weight of the memory's policy mixture
+  (:func:`nac_robot.estimators.importance.mixture_log_weights`);
+* the critic is the weighted regression of Eq. 12 with a ridge in the Fisher metric
+  (:func:`nac_robot.estimators.fisher_ridge.enac_fisher_ridge`, lambda = ``ridge * n / ESS``;
+  with ``ridge = 0`` and fewer rollouts than unknowns, the minimum-Fisher-norm solution): both
+  covariant (Theorem 1);
+* the estimate counts as **determined** when the weights' effective sample size (ESS) reaches
+  ``min_ess`` (default ``n + 1``) and as **converged** when its angle in the Fisher metric to the
+  previous estimate at the same ``theta`` is below ``angle_deg``; right after a step the previous
+  estimate is the memory's re-weighted one at the new ``theta``;
+* then the actor steps ``theta += sqrt(2 kl / w^T F w) w`` with the exact Fisher ``F``
+  (``step_size`` = kl [nats]; or Table 2's ``theta += alpha w`` with ``step_rule="fixed"``),
+  shortened (halved, at most :data:`MAX_HALVINGS` times) while the memory's ESS under the new
+  ``theta`` would fall below ``ess_floor``: the step is as long as the data that will estimate the
+  next gradient allows.
+
+**The batch critic** is the no-memory setting: ``reuse="none"`` (the memory is emptied after each
+step: Table 1's forgetting with beta = 0) with ``max_critic_batches=1`` regresses each fresh batch
+alone and steps after it. ``forget`` < 1 discounts the weight of a batch by ``forget^age`` (age:
+actor steps since it was drawn), Table 1's forgetting of old statistics. ``max_critic_batches``
+caps how many batches the critic may gather for one step (the budget is finite): then it steps
+with what it has.
+
+The exploration (:class:`~nac_robot.policies.exploration.GaussianExploration`) may hold its log
+standard deviations in theta; they are then moved by the same natural gradient. The task only
+sees the first ``n_task`` entries of theta (:meth:`mean`).
+
+Returns can be used as they are (``returns="raw"``, the paper's estimator), standardised (which
+leaves every KL-bounded step unchanged: ``w`` is linear in ``R`` and the step normalises its
+length), or replaced by centred ranks (``returns="rank"``: fitness shaping as in natural
+evolution strategies; *not* the paper's estimator, a clearly separate option).
 
 Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+from dataclasses import dataclass, fields
 from typing import Any, Literal
 
 import numpy as np
 
-from nac_robot.errors import InvalidInputError
-from nac_robot.estimators.enac import enac_gradient
-from nac_robot.estimators.steps import fisher_normalised_step, fixed_step
-from nac_robot.learners.interface import (
-    MeanLearner,
-    Proposal,
-    UpdateInfo,
-    check_positive,
-    update_info,
+from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.estimators.fisher_ridge import (
+    RegressionEstimate,
+    enac_fisher_ridge,
+    fisher_angle_deg,
 )
-from nac_robot.policies.exploration import Exploration
+from nac_robot.estimators.importance import (
+    effective_sample_size,
+    mixture_log_weights,
+    normalised_weights,
+)
+from nac_robot.learners.interface import CriticInfo, MeanLearner, Proposal, UpdateInfo
+from nac_robot.policies.exploration import ExplorationSettings, GaussianExploration, RolloutStats
+
+MAX_HALVINGS = 20
+"""The actor step is halved at most this often to keep the memory's ESS above ``ess_floor``."""
+
+
+@dataclass(frozen=True)
+class ENACSettings(ExplorationSettings):
+    """Settings of episodic NAC on a primitive: its exploration (:class:`ExplorationSettings`),
+    its critic and its actor. The defaults are learn-swing's; the README says how they were
+    chosen."""
+
+    learn_sigma: bool = True
+    """The exploration's log standard deviations (one per joint, and the duration's) are policy
+    parameters moved by the same natural gradient."""
+    batch_size: int = 10
+    """New rollouts per critic evaluation (>= 2)."""
+    step_size: float = 1.0
+    """``step_rule="kl"``: KL of an actor step [nats] in the exact Fisher metric; ``"fixed"``:
+    the learning rate alpha of Table 2's ``theta += alpha w`` (> 0)."""
+    step_rule: Literal["kl", "fixed"] = "kl"
+    """How the actor step's length is set (``kl``: fixed length in the Fisher metric)."""
+    angle_deg: float = 30.0
+    """Critic convergence (Table 2): Fisher-metric angle between successive estimates [deg]."""
+    reuse: Literal["importance", "none"] = "importance"
+    """``importance``: keep rollouts across steps, importance-weighted; ``none``: fresh only (with
+    ``max_critic_batches=1``: the batch critic)."""
+    memory: int = 300
+    """Most rollouts kept (whole batches, oldest dropped first)."""
+    min_ess: float = 0.0
+    """ESS at which the regression counts as determined; 0: ``n + 1``."""
+    ess_floor: float = 50.0
+    """The step is halved until the memory's ESS under the new theta is at least this; 0: no
+    shortening."""
+    max_critic_batches: int = 1
+    """Step anyway after this many batches without convergence (>= 1; a large value gives Table
+    2 as written: it waits until the estimate is determined and converged)."""
+    ridge: float = 0.0
+    """lambda0 of the Fisher ridge: lambda = ridge * n / ESS (>= 0)."""
+    forget: float = 1.0
+    """Weight factor per actor step of age of a reused batch, in (0, 1]."""
+    returns: Literal["raw", "standardised", "rank"] = "raw"
+    """How returns enter the regression (``rank``, centred ranks, is fitness shaping, not the
+    paper's estimator)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                raise ConfigError(msg)
+
+        def number(name: str) -> float:
+            v = getattr(self, name)
+            need(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v),
+                f"{name} must be a finite number, got {v!r}",
+            )
+            return float(v)
+
+        def integer(name: str) -> int:
+            v = getattr(self, name)
+            need(
+                isinstance(v, int | np.integer) and not isinstance(v, bool),
+                f"{name} must be an integer, got {v!r}",
+            )
+            return int(v)
+
+        need(integer("batch_size") >= 2, f"batch_size must be >= 2, got {self.batch_size}")
+        need(number("step_size") > 0, f"step_size must be > 0, got {self.step_size}")
+        need(0 < number("angle_deg") <= 180, f"angle_deg must be in (0, 180], got {self.angle_deg}")
+        for name, allowed in (
+            ("step_rule", ("kl", "fixed")),
+            ("reuse", ("importance", "none")),
+            ("returns", ("raw", "standardised", "rank")),
+        ):
+            v = getattr(self, name)
+            need(v in allowed, f"{name} must be one of {', '.join(allowed)}; got {v!r}")
+        need(
+            integer("memory") >= self.batch_size,
+            f"memory must be >= batch_size ({self.batch_size}), got {self.memory}",
+        )
+        for name in ("min_ess", "ess_floor", "ridge"):
+            need(number(name) >= 0, f"{name} must be >= 0, got {getattr(self, name)}")
+        need(
+            integer("max_critic_batches") >= 1,
+            f"max_critic_batches must be >= 1, got {self.max_critic_batches}",
+        )
+        need(0 < number("forget") <= 1, f"forget must be in (0, 1], got {self.forget}")
+        need(
+            not self.mirrored or self.batch_size % 2 == 0,
+            f"mirrored exploration needs an even batch_size, got {self.batch_size}",
+        )
+
+
+def _centred_ranks(r: np.ndarray) -> np.ndarray:
+    order = np.argsort(np.argsort(r, kind="stable"), kind="stable")
+    return order / max(r.size - 1, 1) - 0.5
 
 
 class EpisodicNAC(MeanLearner):
-    """Episodic Natural Actor-Critic (Table 2): eNAC gradient, then a KL-bounded step.
-
-    Each update runs ``batch_size`` rollouts with the current mean ``theta``, regresses their
-    returns on ``[psi_m, 1]`` (Eq. 12, :func:`~nac_robot.estimators.enac.enac_gradient`) to get
-    the natural gradient ``w`` and the value ``J`` of the start state, and moves ``theta`` along
-    ``w``:
-
-    * ``step_rule="kl"`` (default): ``dtheta = sqrt(2 kl / (w^T F w)) w``
-      (:func:`~nac_robot.estimators.steps.fisher_normalised_step`): to second order the step has
-      a KL divergence of ``step_size`` nats between the old and the new rollout distributions.
-      ``F`` is the Fisher matrix the regression implies (the sample covariance of ``psi``).
-      Bounding the step in the policy's own metric makes it independent of the scale of the
-      return and of the parameterisation (Theorem 1's covariance), which is what lets one
-      ``step_size`` work from the first update (large return differences) to the last.
-    * ``step_rule="fixed"``: ``dtheta = step_size * w`` (the paper's Table 2 actor update).
-
-    With ``n`` parameters, the regression of Eq. 12 has ``n + 1`` unknowns and is determined only
-    for ``batch_size >= n + 1`` rollouts. Smaller batches are allowed (``ridge`` regularises the
-    regression, :func:`~nac_robot.estimators.estimate.solve_regression`): the estimate is then
-    the minimum-norm natural gradient within the span of the batch's ``psi``, a random-subspace
-    ascent direction, which with a KL-bounded step still improves the return on average (tested
-    on a 30-parameter quadratic with 8 rollouts per update). Older rollouts are not reused here:
-    :class:`~nac_robot.learners.table2.Table2NAC` reuses them with importance weights and waits
-    for the critic to converge, as Table 2 writes it.
+    """Episodic NAC (Table 2) with critic convergence, rollout reuse and learned exploration.
 
     Args:
-        theta0: Initial parameters (the imitated primitive's). # (n,)
-        exploration: How rollouts explore.
-        batch_size: Rollouts per update, ``M >= 2``.
-        step_size: KL bound [nats] for ``step_rule="kl"``, learning rate for ``"fixed"``; > 0.
-        step_rule: ``"kl"`` or ``"fixed"``.
-        ridge: Relative ridge of the eNAC regression, >= 0.
-        seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
-        fisher: The exact Fisher information of the exploration distribution, ``(n, n)``, or a
-            function ``theta -> (n, n)``, if known (it is for Gaussian exploration of a DMP:
-            :mod:`nac_robot.policies.primitive`). The KL-bounded step then measures its length
-            with it; without it, with the sample covariance of ``psi`` that eNAC returns.
+        task_theta0: ``(n_task,)`` initial parameters of the task (the primitive's, and its log
+            time scale if the exploration is timed).
+        exploration: the exploration; its log sigmas are appended to theta if it learns them
+            (the exploration fields of ``settings`` are the ones it was built from, or unused).
+        settings: :class:`ENACSettings`.
+        seed: seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
     """
 
     NAME = "EpisodicNAC"
 
     def __init__(
         self,
-        theta0: np.ndarray,
-        exploration: Exploration,
+        task_theta0: np.ndarray,
+        exploration: GaussianExploration,
+        settings: ENACSettings,
         *,
-        batch_size: int,
-        step_size: float,
-        step_rule: Literal["kl", "fixed"] = "kl",
-        ridge: float = 1e-6,
         seed: int = 0,
-        fisher: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
-        super().__init__(theta0, exploration, batch_size=batch_size, seed=seed)
-        check_positive("step_size", step_size)
-        if step_rule not in ("kl", "fixed"):
-            raise InvalidInputError(f"step_rule must be 'kl' or 'fixed', got {step_rule!r}")
-        if not (np.isfinite(ridge) and ridge >= 0):
-            raise InvalidInputError(f"ridge must be a finite number >= 0, got {ridge}")
-        self.fisher = fisher
-        if fisher is not None:
-            self._fisher_at(self._theta)  # check it once
-        self.step_size = float(step_size)
-        self.step_rule = step_rule
-        self.ridge = float(ridge)
+        if not isinstance(settings, ENACSettings):
+            raise InvalidInputError("settings must be an ENACSettings")
+        super().__init__(task_theta0, exploration, batch_size=settings.batch_size, seed=seed)
+        self.settings = settings
+        self._steps = 0
+        self._critic_batches = 0
+        self._w_prev: np.ndarray | None = None
+        # memory: per rollout its stats and return, the batch it came from; per batch its theta
+        self._stats: RolloutStats | None = None
+        self._returns = np.empty(0)
+        self._batch_of = np.empty(0, dtype=np.int64)
+        self._batch_theta = np.empty((0, self.n_params))
+        self._batch_step = np.empty(0, dtype=np.int64)  # actor steps made before it was drawn
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
-        """One eNAC update from the returns of ``proposal``'s rollouts (Table 2, Eq. 12)."""
+        """Add the batch to the critic; step the actor once the estimate is determined and has
+        converged (or the critic has gathered ``max_critic_batches`` batches)."""
         returns = self._checked_returns(proposal, returns)
-        assert proposal.psi is not None
-        est = enac_gradient(proposal.psi, returns, ridge=self.ridge)
-        if self.fisher is not None:
-            fisher = self._fisher_at(proposal.theta)
-        elif est.fisher is not None:
-            fisher = est.fisher
+        self._append(self._perturbation(proposal).stats, returns)
+        st = self.settings
+        est, ess = self._critic(self._theta)
+        fisher = est.fisher
+        self._critic_batches += 1
+        angle = math.nan if self._w_prev is None else fisher_angle_deg(est.w, self._w_prev, fisher)
+        determined = ess >= (st.min_ess or self.n_params + 1)
+        converged = math.isfinite(angle) and angle <= st.angle_deg
+        stepped = (determined and converged) or self._critic_batches >= st.max_critic_batches
+        dtheta = np.zeros(self.n_params)
+        ess_after = math.nan
+        if stepped:
+            dtheta, ess_after = self._actor_step(est.w, fisher)
+            self._theta = self._theta + dtheta
+            self._steps += 1
+            self._critic_batches = 0
+            if st.reuse == "none":
+                self._clear()
+                self._w_prev = None
+            else:
+                self._w_prev = self._critic(self._theta)[0].w
         else:
-            fisher = proposal.psi.T @ proposal.psi / len(returns)
-        if self.step_rule == "kl":
-            dtheta = fisher_normalised_step(est.w, fisher, self.step_size)
-        else:
-            dtheta = fixed_step(est.w, self.step_size)
-        self._theta = self._theta + dtheta
-        info = update_info(
-            self._update,
-            returns,
-            dtheta,
-            J=est.J,
-            gradient=est.w,
-            fisher=fisher,
-            condition_number=est.condition_number,
-            regularised=est.regularised,
+            self._w_prev = est.w
+        critic = CriticInfo(
+            stepped=bool(stepped),
+            actor_steps=self._steps,
+            critic_batches=int(self._critic_batches),
+            ess=float(ess),
+            memory_size=int(self._returns.size),
+            critic_angle_deg=float(angle),
+            ess_after_step=float(ess_after),
+            effective_dof=float(est.effective_dof),
+            ridge=float(est.ridge),
+        )
+        info = UpdateInfo(
+            update=self._update,
+            mean_return=float(np.mean(returns)),
+            max_return=float(np.max(returns)),
+            J=float(est.J),
+            gradient_norm=float(np.linalg.norm(est.w)),
+            step_norm=float(np.linalg.norm(dtheta)),
+            kl_step=float(0.5 * dtheta @ fisher @ dtheta),
+            condition_number=float(est.condition_number),
+            regularised=bool(est.ridge > 0 or not math.isfinite(est.condition_number)),
+            critic=critic,
         )
         self._update += 1
         return info
 
-    def step_metric(self, theta: np.ndarray) -> np.ndarray | None:
-        """``(n, n)`` the exact Fisher matrix at ``theta``, the metric in which the angle between
-        successive steps is measured; None if this learner was given none."""
-        if self.fisher is None:
-            return None
-        return self._fisher_at(np.asarray(theta, dtype=float))
+    # ------------------------------------------------------------------ critic and actor
+    def _append(self, stats: RolloutStats, returns: np.ndarray) -> None:
+        k = self._batch_theta.shape[0]
+        self._stats = (
+            stats if self._stats is None else RolloutStats.concatenate([self._stats, stats])
+        )
+        self._returns = np.concatenate([self._returns, returns])
+        self._batch_of = np.concatenate([self._batch_of, np.full(returns.size, k, dtype=np.int64)])
+        self._batch_theta = np.vstack([self._batch_theta, self._theta[None]])
+        self._batch_step = np.append(self._batch_step, self._steps)
+        # keep at most `memory` rollouts: drop whole batches, oldest first
+        while self._returns.size > self.settings.memory:
+            keep = self._batch_of != int(self._batch_of.min())
+            self._stats = self._stats.take(keep)
+            self._returns = self._returns[keep]
+            self._batch_of = self._batch_of[keep]
 
-    def _fisher_at(self, theta: np.ndarray) -> np.ndarray:
-        assert self.fisher is not None
-        f = self.fisher(theta) if callable(self.fisher) else self.fisher
-        f = np.asarray(f, dtype=float)
-        n = theta.size
-        if f.shape != (n, n) or not np.all(np.isfinite(f)):
-            raise InvalidInputError(f"fisher must be a finite ({n}, {n}) matrix, got {f.shape}")
-        return f
+    def _clear(self) -> None:
+        self._stats = None
+        self._returns = np.empty(0)
+        self._batch_of = np.empty(0, dtype=np.int64)
 
+    def _log_weights(self, theta: np.ndarray) -> np.ndarray:
+        """Log mixture importance weights of the memory for the policy ``theta`` (and the
+        forgetting factor)."""
+        assert self._stats is not None
+        ex = self._exploration
+        batches, counts = np.unique(self._batch_of, return_counts=True)
+        log_target = ex.log_prob(theta, self._stats)
+        if batches.size == 1 and np.array_equal(self._batch_theta[batches[0]], theta):
+            lw = np.zeros_like(log_target)
+        else:
+            log_src = np.stack(
+                [ex.log_prob(self._batch_theta[b], self._stats) for b in batches], axis=1
+            )
+            lw = mixture_log_weights(log_target, log_src, counts)
+        if self.settings.forget < 1.0:
+            age = self._steps - self._batch_step[self._batch_of]
+            lw = lw + age * math.log(self.settings.forget)
+        return lw
+
+    def _critic(self, theta: np.ndarray) -> tuple[RegressionEstimate, float]:
+        """The weighted Fisher-ridge regression of Eq. 12 at ``theta``, and its ESS."""
+        assert self._stats is not None
+        ex = self._exploration
+        lw = self._log_weights(theta)
+        ess = effective_sample_size(lw)
+        v = normalised_weights(lw)
+        psi = ex.score(theta, self._stats)
+        r = self._returns
+        if self.settings.returns == "rank":
+            r = _centred_ranks(r)
+        elif self.settings.returns == "standardised":
+            mu = float(v @ r)
+            sd = math.sqrt(float(v @ (r - mu) ** 2))
+            r = (r - mu) / sd if sd > 0 else r - mu
+        lam = self.settings.ridge * self.n_params / ess
+        est = enac_fisher_ridge(psi, r, ex.fisher(theta), ridge=lam, weights=v)
+        return est, ess
+
+    def _actor_step(self, w: np.ndarray, fisher: np.ndarray) -> tuple[np.ndarray, float]:
+        metric = float(w @ fisher @ w)
+        if not metric > 0:
+            return np.zeros_like(w), math.nan
+        if self.settings.step_rule == "fixed":
+            step = self.settings.step_size * w
+        else:
+            step = math.sqrt(2.0 * self.settings.step_size / metric) * w
+        ess_after = effective_sample_size(self._log_weights(self._theta + step))
+        floor = self.settings.ess_floor
+        halvings = 0
+        while floor > 0 and ess_after < floor and halvings < MAX_HALVINGS:
+            step = 0.5 * step
+            halvings += 1
+            ess_after = effective_sample_size(self._log_weights(self._theta + step))
+        return step, ess_after
+
+    # ------------------------------------------------------------------ state
     def _settings(self) -> dict[str, Any]:
-        return {
-            "seed": self.seed,
-            "batch_size": self.batch_size,
-            "step_size": self.step_size,
-            "step_rule": self.step_rule,
-            "ridge": self.ridge,
-            "exploration": self.exploration.kind,
-            "exact_fisher": self.fisher is not None,
+        algorithm = {
+            f.name: getattr(self.settings, f.name)
+            for f in fields(ENACSettings)
+            if f.name not in {g.name for g in fields(ExplorationSettings)}
         }
+        return {**super()._settings(), **algorithm}
+
+    def _extra_state(self) -> dict[str, Any]:
+        """The critic's memory and its progress towards the next step."""
+        d: dict[str, Any] = {
+            "steps": self._steps,
+            "critic_batches_since_step": self._critic_batches,
+            "w_prev": np.array([]) if self._w_prev is None else self._w_prev.copy(),
+            "mem_returns": self._returns.copy(),
+            "mem_batch_of": self._batch_of.copy(),
+            "mem_batch_theta": self._batch_theta.copy(),
+            "mem_batch_step": self._batch_step.copy(),
+        }
+        for f in RolloutStats._fields:
+            d[f"mem_{f}"] = (
+                np.empty((0,)) if self._stats is None else np.asarray(getattr(self._stats, f))
+            ).copy()
+        return d
+
+    def _load_extra_state(self, state: dict[str, Any]) -> None:
+        self._steps = int(state["steps"])
+        self._critic_batches = int(state["critic_batches_since_step"])
+        wp = np.asarray(state["w_prev"], dtype=float)
+        self._w_prev = wp.copy() if wp.size else None
+        self._returns = np.asarray(state["mem_returns"], dtype=float).reshape(-1)
+        self._batch_of = np.asarray(state["mem_batch_of"], dtype=np.int64).reshape(-1)
+        self._batch_theta = np.asarray(state["mem_batch_theta"], dtype=float).reshape(
+            -1, self.n_params
+        )
+        self._batch_step = np.asarray(state["mem_batch_step"], dtype=np.int64).reshape(-1)
+        m = self._returns.size
+        ex = self._exploration
+        assert ex.n_w is not None
+        shapes = {
+            "mean_w": (m, ex.n_w),
+            "a": (m, ex.n_w),
+            "sq": (m, ex.n_groups),
+            "c": (m,),
+            "s": (m,),
+        }
+        self._stats = (
+            RolloutStats(
+                *(
+                    np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f])
+                    for f in RolloutStats._fields
+                )
+            )
+            if m
+            else None
+        )
 
 
-__all__ = ["EpisodicNAC"]
+__all__ = ["MAX_HALVINGS", "ENACSettings", "EpisodicNAC"]

@@ -14,9 +14,10 @@ needed to run one rollout again later: the update index and one integer noise se
 from which the noise is regenerated (``nac-robot replay --episode N`` uses exactly this).
 
 The learner never knows what a DMP is (a flat parameter vector in, returns out). How the rollouts
-explore is an :class:`~nac_robot.policies.exploration.Exploration`. :class:`MeanLearner` holds
-what the learners that explore around a mean share: the checks of their arguments, ``ask``, and
-the state a checkpoint stores.
+explore is a :class:`~nac_robot.policies.exploration.GaussianExploration`. :class:`MeanLearner`
+holds what the learners that explore around a mean share: the checks of their arguments, ``ask``,
+the exploration's metric, and the state a checkpoint stores. Every learner reports the same
+:class:`UpdateInfo`, so the loop and the records never ask which learner they hold.
 
 Plain numpy; never imports a simulator.
 
@@ -27,15 +28,12 @@ References:
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+from typing import Any, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.policies.exploration import Exploration
-
-SEED_HIGH = 2**62
-"""Noise seeds are drawn uniformly from ``[0, SEED_HIGH)`` (fits int64 and JSON exactly)."""
+from nac_robot.policies.exploration import SEED_HIGH, GaussianExploration, Perturbation
 
 
 class Proposal(NamedTuple):
@@ -47,6 +45,20 @@ class Proposal(NamedTuple):
     params: np.ndarray  # (M, n) parameters of each rollout (all == theta for per-step exploration)
     psi: np.ndarray | None  # (M, n) summed grad log pi per rollout (None for black-box learners)
     accel_noise: np.ndarray | None  # (M, K, D) per-step acceleration noise, or None
+
+
+class CriticInfo(NamedTuple):
+    """What the critic of the episodic NAC (Table 2) and its actor did in one update."""
+
+    stepped: bool  # the actor stepped after this batch
+    actor_steps: int  # actor steps so far (after this one)
+    critic_batches: int  # batches gathered for the next estimate (0 right after a step)
+    ess: float  # effective sample size of the memory under the policy it estimated at
+    memory_size: int  # rollouts in the memory
+    critic_angle_deg: float  # Fisher angle to the previous estimate at the same theta (nan: none)
+    ess_after_step: float  # ESS of the memory under the new theta (nan: no step)
+    effective_dof: float  # directions the weighted data determine (<= n)
+    ridge: float  # the Fisher ridge's lambda used
 
 
 class UpdateInfo(NamedTuple):
@@ -61,34 +73,9 @@ class UpdateInfo(NamedTuple):
     kl_step: float  # 0.5 dtheta^T F dtheta with the Fisher estimate [nats] (nan if none)
     condition_number: float  # of the regression (eNAC) before regularisation
     regularised: bool  # a ridge had to be added
+    critic: CriticInfo | None = None  # the critic's figures (None: the learner has no critic)
 
 
-class UpdateReport(Protocol):
-    """What :meth:`Learner.tell` reports: the fields of :class:`UpdateInfo`, which a learner may
-    extend with its own (:class:`~nac_robot.learners.table2.Table2UpdateInfo`)."""
-
-    @property
-    def update(self) -> int: ...
-    @property
-    def mean_return(self) -> float: ...
-    @property
-    def max_return(self) -> float: ...
-    @property
-    def J(self) -> float: ...  # noqa: N802 (the paper's symbol)
-    @property
-    def gradient_norm(self) -> float: ...
-    @property
-    def step_norm(self) -> float: ...
-    @property
-    def kl_step(self) -> float: ...
-    @property
-    def condition_number(self) -> float: ...
-    @property
-    def regularised(self) -> bool: ...
-    def _asdict(self) -> dict[str, Any]: ...
-
-
-@runtime_checkable
 class Learner(Protocol):
     """The ask/tell contract every episodic learner follows (see the module docstring).
 
@@ -97,17 +84,30 @@ class Learner(Protocol):
     an uninterrupted learner would have asked for.
     """
 
-    n_params: int
+    n_params: int  # length of theta (the task's parameters, and learned log sigmas)
     batch_size: int
+    exploration: GaussianExploration | None  # None: a black-box learner with its own sampling
 
     @property
     def update(self) -> int: ...
 
+    @property
+    def theta(self) -> np.ndarray:
+        """``(n_params,)`` the full policy parameters (``mean()`` and any log sigmas)."""
+        ...
+
     def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
 
-    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateReport: ...
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
 
-    def mean(self) -> np.ndarray: ...
+    def mean(self) -> np.ndarray:
+        """The policy without exploration, as the task runs it."""
+        ...
+
+    def step_metric(self, theta: np.ndarray) -> np.ndarray | None:
+        """``(n, n)`` the exact Fisher matrix at the full ``theta``, in which the angle between
+        successive steps is measured (None: the learner has no such metric)."""
+        ...
 
     def state_dict(self) -> dict[str, Any]: ...
 
@@ -121,35 +121,6 @@ def update_rng(seed: int, update: int) -> np.random.Generator:
     running state, so a resumed run draws what the uninterrupted run drew.
     """
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(update)]))
-
-
-def perturbation_proposal(
-    exploration: Exploration,
-    theta: np.ndarray,
-    *,
-    seed: int,
-    update: int,
-    batch_size: int,
-    rng: np.random.Generator | None = None,
-) -> Proposal:
-    """The batch a perturbation-based learner asks for at update ``update``.
-
-    ``batch_size`` noise seeds are drawn from ``rng`` (default: :func:`update_rng` of ``(seed,
-    update)``), and ``exploration`` turns them into the rollouts' parameters, scores ``psi`` and
-    per-step noise. Shared by every learner that explores around a mean (eNAC, REINFORCE/GPOMDP,
-    PoWER), so they all ask for the very same rollouts under the same seed.
-    """
-    rng = update_rng(seed, update) if rng is None else rng
-    seeds = rng.integers(0, SEED_HIGH, size=batch_size, dtype=np.int64)
-    pert = exploration.perturb(theta, seeds)
-    return Proposal(
-        update=update,
-        theta=theta.copy(),
-        noise_seeds=seeds,
-        params=pert.params,
-        psi=pert.psi,
-        accel_noise=pert.accel_noise,
-    )
 
 
 def checked_returns(
@@ -237,12 +208,16 @@ def check_state(state: dict[str, Any], learner: str, settings: dict[str, Any]) -
 class MeanLearner:
     """What the learners that explore around a mean ``theta`` share (eNAC, vanilla, PoWER).
 
-    ``ask`` draws the batch with :func:`perturbation_proposal`, so every such learner asks for
-    the very same rollouts under the same seed. A subclass sets :attr:`NAME`, makes its update in
-    ``tell``, and lists in :meth:`_settings` what a resumed run must share with it.
+    ``ask`` draws ``batch_size`` noise seeds from :func:`update_rng` of ``(seed, update)`` and the
+    exploration turns them into the batch, so every such learner asks for the very same rollouts
+    under the same seed. theta is the exploration's full parameter vector: the task's parameters
+    and, where the exploration learns them, its log standard deviations. A subclass sets
+    :attr:`NAME`, makes its update in ``tell``, and lists in :meth:`_settings` what a resumed run
+    must share with it.
 
     Args:
-        theta0: Initial parameters. # (n,)
+        task_theta0: Initial parameters of the task (the primitive's, and its log time scale if
+            the exploration is timed). # (n_task,)
         exploration: How rollouts explore.
         batch_size: Rollouts per update, at least ``min_batch_size``.
         seed: Seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
@@ -253,51 +228,89 @@ class MeanLearner:
 
     def __init__(
         self,
-        theta0: np.ndarray,
-        exploration: Exploration,
+        task_theta0: np.ndarray,
+        exploration: GaussianExploration,
         *,
         batch_size: int,
         seed: int,
         min_batch_size: int = 2,
     ) -> None:
-        theta = checked_theta0(theta0)
+        if not isinstance(exploration, GaussianExploration):
+            raise InvalidInputError(
+                f"exploration must be a GaussianExploration, got {type(exploration).__name__}"
+            )
         if int(batch_size) != batch_size or batch_size < min_batch_size:
             raise InvalidInputError(
                 f"batch_size must be an integer >= {min_batch_size}, got {batch_size}"
             )
-        self.n_params = int(theta.size)
+        if exploration.mirrored and batch_size % 2:
+            raise InvalidInputError(
+                f"mirrored exploration needs an even batch_size, got {batch_size}"
+            )
+        self.exploration: GaussianExploration | None = exploration
+        self._exploration = exploration
+        self._theta = exploration.initial_theta(checked_theta0(task_theta0))
+        self.n_params = int(self._theta.size)
         self.batch_size = int(batch_size)
-        self.exploration = exploration
         self.seed = int(seed)
-        self._theta = theta.copy()
         self._update = 0
+        self._pending: tuple[int, np.ndarray, Perturbation] | None = None
 
     @property
     def update(self) -> int:
         """Number of updates made so far (= index of the next one)."""
         return self._update
 
-    def mean(self) -> np.ndarray:
-        """The current mean parameters (the policy without exploration). # (n,)"""
+    @property
+    def theta(self) -> np.ndarray:
+        """The full policy parameters (the task's and any learned log sigmas). # (n,)"""
         return self._theta.copy()
+
+    def mean(self) -> np.ndarray:
+        """The current mean parameters (the policy without exploration). # (n_task,)"""
+        return self._exploration.task_params(self._theta)
+
+    def step_metric(self, theta: np.ndarray) -> np.ndarray:
+        """The exploration's exact Fisher matrix at ``theta``. # (n, n)"""
+        return self._exploration.fisher(theta)
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """The next batch: ``batch_size`` noise seeds and the rollouts they define."""
-        return perturbation_proposal(
-            self.exploration,
-            self._theta,
-            seed=self.seed,
+        rng = update_rng(self.seed, self._update) if rng is None else rng
+        seeds = self._exploration.draw_seeds(rng, self.batch_size)
+        pert = self._exploration.perturb(self._theta, seeds)
+        self._pending = (self._update, seeds.copy(), pert)
+        return Proposal(
             update=self._update,
-            batch_size=self.batch_size,
-            rng=rng,
+            theta=self.mean(),
+            noise_seeds=seeds,
+            params=pert.params,
+            psi=pert.psi,
+            accel_noise=pert.accel_noise,
         )
+
+    def _perturbation(self, proposal: Proposal) -> Perturbation:
+        """The exploration of ``proposal``'s batch (as :meth:`ask` drew it, or drawn again from
+        its seeds at the current theta)."""
+        if self._pending is not None:
+            update, seeds, pert = self._pending
+            if update == proposal.update and np.array_equal(seeds, proposal.noise_seeds):
+                return pert
+        return self._exploration.perturb(self._theta, proposal.noise_seeds)
 
     def _checked_returns(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
         return checked_returns(proposal, returns, update=self._update, batch_size=self.batch_size)
 
     def _settings(self) -> dict[str, Any]:
         """The settings a checkpoint must share with this learner to be resumed by it."""
-        return {"seed": self.seed, "batch_size": self.batch_size}
+        ex = self._exploration
+        return {
+            "seed": self.seed,
+            "batch_size": self.batch_size,
+            "n_params": self.n_params,
+            "exploration": ex.kind,
+            "learn_sigma": ex.learn_sigma,
+        }
 
     def _extra_state(self) -> dict[str, Any]:
         """State beyond the mean and the update index (e.g. a memory of rollouts)."""
@@ -330,20 +343,20 @@ class MeanLearner:
         self._load_extra_state(state)
         self._theta = theta.copy()
         self._update = update
+        self._pending = None
 
 
 __all__ = [
     "SEED_HIGH",
+    "CriticInfo",
     "Learner",
     "MeanLearner",
     "Proposal",
     "UpdateInfo",
-    "UpdateReport",
     "check_positive",
     "check_state",
     "checked_returns",
     "checked_theta0",
-    "perturbation_proposal",
     "update_info",
     "update_rng",
 ]

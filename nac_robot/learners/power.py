@@ -29,7 +29,8 @@ Plain numpy; never imports a simulator.
 
 from __future__ import annotations
 
-from typing import Any, cast
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -41,7 +42,11 @@ from nac_robot.learners.interface import (
     checked_theta0,
     update_info,
 )
-from nac_robot.policies.exploration import Exploration, GaussianParameterExploration
+from nac_robot.policies.exploration import (
+    ExplorationKind,
+    ExplorationSettings,
+    GaussianExploration,
+)
 
 
 def power_weights(returns: np.ndarray, beta: float) -> np.ndarray:
@@ -53,48 +58,69 @@ def power_weights(returns: np.ndarray, beta: float) -> np.ndarray:
     return np.exp(beta * (r - r.max()) / span)
 
 
+@dataclass(frozen=True)
+class PoWERSettings(ExplorationSettings):
+    """Settings of :class:`PoWER` on a primitive (values are checked where it is built)."""
+
+    exploration: ExplorationKind = "parameter"
+    """PoWER explores in parameter space (``parameter``)."""
+    param_sigma: float = 1.0
+    """Standard deviation of the parameter noise [units of theta]."""
+    batch_size: int = 5
+    """New rollouts per update."""
+    n_best: int = 10
+    """Size of the importance set (best rollouts kept from all updates so far)."""
+    beta: float = 10.0
+    """Greediness of the return transformation (module docstring)."""
+
+
 class PoWER(MeanLearner):
     """PoWER with constant Gaussian parameter exploration and importance sampling of the best.
 
     Args:
-        theta0: Initial parameters. # (n,)
+        task_theta0: Initial parameters. # (n,)
         sigma: Exploration standard deviation [units of theta] (scalar or ``(n,)``); ignored
             when ``exploration`` is given.
         batch_size: New rollouts per update, >= 1 (learn-swing's loop needs >= 2).
         n_best: Size of the importance set (best rollouts kept from all updates so far), >= 1.
         beta: Greediness of the return transformation (module docstring), > 0.
         seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
-        exploration: A parameter exploration (``kind == "parameter"``); default
-            :class:`~nac_robot.policies.exploration.GaussianParameterExploration` with ``sigma``.
+        exploration: A parameter exploration with fixed sigmas; default one group per parameter
+            with standard deviation ``sigma``.
     """
 
     NAME = "PoWER"
 
     def __init__(
         self,
-        theta0: np.ndarray,
+        task_theta0: np.ndarray,
         sigma: float | np.ndarray = 1.0,
         *,
         batch_size: int,
         n_best: int = 10,
         beta: float = 5.0,
         seed: int = 0,
-        exploration: Exploration | None = None,
+        exploration: GaussianExploration | None = None,
     ) -> None:
-        theta = checked_theta0(theta0)
+        theta = checked_theta0(task_theta0)
         if exploration is None:
-            gauss = GaussianParameterExploration(sigma=sigma, n_params=theta.size)
-            exploration = cast(Exploration, gauss)  # frozen dataclass: mypy sees kind read-only
+            n = theta.size
+            exploration = GaussianExploration(
+                kind="parameter",
+                groups=tuple((i,) for i in range(n)),
+                sigma0=np.broadcast_to(np.asarray(sigma, dtype=float), (n,)),
+                learn_sigma=False,
+            )
+        if exploration.kind != "parameter" or exploration.learn_sigma or exploration.timed:
+            raise InvalidInputError(
+                "PoWER here explores in parameter space with fixed sigmas and no time scale; got "
+                f"a {exploration.kind!r} exploration"
+            )
         super().__init__(theta, exploration, batch_size=batch_size, seed=seed, min_batch_size=1)
         if int(n_best) != n_best or n_best < 1:
             raise InvalidInputError(f"n_best must be an integer >= 1, got {n_best}")
         if not (np.isfinite(beta) and beta > 0):
             raise InvalidInputError(f"beta must be a finite number > 0, got {beta}")
-        if self.exploration.kind != "parameter":
-            raise InvalidInputError(
-                f"PoWER here explores in parameter space; got a {self.exploration.kind!r} "
-                "exploration"
-            )
         self.n_best = int(n_best)
         self.beta = float(beta)
         self._memory_params = np.empty((0, self.n_params))  # (K, n) every rollout so far
@@ -121,13 +147,7 @@ class PoWER(MeanLearner):
         return info
 
     def _settings(self) -> dict[str, Any]:
-        return {
-            "seed": self.seed,
-            "batch_size": self.batch_size,
-            "n_best": self.n_best,
-            "beta": self.beta,
-            "exploration": self.exploration.kind,
-        }
+        return {**super()._settings(), "n_best": self.n_best, "beta": self.beta}
 
     def _extra_state(self) -> dict[str, Any]:
         """The memory of every rollout so far (the importance set is chosen from it)."""
@@ -147,4 +167,4 @@ class PoWER(MeanLearner):
         self._memory_returns = mr.copy()
 
 
-__all__ = ["PoWER", "power_weights"]
+__all__ = ["PoWER", "PoWERSettings", "power_weights"]

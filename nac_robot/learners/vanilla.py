@@ -29,13 +29,12 @@ REINFORCE whatever the rewards are.
 Step rules:
 * ``"kl"`` (default): ``dtheta = sqrt(2 kl / (g^T F g)) g``, a step of fixed length in the Fisher
   metric *along the vanilla gradient* (:func:`~nac_robot.estimators.steps.fisher_normalised_step`),
-  with the
-  exploration's exact Fisher matrix where it is known. eNAC takes the same step along ``F^-1 g``, so
+  with the exploration's exact Fisher matrix. eNAC takes the same step along ``F^-1 g``, so
   on the swing the two learners differ only in the direction of the step.
 * ``"fixed"``: ``dtheta = step_size * g`` (the classic learning rate; scale-dependent: the return is
   in metres, so a learning rate that works at the start is too large or too small later).
-* ``"natural"``: the same KL-bounded step along ``F^-1 g`` with the *exact* Fisher matrix of the
-  exploration (required): a natural gradient without eNAC's regression. With fewer rollouts than
+* ``"natural"``: the same KL-bounded step along ``F^-1 g`` with the exact Fisher matrix of the
+  exploration: a natural gradient without eNAC's regression. With fewer rollouts than
   parameters, eNAC's regression (Eq. 12) is under-determined and its minimum-norm solution lies
   in the span of the batch's ``psi`` -- the same subspace as the vanilla gradient; this rule
   shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
@@ -46,6 +45,7 @@ Plain numpy; never imports a simulator.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -60,14 +60,26 @@ from nac_robot.learners.interface import (
     check_positive,
     update_info,
 )
-from nac_robot.policies.exploration import Exploration
+from nac_robot.policies.exploration import ExplorationSettings, GaussianExploration
 from nac_robot.primitives.dmp import DMP
 
 StepRewards = Callable[[Proposal, np.ndarray], np.ndarray]
 """``(proposal, returns (M,)) -> rewards (M, T)``: the per-step rewards whose sum is each return."""
 
-StepScores = Callable[[Proposal], np.ndarray]
-"""``proposal -> grad log pi (M, T, n)`` per step (sums to ``proposal.psi`` over T)."""
+
+@dataclass(frozen=True)
+class VanillaSettings(ExplorationSettings):
+    """Settings of :class:`VanillaPolicyGradient` on a primitive: its exploration and its step
+    (values are checked where the learner is built)."""
+
+    estimator: Literal["reinforce", "gpomdp"] = "reinforce"
+    """``reinforce`` or ``gpomdp`` (module docstring)."""
+    batch_size: int = 10
+    """Rollouts per update (>= 2: the baseline is estimated from the batch)."""
+    step_size: float = 2.0
+    """KL bound [nats] for ``step_rule="kl"`` / ``"natural"``, learning rate for ``"fixed"``."""
+    step_rule: Literal["kl", "fixed", "natural"] = "kl"
+    """How the step is taken (module docstring)."""
 
 
 def terminal_step_rewards(proposal: Proposal, returns: np.ndarray, n_steps: int) -> np.ndarray:
@@ -75,27 +87,6 @@ def terminal_step_rewards(proposal: Proposal, returns: np.ndarray, n_steps: int)
     r = np.zeros((len(returns), n_steps))
     r[:, -1] = returns
     return r
-
-
-def default_step_scores(exploration: Exploration) -> StepScores:
-    """Per-step ``grad log pi`` of an exploration, ``(M, T, n)``.
-
-    Per-step exploration on a primitive (an exploration with ``policy.grad_log_prob_steps``, e.g.
-    :class:`~nac_robot.policies.exploration.PrimitiveExploration` of a ``StepExplorationPolicy``):
-    the
-    policy's per-step gradients ``J_k^T eps_k / sigma^2`` of the proposal's acceleration noise.
-    Anything else (parameter exploration): the whole ``psi`` at step 0, ``T = 1``.
-    """
-    policy = getattr(exploration, "policy", None)
-    per_step = getattr(policy, "grad_log_prob_steps", None)
-
-    def scores(proposal: Proposal) -> np.ndarray:
-        if proposal.accel_noise is not None and per_step is not None:
-            return np.asarray(per_step(proposal.accel_noise), dtype=float)
-        assert proposal.psi is not None
-        return np.asarray(proposal.psi, dtype=float)[:, None, :]
-
-    return scores
 
 
 def effort_step_rewards(dmp: DMP, effort_per_unit: float) -> StepRewards:
@@ -125,37 +116,33 @@ class VanillaPolicyGradient(MeanLearner):
     """REINFORCE or GPOMDP with variance-optimal baselines, as an ask/tell learner.
 
     Args:
-        theta0: Initial parameters. # (n,)
+        task_theta0: Initial parameters of the task. # (n_task,)
         exploration: How rollouts explore (the same objects :class:`EpisodicNAC` takes).
         estimator: ``"reinforce"`` or ``"gpomdp"``.
         batch_size: Rollouts per update, ``>= 2`` (the baseline is estimated from the batch).
         step_size: KL bound [nats] for ``step_rule="kl"``, learning rate for ``"fixed"``; > 0.
         step_rule: ``"kl"``, ``"fixed"`` or ``"natural"`` (module docstring).
         seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
-        fisher: Exact Fisher matrix of the exploration for the ``"kl"`` step, ``(n, n)``;
-            default the sample second moment of the batch's ``psi``.
         step_rewards: Per-step decomposition of the returns for GPOMDP (default: terminal).
-            GPOMDP's per-step scores are :func:`default_step_scores` of the exploration (the
-            attribute ``step_scores``).
+            GPOMDP's per-step scores are the exploration's
+            (:meth:`~nac_robot.policies.exploration.GaussianExploration.step_scores`).
     """
 
     NAME = "VanillaPolicyGradient"
 
     def __init__(
         self,
-        theta0: np.ndarray,
-        exploration: Exploration,
+        task_theta0: np.ndarray,
+        exploration: GaussianExploration,
         *,
         estimator: Literal["reinforce", "gpomdp"],
         batch_size: int,
         step_size: float,
         step_rule: Literal["kl", "fixed", "natural"] = "kl",
         seed: int = 0,
-        fisher: np.ndarray | None = None,
         step_rewards: StepRewards | None = None,
     ) -> None:
-        super().__init__(theta0, exploration, batch_size=batch_size, seed=seed)
-        n = self.n_params
+        super().__init__(task_theta0, exploration, batch_size=batch_size, seed=seed)
         if estimator not in ("reinforce", "gpomdp"):
             raise InvalidInputError(f"estimator must be 'reinforce' or 'gpomdp', got {estimator!r}")
         check_positive("step_size", step_size)
@@ -163,20 +150,10 @@ class VanillaPolicyGradient(MeanLearner):
             raise InvalidInputError(
                 f"step_rule must be 'kl', 'fixed' or 'natural', got {step_rule!r}"
             )
-        if step_rule == "natural" and fisher is None:
-            raise InvalidInputError("step_rule='natural' needs the exact fisher matrix")
-        if fisher is not None:
-            fisher = np.asarray(fisher, dtype=float)
-            if fisher.shape != (n, n) or not np.all(np.isfinite(fisher)):
-                raise InvalidInputError(
-                    f"fisher must be a finite ({n}, {n}) matrix, got shape {fisher.shape}"
-                )
         self.estimator = estimator
         self.step_size = float(step_size)
         self.step_rule = step_rule
-        self.fisher = fisher
         self.step_rewards = step_rewards
-        self.step_scores = default_step_scores(exploration)
 
     def gradient(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
         """The vanilla gradient estimate ``(n,)`` of ``proposal``'s batch (no step taken).
@@ -187,7 +164,7 @@ class VanillaPolicyGradient(MeanLearner):
         assert proposal.psi is not None
         if self.estimator == "reinforce":
             return reinforce_gradient(proposal.psi[:, None, :], returns[:, None]).w
-        scores = self.step_scores(proposal)  # (M, T, n)
+        scores = self._exploration.step_scores(self._theta, self._perturbation(proposal))
         if self.step_rewards is None:
             rewards = terminal_step_rewards(proposal, returns, scores.shape[1])
         else:
@@ -202,11 +179,8 @@ class VanillaPolicyGradient(MeanLearner):
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """One gradient step from the returns of ``proposal``'s rollouts."""
         returns = self._checked_returns(proposal, returns)
-        assert proposal.psi is not None
         g = self.gradient(proposal, returns)
-        fisher = self.fisher
-        if fisher is None:
-            fisher = proposal.psi.T @ proposal.psi / len(returns)
+        fisher = self.step_metric(self._theta)
         if self.step_rule == "kl":
             dtheta = fisher_normalised_step(g, fisher, self.step_size)
         elif self.step_rule == "natural":
@@ -222,21 +196,17 @@ class VanillaPolicyGradient(MeanLearner):
 
     def _settings(self) -> dict[str, Any]:
         return {
-            "seed": self.seed,
-            "batch_size": self.batch_size,
+            **super()._settings(),
             "estimator": self.estimator,
             "step_size": self.step_size,
             "step_rule": self.step_rule,
-            "exploration": self.exploration.kind,
-            "exact_fisher": self.fisher is not None,
         }
 
 
 __all__ = [
     "StepRewards",
-    "StepScores",
     "VanillaPolicyGradient",
-    "default_step_scores",
+    "VanillaSettings",
     "effort_step_rewards",
     "terminal_step_rewards",
 ]

@@ -1,35 +1,23 @@
 """Stochastic policies with their log-likelihood gradients, and how rollouts explore (numpy)."""
 
 from nac_robot.policies.exploration import (
-    Exploration,
-    ExplorationPolicy,
-    GaussianParameterExploration,
+    SEED_HIGH,
+    ExplorationKind,
+    GaussianExploration,
     Perturbation,
-    PrimitiveExploration,
-)
-from nac_robot.policies.learned_exploration import (
-    LearnedGaussianExploration,
     RolloutStats,
+    Sigmas,
     primitive_exploration,
 )
 from nac_robot.policies.linear_gaussian import LinearGaussianPolicy
-from nac_robot.policies.primitive import (
-    ParameterExplorationPolicy,
-    PrimitiveRollouts,
-    StepExplorationPolicy,
-)
 
 __all__ = [
-    "Exploration",
-    "ExplorationPolicy",
-    "GaussianParameterExploration",
-    "LearnedGaussianExploration",
+    "SEED_HIGH",
+    "ExplorationKind",
+    "GaussianExploration",
     "LinearGaussianPolicy",
-    "ParameterExplorationPolicy",
     "Perturbation",
-    "PrimitiveExploration",
-    "PrimitiveRollouts",
     "RolloutStats",
-    "StepExplorationPolicy",
+    "Sigmas",
     "primitive_exploration",
 ]

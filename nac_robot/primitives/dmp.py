@@ -294,7 +294,7 @@ class DMP:
 
         ``params``: (n,) or (B, n) or None; ``q``, ``qd``: (B, D) or broadcastable [rad, rad/s];
         ``phase``: scalar or (B,); returns (B, D). This is the policy mean of
-        :mod:`nac_robot.policies.primitive`.
+        :mod:`nac_robot.policies.exploration`.
         """
         tau = self.duration_s if duration_s is None else float(duration_s)
         w, g, y0 = self._resolve(params, start, goal)

@@ -6,32 +6,19 @@ import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from nac_robot.errors import ConfigError
-from nac_robot.swing.reward import SwingRewardWeights
-
-MIN_BATCH_SIZE = 2
-"""eNAC regresses each return on ``[psi, 1]``: two rollouts are the least that separate the
-gradient from the constant ``J``."""
-
-
-TABLE2_KEYS: tuple[str, ...] = (
-    "learn_sigma",
-    "mirrored",
-    "critic_angle_deg",
-    "reuse",
-    "memory",
-    "min_ess",
-    "ess_floor",
-    "max_critic_batches",
-    "fisher_ridge",
-    "forget",
-    "returns",
+from nac_robot.learners import (
+    SETTINGS,
+    ENACSettings,
+    LearnerSettings,
+    learner_name,
+    make_settings,
 )
-"""The fields that only the Table-2 critic reads (``critic="table2"``)."""
+from nac_robot.swing.reward import SwingRewardWeights
 
 
 @dataclass(frozen=True)
@@ -48,35 +35,10 @@ class LearnSwingConfig:
     once at the end, without exploration, to report its distance; those evaluation episodes are
     not counted here (``summary.json`` reports them as ``evaluation_episodes``)."""
 
-    batch_size: int = 10
-    """Rollouts per update (M >= 2). The batch critic regresses on these alone (with fewer
-    rollouts than parameters + 1 under-determined and ridge-regularised, see
-    :class:`nac_robot.learners.EpisodicNAC`); the Table-2 critic adds them to its memory of
-    reweighted earlier rollouts."""
-
-    exploration: Literal["per_step", "parameter"] = "per_step"
-    """``per_step``: Gaussian noise on the primitive's acceleration at every integration step (the
-    paper's setting); ``parameter``: Gaussian noise on theta, held for the episode."""
-
-    accel_sigma_radps2: float = 50.0
-    """Standard deviation of the per-step acceleration noise [rad/s^2] (``per_step``), drawn
-    independently at every 2 ms step of the primitive and every joint."""
-
-    param_sigma: float = 0.1
-    """Standard deviation of the parameter noise [units of theta, i.e. rad for DMP weights]
-    (``parameter``). A DMP weight shifts its joint's path by about its own size [rad] where its
-    basis function is active."""
-
-    step_size: float = 1.0
-    """Per-update step: the KL bound [nats] between old and new rollout distributions for
-    ``step_rule=kl``, the learning rate for ``step_rule=fixed``."""
-
-    step_rule: Literal["kl", "fixed"] = "kl"
-    """``kl``: step of fixed length in the Fisher metric; ``fixed``: theta += step_size * w."""
-
-    ridge: float = 1e-6
-    """Relative ridge of the batch critic's eNAC regression when it is singular or
-    ill-conditioned (the Table-2 critic's ridge, in the Fisher metric, is fisher_ridge)."""
+    learner: LearnerSettings = field(default_factory=ENACSettings)
+    """The learner and its settings: by default episodic NAC's exploration, critic and actor
+    (:class:`nac_robot.learners.ENACSettings`); any learner of the registry
+    (:mod:`nac_robot.learners.registry`) runs the same way (the comparison does)."""
 
     n_basis: int = 0
     """Basis functions per joint of the learned primitive; 0 keeps the imitation's. A smaller
@@ -94,54 +56,6 @@ class LearnSwingConfig:
     duration_sigma: float = 0.1
     """Standard deviation of the log time scale's exploration (learn_duration): 0.1 varies the
     duration by about 10 %."""
-
-    critic: Literal["batch", "table2"] = "table2"
-    """``batch``: one eNAC regression per batch of fresh rollouts, then a step
-    (:class:`nac_robot.learners.EpisodicNAC`); ``table2``: the critic of Table 2 as written, which
-    gathers (and with ``reuse=importance`` re-weights earlier) rollouts until its estimate is
-    determined and has converged, then steps (:class:`nac_robot.learners.Table2NAC`). The options
-    below, up to ``returns``, apply to ``table2`` only."""
-
-    learn_sigma: bool = True
-    """``table2``: the exploration's log standard deviations (one per joint, and the duration's)
-    are policy parameters moved by the same natural gradient."""
-
-    mirrored: bool = False
-    """``table2``: mirrored (antithetic) exploration: rollouts come in pairs with opposite noise;
-    batch_size must be even."""
-
-    critic_angle_deg: float = 30.0
-    """``table2``: the critic has converged when the Fisher-metric angle between successive
-    estimates is below this [deg]."""
-
-    reuse: Literal["importance", "none"] = "importance"
-    """``table2``: reuse rollouts of earlier policies with exact importance weights (``none``:
-    fresh rollouts only, the memory emptied after each step)."""
-
-    memory: int = 300
-    """``table2``: most rollouts the critic keeps (whole batches, oldest dropped first)."""
-
-    min_ess: float = 0.0
-    """``table2``: effective sample size at which the regression counts as determined (0: the
-    number of unknowns)."""
-
-    ess_floor: float = 50.0
-    """``table2``: a step is halved until the memory's effective sample size under the new policy
-    is at least this (0: never shortened)."""
-
-    max_critic_batches: int = 1
-    """``table2``: the actor steps after at most this many batches, converged or not (a large
-    value gives Table 2 as written: it waits until the estimate is determined and converged)."""
-
-    fisher_ridge: float = 0.0
-    """``table2``: ridge lambda0 in the Fisher metric (covariant); lambda = lambda0 n / ESS."""
-
-    forget: float = 1.0
-    """``table2``: weight factor per actor step of age of a reused batch (1: no forgetting)."""
-
-    returns: Literal["raw", "standardised", "rank"] = "raw"
-    """``table2``: the returns the critic regresses on; ``rank`` (centred ranks) is fitness
-    shaping, not the paper's estimator."""
 
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""
@@ -181,33 +95,19 @@ class LearnSwingConfig:
             f"episodes must be an integer >= 0, got {self.episodes!r}",
         )
         need(
-            is_int(self.batch_size) and self.batch_size >= MIN_BATCH_SIZE,
-            f"batch_size must be an integer >= {MIN_BATCH_SIZE} (eNAC needs at least two "
-            f"rollouts per update), got {self.batch_size!r}",
+            isinstance(self.learner, tuple(SETTINGS.values())),
+            f"learner must be the settings of a learner ({', '.join(SETTINGS)})",
         )
+        batch = self.learner.batch_size
         need(
-            self.episodes == 0 or self.episodes >= self.batch_size,
-            f"episodes ({self.episodes}) must be 0 or at least batch_size ({self.batch_size})",
+            self.episodes == 0 or self.episodes >= batch,
+            f"episodes ({self.episodes}) must be 0 or at least batch_size ({batch})",
         )
+        v = self.duration_sigma
         need(
-            self.exploration in ("per_step", "parameter"),
-            f"exploration must be 'per_step' or 'parameter', got {self.exploration!r}",
+            isinstance(v, int | float) and math.isfinite(v) and v > 0,
+            f"duration_sigma must be a finite number > 0, got {v!r}",
         )
-        need(
-            self.step_rule in ("kl", "fixed"),
-            f"step_rule must be 'kl' or 'fixed', got {self.step_rule!r}",
-        )
-        for name in ("accel_sigma_radps2", "param_sigma", "step_size", "duration_sigma"):
-            v = getattr(self, name)
-            need(
-                isinstance(v, int | float) and math.isfinite(v) and v > 0,
-                f"{name} must be a finite number > 0, got {v!r}",
-            )
-        need(
-            isinstance(self.ridge, int | float) and math.isfinite(self.ridge) and self.ridge >= 0,
-            f"ridge must be a finite number >= 0, got {self.ridge!r}",
-        )
-        self._check_table2(need, is_int)
         need(
             is_int(self.n_basis) and self.n_basis >= 0,
             f"n_basis must be an integer >= 0 (0: keep the imitation's), got {self.n_basis!r}",
@@ -228,55 +128,20 @@ class LearnSwingConfig:
         object.__setattr__(self, "out_dir", Path(self.out_dir))
         object.__setattr__(self, "imitation_dir", Path(self.imitation_dir))
 
-    def _check_table2(self, need: Any, is_int: Any) -> None:
-        """The checks of the Table-2 critic's fields."""
-        need(
-            self.critic in ("batch", "table2"),
-            f"critic must be 'batch' or 'table2', got {self.critic!r}",
-        )
-        need(
-            not self.mirrored or (self.critic == "table2" and self.batch_size % 2 == 0),
-            "mirrored needs critic='table2' and an even batch_size",
-        )
-        need(
-            self.reuse in ("importance", "none"),
-            f"reuse must be 'importance' or 'none', got {self.reuse!r}",
-        )
-        need(
-            self.returns in ("raw", "standardised", "rank"),
-            f"returns must be 'raw', 'standardised' or 'rank', got {self.returns!r}",
-        )
-        need(
-            is_int(self.memory) and self.memory >= self.batch_size,
-            f"memory must be an integer >= batch_size, got {self.memory!r}",
-        )
-        need(
-            is_int(self.max_critic_batches) and self.max_critic_batches >= 1,
-            f"max_critic_batches must be an integer >= 1, got {self.max_critic_batches!r}",
-        )
-        for name in ("min_ess", "ess_floor", "fisher_ridge"):
-            v = getattr(self, name)
-            need(
-                isinstance(v, int | float) and math.isfinite(v) and v >= 0,
-                f"{name} must be a finite number >= 0, got {v!r}",
-            )
-        need(
-            isinstance(self.critic_angle_deg, int | float) and 0 < self.critic_angle_deg <= 180,
-            f"critic_angle_deg must be in (0, 180], got {self.critic_angle_deg!r}",
-        )
-        need(
-            isinstance(self.forget, int | float) and 0 < self.forget <= 1,
-            f"forget must be in (0, 1], got {self.forget!r}",
-        )
-
     @property
     def n_updates(self) -> int:
         """Number of updates the budget allows: ``episodes // batch_size``."""
-        return self.episodes // self.batch_size
+        return self.episodes // self.learner.batch_size
+
+    @property
+    def duration_sigma0(self) -> float | None:
+        """The initial exploration of the log time scale (None: the duration is not learned)."""
+        return self.duration_sigma if self.learn_duration else None
 
     def to_json(self) -> dict[str, Any]:
         """The configuration as JSON-able values (paths as strings)."""
         d = asdict(self)
+        d["learner"] = {"name": learner_name(self.learner), **d["learner"]}
         d["out_dir"] = str(self.out_dir)
         d["imitation_dir"] = str(self.imitation_dir)
         return d
@@ -289,17 +154,18 @@ class LearnSwingConfig:
         if unknown:
             raise ConfigError(f"unknown config keys {sorted(unknown)}; allowed: {sorted(known)}")
         kwargs = dict(values)
-        if "reward" in kwargs and isinstance(kwargs["reward"], Mapping):
+        if isinstance(kwargs.get("reward"), Mapping):
             kwargs["reward"] = SwingRewardWeights(**kwargs["reward"])
+        if isinstance(kwargs.get("learner"), Mapping):
+            settings = dict(kwargs["learner"])
+            kwargs["learner"] = make_settings(str(settings.pop("name", "enac")), settings)
         return cls(**kwargs)
 
     def fingerprint_values(self, initial_policy_digest: str) -> dict[str, Any]:
         """What must be equal for a run to resume another: everything that changes the numbers.
 
         Not included: the episode budget (a run stopped by its budget may be extended), the
-        folders, the thread count, recording and progress settings. The Table-2 critic's fields
-        (:data:`TABLE2_KEYS`) enter only for ``critic="table2"``; a batch-critic run has the
-        fingerprint it had before those fields existed, so such a run resumes.
+        folders, the thread count, recording and progress settings.
         """
         d = self.to_json()
         for k in (
@@ -312,11 +178,8 @@ class LearnSwingConfig:
             "progress",
         ):
             d.pop(k)
-        if self.critic == "batch":
-            for k in ("critic", *TABLE2_KEYS):
-                d.pop(k)
         d["initial_policy_sha256"] = initial_policy_digest
         return d
 
 
-__all__ = ["MIN_BATCH_SIZE", "TABLE2_KEYS", "LearnSwingConfig"]
+__all__ = ["LearnSwingConfig"]

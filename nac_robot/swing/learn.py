@@ -17,13 +17,8 @@ import numpy as np
 from rerun.blueprint import Corner2D
 
 from nac_robot.errors import CheckpointError
-from nac_robot.learners import EpisodicNAC, Table2NAC, Table2Settings
-from nac_robot.policies import (
-    ParameterExplorationPolicy,
-    PrimitiveExploration,
-    StepExplorationPolicy,
-)
-from nac_robot.policies.learned_exploration import primitive_exploration
+from nac_robot.learners import Learner
+from nac_robot.learners import build_learner as registry_build_learner
 from nac_robot.primitives import DMP, FitSettings
 from nac_robot.recording import (
     TIMELINE_UPDATE,
@@ -250,64 +245,17 @@ def prepare_primitive(imitated: DMP, n_basis: int, learn_goal: bool) -> DMP:
     return dmp
 
 
-def build_learner(config: LearnSwingConfig, dmp: DMP) -> EpisodicNAC | Table2NAC:
-    """The episodic NAC of ``config`` on the primitive ``dmp``: :class:`Table2NAC` for
-    ``critic="table2"`` (:func:`build_table2_learner`), :class:`EpisodicNAC` for ``"batch"``."""
-    if config.critic == "table2":
-        return build_table2_learner(config, dmp)
-    policy: StepExplorationPolicy | ParameterExplorationPolicy
-    if config.exploration == "per_step":
-        policy = StepExplorationPolicy(dmp, config.accel_sigma_radps2)
-    else:
-        policy = ParameterExplorationPolicy(dmp, config.param_sigma)
-    timed = config.learn_duration
-    exploration = PrimitiveExploration(policy, config.duration_sigma if timed else None)
-    theta0 = dmp.get_params()
-    if timed:
-        theta0 = np.append(theta0, 0.0)  # log time scale: start at the imitation's duration
-    return EpisodicNAC(
-        theta0,
-        exploration,
-        batch_size=config.batch_size,
-        step_size=config.step_size,
-        step_rule=config.step_rule,
-        ridge=config.ridge,
-        seed=config.seed,
-        fisher=exploration.fisher if timed else exploration.fisher(),
-    )
-
-
-def build_table2_learner(config: LearnSwingConfig, dmp: DMP) -> Table2NAC:
-    """The Table-2 episodic NAC of ``config`` on ``dmp``: exploration of ``config.exploration``
-    with one sigma per joint (learned with ``learn_sigma``), and the duration's if it is
-    learned."""
-    sigma0 = config.accel_sigma_radps2 if config.exploration == "per_step" else config.param_sigma
-    exploration = primitive_exploration(
+def build_learner(config: LearnSwingConfig, dmp: DMP) -> Learner:
+    """The learner of ``config`` on the primitive ``dmp``
+    (:func:`nac_robot.learners.build_learner`), the swing's duration learned if
+    ``config.learn_duration``."""
+    return registry_build_learner(
+        config.learner,
         dmp,
-        config.exploration,
-        sigma0,
-        duration_sigma0=config.duration_sigma if config.learn_duration else None,
-        learn_sigma=config.learn_sigma,
-        mirrored=config.mirrored,
+        seed=config.seed,
+        duration_sigma0=config.duration_sigma0,
+        effort_per_unit=config.reward.effort_per_unit,
     )
-    settings = Table2Settings(
-        batch_size=config.batch_size,
-        step_size=config.step_size,
-        step_rule=config.step_rule,
-        angle_deg=config.critic_angle_deg,
-        reuse=config.reuse,
-        memory=config.memory,
-        min_ess=config.min_ess,
-        ess_floor=config.ess_floor,
-        max_critic_batches=config.max_critic_batches,
-        ridge=config.fisher_ridge,
-        forget=config.forget,
-        returns=config.returns,
-    )
-    theta0 = dmp.get_params()
-    if config.learn_duration:
-        theta0 = np.append(theta0, 0.0)  # log time scale: start at the imitation's duration
-    return Table2NAC(theta0, exploration, settings, seed=config.seed)
 
 
 def build_task(

@@ -115,14 +115,13 @@ class RecordingSink(Protocol):
     def merge(self) -> Path: ...
 
 
-def update_diagnostics(record: UpdateRecord, learner: Learner) -> dict[str, float]:
+def update_diagnostics(record: UpdateRecord) -> dict[str, float]:
     """The figures of an update worth a plot each: every finite number its record carries (one
     level of mappings flattened as ``name/key``) but its counters, the mean policy's distance
-    (plotted on its own) and the batch's means and maxima (the episodes' own values show them),
-    and the exploration's standard deviations (``exploration_sigma``, the mean over its
-    dimensions, and ``duration_sigma``): the learned ones a record carries, else the fixed ones
-    of the learner's exploration. A condition number, which spans
-    orders of magnitude, is given as its log10 (``log10_condition_number``)."""
+    (plotted on its own) and the batch's means and maxima (the episodes' own values show them);
+    the exploration's standard deviations as ``exploration_sigma`` (the mean over its joints) and
+    ``duration_sigma``. A condition number, which spans orders of magnitude, is given as its
+    log10 (``log10_condition_number``)."""
     values: dict[str, float] = {}
 
     def add(name: str, v: object) -> None:
@@ -134,24 +133,14 @@ def update_diagnostics(record: UpdateRecord, learner: Learner) -> dict[str, floa
     for name, v in record.to_json().items():
         if name in _NOT_DIAGNOSTICS:
             continue
-        if isinstance(v, Mapping):
+        if name == "sigma":
+            if v:
+                add("exploration_sigma", float(np.mean(v)))
+        elif isinstance(v, Mapping):
             for key, inner in v.items():
-                if key == "sigma" and inner:  # a learner that learns its exploration
-                    add("exploration_sigma", float(np.mean(inner)))
-                elif key == "duration_sigma":
-                    add("duration_sigma", inner)
-                else:
-                    add(f"{name}/{key}", inner)
+                add(f"{name}/{key}", inner)
         else:
             add(name, v)
-    if not any("sigma" in name for name in values):
-        exploration = getattr(learner, "exploration", None)
-        sigma = getattr(exploration, "sigma", None)  # parameter exploration
-        if sigma is None:  # exploration of a primitive: its policy's
-            sigma = getattr(getattr(exploration, "policy", None), "sigma", None)
-        if sigma is not None:
-            add("exploration_sigma", float(np.mean(sigma)))
-        add("duration_sigma", getattr(exploration, "duration_sigma", None))
     return values
 
 
@@ -324,15 +313,14 @@ def _update(
 ) -> RunState:
     """One update: ask, simulate, tell, and write its records; returns the state after it."""
     out = config.out_dir
-    policy_theta = getattr(learner, "theta", None)  # the full policy, where it holds more
-    mean_before = learner.mean()
+    theta_before = learner.theta  # the full policy (the task's parameters, any learned sigmas)
     proposal = learner.ask()
     u = proposal.update
     m = len(proposal.noise_seeds)
     params, noise = _batch_inputs(proposal)
     result = task.run(params, noise, record=recording is not None)
     info = learner.tell(proposal, result.returns[:m])
-    step_angle, last_step = _step_angle(learner, mean_before, state.last_step)
+    step_angle, last_step = _step_angle(learner, theta_before, state.last_step)
 
     first = state.episodes
     episodes = [
@@ -340,23 +328,26 @@ def _update(
         for i in range(m)
     ]
     mean_policy = _rollout(result, m)
-    exploration = getattr(learner, "exploration", None)  # black-box learners have none
+    exploration = learner.exploration
     write_json(
         out / "updates" / f"{update_name(u)}.json",
         {
             "update": u,
             "exploration": None if exploration is None else exploration.kind,
             "theta": proposal.theta,
-            **({} if policy_theta is None else {"policy_theta": policy_theta}),
+            "policy_theta": theta_before,
             "episodes": [e.to_json() for e in episodes],
             "mean_policy": mean_policy.to_json(),
             "info": info._asdict(),
         },
     )
     task.save_policy(out / "policies" / f"{update_name(u)}.npz", learner.mean())
-    record = UpdateRecord.of(info, episodes, mean_policy, first + m, step_angle_deg=step_angle)
+    sigmas = None if exploration is None else exploration.sigmas(learner.theta)
+    record = UpdateRecord.of(
+        info, episodes, mean_policy, first + m, step_angle_deg=step_angle, sigmas=sigmas
+    )
     if recording is not None:
-        diagnostics = update_diagnostics(record, learner)
+        diagnostics = update_diagnostics(record)
         part = recording.open(u, list(diagnostics))
         try:
             for i, e in enumerate(episodes):
@@ -379,15 +370,14 @@ def _update(
 
 
 def _step_angle(
-    learner: Learner, mean_before: np.ndarray, last_step: tuple[float, ...] | None
+    learner: Learner, theta_before: np.ndarray, last_step: tuple[float, ...] | None
 ) -> tuple[float | None, tuple[float, ...] | None]:
-    """The Fisher-metric angle [deg] between the step just made and the previous non-zero one,
-    for learners with an exact metric (``learner.step_metric(theta)``, the exploration's Fisher
-    matrix), and the step to remember for the next update. ``None`` where it cannot be measured
-    (the learner has no exact metric, took no step, or there is no previous step)."""
-    metric = getattr(learner, "step_metric", None)
-    fisher = None if metric is None else metric(mean_before)
-    step = learner.mean() - mean_before
+    """The angle [deg] between the step just made and the previous non-zero one in the
+    exploration's exact Fisher metric at ``theta_before`` (:meth:`Learner.step_metric`), and the
+    step to remember for the next update. ``None`` where it cannot be measured (the learner has
+    no exact metric, took no step, or there is no previous step)."""
+    fisher = learner.step_metric(theta_before)
+    step = learner.theta - theta_before
     if fisher is None or not np.any(step):
         return None, last_step
     angle = None

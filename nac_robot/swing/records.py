@@ -15,8 +15,8 @@ from typing import Protocol
 
 import numpy as np
 
-from nac_robot.learners.interface import UpdateReport
-from nac_robot.learners.table2 import Table2UpdateInfo
+from nac_robot.learners.interface import CriticInfo, UpdateInfo
+from nac_robot.policies.exploration import Sigmas
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.reward import RewardTerms
 
@@ -113,8 +113,8 @@ def _finite_or_none(v: float) -> float | None:
 
 @dataclass(frozen=True)
 class CriticRecord:
-    """What the Table-2 critic and actor did in one update
-    (:class:`~nac_robot.learners.Table2NAC`; None in the records of other learners)."""
+    """What the critic of episodic NAC and its actor did in one update
+    (:class:`~nac_robot.learners.interface.CriticInfo`; None for learners without a critic)."""
 
     stepped: bool  # the actor stepped after this batch
     actor_steps: int  # actor steps so far, this one included
@@ -125,11 +125,9 @@ class CriticRecord:
     critic_angle_deg: float | None  # Fisher angle to the previous estimate (None: none yet)
     effective_dof: float  # directions the weighted data determine
     ridge: float  # the Fisher ridge's lambda
-    sigma: tuple[float, ...]  # exploration standard deviation per joint after the update
-    duration_sigma: float | None  # the log time scale's (None: the duration is not learned)
 
     @classmethod
-    def of(cls, info: Table2UpdateInfo) -> CriticRecord:
+    def of(cls, info: CriticInfo) -> CriticRecord:
         return cls(
             stepped=bool(info.stepped),
             actor_steps=int(info.actor_steps),
@@ -140,15 +138,11 @@ class CriticRecord:
             critic_angle_deg=_finite_or_none(info.critic_angle_deg),
             effective_dof=float(info.effective_dof),
             ridge=float(info.ridge),
-            sigma=tuple(float(v) for v in info.sigma),
-            duration_sigma=_finite_or_none(info.duration_sigma),
         )
 
     @classmethod
     def from_json(cls, values: Mapping[str, JSON]) -> CriticRecord:
-        kwargs = {f.name: values[f.name] for f in fields(cls)}
-        kwargs["sigma"] = tuple(float(v) for v in values["sigma"])
-        return cls(**kwargs)
+        return cls(**{f.name: values[f.name] for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -170,27 +164,28 @@ class UpdateRecord:
     kl_step: float
     condition_number: float | None  # None where it is not finite
     regularised: bool
-    step_angle_deg: float | None = None  # Fisher angle between this step and the previous one
-    critic: CriticRecord | None = None  # the Table-2 critic's figures
+    step_angle_deg: float | None  # Fisher angle between this step and the previous one
+    critic: CriticRecord | None  # the critic's figures (None: the learner has no critic)
+    sigma: tuple[float, ...] | None  # exploration sigma per joint after the update (None: none)
+    duration_sigma: float | None  # the log time scale's (None: the duration is not learned)
 
     @classmethod
     def of(
         cls,
-        info: UpdateReport,
+        info: UpdateInfo,
         episodes: Sequence[EpisodeRecord],
         mean_policy: Rollout,
         total_episodes: int,
+        *,
         step_angle_deg: float | None = None,
+        sigmas: Sigmas | None = None,
     ) -> UpdateRecord:
         """The record of an update from the learner's report, the batch and the mean policy.
 
         ``step_angle_deg``: the angle between this update's step and the previous one in the
-        exploration's exact Fisher metric, where the loop measured it (a Table-2 learner reports
-        its own).
+        exploration's exact Fisher metric, where the loop measured it; ``sigmas``: the
+        exploration's standard deviations after the update (None for a black-box learner).
         """
-        critic = CriticRecord.of(info) if isinstance(info, Table2UpdateInfo) else None
-        if isinstance(info, Table2UpdateInfo):
-            step_angle_deg = _finite_or_none(info.step_angle_deg)
         distances = [distance_or_zero(e.rollout.outcome.distance_m) for e in episodes]
         hits = [bool(e.rollout.outcome.hit) for e in episodes]
         return cls(
@@ -212,7 +207,9 @@ class UpdateRecord:
             else None,
             regularised=info.regularised,
             step_angle_deg=step_angle_deg,
-            critic=critic,
+            critic=None if info.critic is None else CriticRecord.of(info.critic),
+            sigma=None if sigmas is None else sigmas.sigma,
+            duration_sigma=None if sigmas is None else sigmas.duration_sigma,
         )
 
     def to_json(self) -> dict[str, JSON]:
@@ -220,14 +217,15 @@ class UpdateRecord:
 
     @classmethod
     def from_json(cls, values: Mapping[str, JSON]) -> UpdateRecord:
-        """Inverse of :meth:`to_json` (a non-finite float was written as None: NaN again; the
-        optional fields may be missing, as in the records of runs made before they existed)."""
-        kwargs = {f.name: values[f.name] for f in fields(cls) if f.name in values}
+        """Inverse of :meth:`to_json` (a non-finite float was written as None: NaN again)."""
+        kwargs = {f.name: values[f.name] for f in fields(cls)}
         for name in ("mean_return", "max_return", "J", "gradient_norm", "step_norm", "kl_step"):
             if kwargs[name] is None:
                 kwargs[name] = math.nan
-        if kwargs.get("critic") is not None:
+        if kwargs["critic"] is not None:
             kwargs["critic"] = CriticRecord.from_json(kwargs["critic"])
+        if kwargs["sigma"] is not None:
+            kwargs["sigma"] = tuple(float(v) for v in kwargs["sigma"])
         return cls(**kwargs)
 
 
@@ -241,8 +239,8 @@ class StepStatistics:
 
     median_step_angle_deg: float | None  # None: no angle measured (black-box learners)
     step_angles_measured: int
-    actor_steps: int | None  # Table-2 learners: steps made (others step on every update)
-    median_ess: float | None  # Table-2 learners: median effective sample size of the critic
+    actor_steps: int | None  # learners with a critic: steps made (others step on every update)
+    median_ess: float | None  # learners with a critic: median effective sample size
     sigma_first: tuple[float, ...] | None  # exploration sigma per joint after the first update
     sigma_last: tuple[float, ...] | None  # ... and after the last one
 
@@ -250,13 +248,14 @@ class StepStatistics:
     def of(cls, history: Sequence[UpdateRecord]) -> StepStatistics:
         angles = [h.step_angle_deg for h in history if h.step_angle_deg is not None]
         critics = [h.critic for h in history if h.critic is not None]
+        sigmas = [h.sigma for h in history if h.sigma is not None]
         return cls(
             median_step_angle_deg=float(np.median(angles)) if angles else None,
             step_angles_measured=len(angles),
             actor_steps=critics[-1].actor_steps if critics else None,
             median_ess=float(np.median([c.ess for c in critics])) if critics else None,
-            sigma_first=critics[0].sigma if critics else None,
-            sigma_last=critics[-1].sigma if critics else None,
+            sigma_first=sigmas[0] if sigmas else None,
+            sigma_last=sigmas[-1] if sigmas else None,
         )
 
 
@@ -284,7 +283,7 @@ class RunState:
     @classmethod
     def from_json(cls, values: Mapping[str, JSON]) -> RunState:
         best = values["best"]
-        last = values.get("last_step")
+        last = values["last_step"]
         return cls(
             last_step=None if last is None else tuple(float(v) for v in last),
             history=tuple(UpdateRecord.from_json(h) for h in values["history"]),

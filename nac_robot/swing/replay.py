@@ -68,7 +68,13 @@ class _Run:
         self.config = LearnSwingConfig.from_json(read_json(self.dir / "config.json")["config"])
         dmp = DMP.load(self.dir / "policies" / "initial.npz")
         self.task: TBallSwingTask = build_task(self.config, dmp)  # results do not depend on it
-        self.exploration = build_learner(self.config, dmp).exploration
+        exploration = build_learner(self.config, dmp).exploration
+        if exploration is None:
+            raise InvalidInputError(
+                f"{self.dir} was learned by a black-box learner whose episodes have no noise "
+                "seeds to replay"
+            )
+        self.exploration = exploration
 
     def n_updates(self) -> int:
         return len(list((self.dir / "updates").glob("update_*.json")))
@@ -76,7 +82,7 @@ class _Run:
     def update_record(self, update: int, what: str) -> dict[str, JSON]:
         path = self.dir / "updates" / f"{update_name(update)}.json"
         if not path.is_file():
-            done, m = self.n_updates(), self.config.batch_size
+            done, m = self.n_updates(), self.config.learner.batch_size
             raise InvalidInputError(
                 f"{what} is not in {self.dir}: the run holds updates 0..{done - 1} "
                 f"(episodes 0..{done * m - 1}, {m} per update)"
@@ -86,8 +92,7 @@ class _Run:
     def update_batch(self, rec: dict[str, JSON], record: bool) -> BatchResult:
         """The batch of update ``rec`` again: its M explorative rollouts, then its mean policy."""
         theta = np.asarray(rec["theta"], dtype=float)
-        # a learner whose policy holds more than the task's parameters (learned sigmas) wrote it
-        policy_theta = np.asarray(rec.get("policy_theta", rec["theta"]), dtype=float)
+        policy_theta = np.asarray(rec["policy_theta"], dtype=float)  # with any learned sigmas
         seeds = np.array([e["noise_seed"] for e in rec["episodes"]], dtype=np.int64)
         pert = self.exploration.perturb(policy_theta, seeds)
         params = np.vstack([pert.params, theta[None]])
@@ -164,7 +169,7 @@ def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> Repla
     docstring); record it to ``replay_episode_<episode>.rrd``."""
     episode = _check_index("episode", episode)
     run = _Run(run_dir)
-    update = episode // run.config.batch_size
+    update = episode // run.config.learner.batch_size
     rec = run.update_record(update, f"episode {episode}")
     by_episode = {int(e["episode"]): e for e in rec["episodes"]}
     if episode not in by_episode:

@@ -40,7 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from nac_robot.errors import ConfigError, InvalidInputError
-from nac_robot.policies.primitive import StepExplorationPolicy
+from nac_robot.policies.exploration import GaussianExploration, primitive_exploration
 from nac_robot.primitives.dmp import DMP
 
 
@@ -102,9 +102,9 @@ class MotorToyTask:
             learn_goal=True,
         )
 
-    def policy(self, sigma: float) -> StepExplorationPolicy:
+    def exploration(self, sigma: float) -> GaussianExploration:
         """Per-step exploration with std ``sigma`` [rad/s^2] on the acceleration."""
-        return StepExplorationPolicy(self.dmp(), sigma)
+        return primitive_exploration(self.dmp(), "per_step", sigma)
 
     @property
     def n_params(self) -> int:

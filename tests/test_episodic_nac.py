@@ -1,17 +1,16 @@
-"""The Table-2 episodic NAC: it learns (quadratic, 1-DOF toy), learns its exploration (sigma
+"""Episodic NAC (Table 2): it learns (quadratic, 1-DOF toy), learns its exploration (sigma
 shrinks as the cost converges), its reuse is exact, and it resumes bit for bit."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from nac_robot.errors import InvalidInputError
+from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.estimators.fisher_ridge import fisher_angle_deg
 from nac_robot.estimators.importance import effective_sample_size
-from nac_robot.learners.table2 import Table2NAC, Table2Settings
-from nac_robot.policies.learned_exploration import LearnedGaussianExploration, primitive_exploration
+from nac_robot.learners import ENACSettings, EpisodicNAC, build_learner
+from nac_robot.policies.exploration import GaussianExploration, RolloutStats
 from nac_robot.testbeds.motor_toy import MotorToyTask
 
 THETA_STAR = np.array([1.0, -2.0, 0.5, 1.5, -1.0, 0.0])
@@ -21,18 +20,35 @@ def quadratic_returns(params: np.ndarray) -> np.ndarray:
     return -np.sum((params - THETA_STAR) ** 2, axis=1)
 
 
-def _quadratic_learner(seed: int, **kw: object) -> Table2NAC:
-    ex = LearnedGaussianExploration(kind="parameter", n_w=6, sigma0=0.5)
-    settings = Table2Settings(**{"batch_size": 6, "step_size": 0.5, **kw})  # type: ignore[arg-type]
-    return Table2NAC(np.zeros(6), ex, settings, seed=seed)
+def _quadratic_learner(seed: int, **kw: object) -> EpisodicNAC:
+    ex = GaussianExploration(kind="parameter", n_w=6, sigma0=0.5)
+    base = {"batch_size": 6, "step_size": 0.5, "ess_floor": 0.0, "max_critic_batches": 8}
+    settings = ENACSettings(**{**base, **kw})  # type: ignore[arg-type]
+    return EpisodicNAC(np.zeros(6), ex, settings, seed=seed)
 
 
-def _drive(learner: Table2NAC, episodes: int, returns_of) -> list:
+def _drive(learner: EpisodicNAC, episodes: int, returns_of) -> list:
     infos = []
     while learner.update * learner.batch_size < episodes:
         p = learner.ask()
         infos.append(learner.tell(p, returns_of(p)))
     return infos
+
+
+def _step_angles(learner: EpisodicNAC, episodes: int, returns_of) -> list[float]:
+    """The Fisher-metric angle [deg] between each actor step and the previous one."""
+    assert learner.exploration is not None
+    angles, last = [], None
+    while learner.update * learner.batch_size < episodes:
+        before = learner.theta
+        p = learner.ask()
+        learner.tell(p, returns_of(p))
+        step = learner.theta - before
+        if np.any(step):
+            if last is not None:
+                angles.append(fisher_angle_deg(step, last, learner.exploration.fisher(before)))
+            last = step
+    return angles
 
 
 @pytest.mark.parametrize("reuse", ["importance", "none"])
@@ -43,8 +59,9 @@ def test_learns_the_quadratic_and_shrinks_its_sigma(reuse):
     infos = _drive(learner, 600, lambda p: quadratic_returns(p.params))
     err = float(np.sum((learner.mean() - THETA_STAR) ** 2))
     assert err < 0.05
-    assert infos[-1].sigma[0] < 0.2
-    assert sum(i.stepped for i in infos) >= 20
+    assert learner.exploration is not None
+    assert learner.exploration.sigmas(learner.theta).sigma[0] < 0.2
+    assert sum(i.critic.stepped for i in infos) >= 20
 
 
 def test_reuse_makes_successive_steps_agree():
@@ -54,8 +71,7 @@ def test_reuse_makes_successive_steps_agree():
 
     def med_angle(reuse: str) -> float:
         learner = _quadratic_learner(1, reuse=reuse, max_critic_batches=1, step_size=0.05)
-        infos = _drive(learner, 120, lambda p: quadratic_returns(p.params))
-        return float(np.nanmedian([i.step_angle_deg for i in infos]))
+        return float(np.median(_step_angles(learner, 120, lambda p: quadratic_returns(p.params))))
 
     assert med_angle("importance") < 45.0
     assert med_angle("none") > med_angle("importance") + 15.0
@@ -63,20 +79,26 @@ def test_reuse_makes_successive_steps_agree():
 
 def test_ess_reported_is_that_of_the_exact_mixture_weights():
     """Right after the batch is told, the ESS reported is Kong's ESS of the balance-heuristic
-    weights computed from the exploration's own log-likelihoods."""
+    weights of the four batches so far, computed here from each batch's seeds and the policy it
+    was drawn under."""
     learner = _quadratic_learner(2, max_critic_batches=1)
-    _drive(learner, 18, lambda p: quadratic_returns(p.params))  # three batches, three steps
-    p = learner.ask()
-    info = learner.tell(p, quadratic_returns(p.params))
     ex = learner.exploration
-    stats, batch_of = learner._stats, learner._batch_of  # noqa: SLF001 (white-box check)
-    theta_before = learner._batch_theta[-1]  # noqa: SLF001 (the theta the batch was told at)
-    batches, counts = np.unique(batch_of, return_counts=True)
-    num = np.exp(ex.log_prob(theta_before, stats))
-    den = np.stack([np.exp(ex.log_prob(learner._batch_theta[b], stats)) for b in batches], 1)  # noqa: SLF001
-    w = num / (den @ (counts / counts.sum()))
-    assert info.ess == pytest.approx(float(w.sum() ** 2 / np.sum(w**2)), rel=1e-9)
-    assert info.ess == pytest.approx(effective_sample_size(np.log(w)), rel=1e-9)
+    assert ex is not None
+    drawn: list[tuple[np.ndarray, RolloutStats]] = []
+    for _ in range(4):  # four batches, four steps
+        theta = learner.theta
+        p = learner.ask()
+        drawn.append((theta, ex.perturb(theta, p.noise_seeds).stats))
+        info = learner.tell(p, quadratic_returns(p.params))
+    stats = RolloutStats.concatenate([st for _, st in drawn])
+    target = drawn[-1][0]  # the policy the last batch was told at
+    num = np.exp(ex.log_prob(target, stats))
+    den = np.stack([np.exp(ex.log_prob(th, stats)) for th, _ in drawn], 1)
+    w = num / den.mean(axis=1)  # equal batch sizes: the mixture's weights are equal
+    assert info.critic is not None
+    assert info.critic.ess == pytest.approx(float(w.sum() ** 2 / np.sum(w**2)), rel=1e-9)
+    assert info.critic.ess == pytest.approx(effective_sample_size(np.log(w)), rel=1e-9)
+    assert 1.0 < info.critic.ess < 24.0
 
 
 def test_the_critic_waits_until_determined_and_converged():
@@ -84,9 +106,9 @@ def test_the_critic_waits_until_determined_and_converged():
     (ESS >= 7, i.e. two batches), and a step after max_critic_batches at the latest."""
     learner = _quadratic_learner(3, reuse="none", max_critic_batches=4, angle_deg=1.0)
     infos = _drive(learner, 6 * 12, lambda p: quadratic_returns(p.params))
-    gaps = np.diff([-1] + [i.update for i in infos if i.stepped])
+    gaps = np.diff([-1] + [i.update for i in infos if i.critic.stepped])
     assert gaps.min() >= 2 and gaps.max() <= 4
-    assert not infos[0].stepped
+    assert not infos[0].critic.stepped
 
 
 def test_toy_task_sigma_shrinks_as_the_cost_converges():
@@ -95,11 +117,19 @@ def test_toy_task_sigma_shrinks_as_the_cost_converges():
     reach at the initial sigma, and sigma falls below half its start while doing so."""
     task = MotorToyTask()
     dmp = task.dmp()
-    ex = primitive_exploration(dmp, "per_step", 10.0, learn_sigma=True)
-    settings = Table2Settings(
-        batch_size=22, step_size=3.0, step_rule="fixed", reuse="none", max_critic_batches=1
+    settings = ENACSettings(
+        accel_sigma_radps2=10.0,
+        learn_sigma=True,
+        batch_size=22,
+        step_size=3.0,
+        step_rule="fixed",
+        reuse="none",
+        max_critic_batches=1,
+        ess_floor=0.0,
     )
-    learner = Table2NAC(np.zeros(task.n_params), ex, settings, seed=0)
+    learner = build_learner(settings, dmp, seed=0)
+    ex = learner.exploration
+    assert ex is not None
     j_star = float(task.expected_cost(task.primitive_optimum().theta, 10.0))
     costs, sigmas = [], []
 
@@ -133,10 +163,13 @@ def test_resumes_bit_for_bit():
 
 
 def test_bad_settings():
-    with pytest.raises(InvalidInputError, match="reuse"):
-        Table2Settings(reuse="all")  # type: ignore[arg-type]
-    with pytest.raises(InvalidInputError, match="memory"):
-        Table2Settings(batch_size=10, memory=5)
-    with pytest.raises(InvalidInputError, match="forget"):
-        Table2Settings(forget=0.0)
-    assert math.isfinite(Table2Settings().step_size)
+    with pytest.raises(ConfigError, match="reuse"):
+        ENACSettings(reuse="all")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="memory"):
+        ENACSettings(batch_size=10, memory=5)
+    with pytest.raises(ConfigError, match="forget"):
+        ENACSettings(forget=0.0)
+    with pytest.raises(ConfigError, match="even batch_size"):
+        ENACSettings(mirrored=True, batch_size=7)
+    with pytest.raises(ConfigError, match="step_size"):
+        ENACSettings(step_size=float("nan"))

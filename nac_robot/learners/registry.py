@@ -1,0 +1,156 @@
+"""The one place learners are built: a learner's name, its settings, and the primitive it learns.
+
+learn-swing, the comparison and the experiments all build their learners here, from one frozen
+settings dataclass per learner (each field documented where it is declared, checked once):
+
+============  ===================================================================================
+``enac``      :class:`~nac_robot.learners.enac.EpisodicNAC` (Table 2; the batch critic is its
+              ``reuse="none"``, ``max_critic_batches=1`` setting), :class:`ENACSettings`
+``vanilla``   :class:`~nac_robot.learners.vanilla.VanillaPolicyGradient` (REINFORCE, GPOMDP),
+              :class:`VanillaSettings`
+``power``     :class:`~nac_robot.learners.power.PoWER`, :class:`PoWERSettings`
+``cma_es``    :class:`~nac_robot.learners.cma_es.CMAES`, :class:`CMAESSettings`
+============  ===================================================================================
+
+Every learner explores a :class:`~nac_robot.primitives.dmp.DMP`'s flat parameter vector (and its
+log time scale when the duration is learned); the learner itself never knows it is a DMP.
+
+Plain numpy; never imports a simulator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from nac_robot.errors import ConfigError
+from nac_robot.learners.cma_es import CMAES, CMAESSettings
+from nac_robot.learners.enac import ENACSettings, EpisodicNAC
+from nac_robot.learners.interface import Learner
+from nac_robot.learners.power import PoWER, PoWERSettings
+from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings, effort_step_rewards
+from nac_robot.primitives.dmp import DMP
+
+LearnerSettings = ENACSettings | VanillaSettings | PoWERSettings | CMAESSettings
+"""The settings of any learner of :data:`SETTINGS`."""
+
+SETTINGS: dict[str, type[LearnerSettings]] = {
+    "enac": ENACSettings,
+    "vanilla": VanillaSettings,
+    "power": PoWERSettings,
+    "cma_es": CMAESSettings,
+}
+"""Each learner's settings dataclass, by the learner's name."""
+
+
+def learner_name(settings: LearnerSettings) -> str:
+    """The registry's name of the learner that ``settings`` configure."""
+    for name, cls in SETTINGS.items():
+        if type(settings) is cls:
+            return name
+    raise ConfigError(f"no learner takes settings of type {type(settings).__name__}")
+
+
+def make_settings(name: str, values: Mapping[str, Any] | None = None) -> LearnerSettings:
+    """The settings of learner ``name`` with ``values`` (JSON numbers or strings from a command
+    line) in place of their defaults; unknown names and bad values are a ConfigError."""
+    if name not in SETTINGS:
+        raise ConfigError(f"unknown learner {name!r}; known: {', '.join(SETTINGS)}")
+    cls = SETTINGS[name]
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in (values or {}).items():
+        if key not in known:
+            raise ConfigError(
+                f"learner {name!r} has no setting {key!r}; it has: {', '.join(sorted(known))}"
+            )
+        kwargs[key] = _coerce(f"{name}.{key}", hints[key], value)
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{name}: {exc}") from exc
+
+
+def _coerce(name: str, hint: Any, value: Any) -> Any:
+    """``value`` as the field type ``hint`` (bool, int, float, or one of a Literal's strings)."""
+    if typing.get_origin(hint) is typing.Literal:
+        if value not in typing.get_args(hint):
+            choices = ", ".join(map(str, typing.get_args(hint)))
+            raise ConfigError(f"{name} must be one of {choices}; got {value!r}")
+        return value
+    try:
+        if hint is bool:
+            if str(value).lower() not in ("true", "false", "1", "0"):
+                raise ValueError(value)
+            return str(value).lower() in ("true", "1")
+        if hint is int and float(value) != int(float(value)):
+            raise ValueError(value)
+        return hint(float(value)) if hint is int else hint(value)
+    except (TypeError, ValueError) as exc:
+        kind = {int: "an integer", float: "a number", bool: "true or false"}.get(hint, str(hint))
+        raise ConfigError(f"{name} must be {kind}, got {value!r}") from exc
+
+
+def build_learner(
+    settings: LearnerSettings,
+    dmp: DMP,
+    *,
+    seed: int,
+    duration_sigma0: float | None = None,
+    effort_per_unit: float = 0.0,
+) -> Learner:
+    """The learner that ``settings`` configure, starting from the primitive ``dmp``'s parameters.
+
+    Args:
+        settings: One of the :data:`SETTINGS` dataclasses.
+        dmp: The primitive; its flat parameters are the initial theta.
+        seed: Seed of the run.
+        duration_sigma0: Learn the primitive's duration (its log time scale, starting at 0, with
+            this initial exploration standard deviation); None keeps the duration.
+        effort_per_unit: The swing's effort weight, which GPOMDP credits per step
+            (:func:`~nac_robot.learners.vanilla.effort_step_rewards`).
+    """
+    theta0 = dmp.get_params()
+    if duration_sigma0 is not None:
+        theta0 = np.append(theta0, 0.0)  # log time scale: start at the primitive's duration
+    if isinstance(settings, CMAESSettings):
+        if duration_sigma0 is not None:
+            raise ConfigError("cma_es learns the primitive's parameters only (no duration)")
+        return CMAES(theta0, settings.sigma0, batch_size=settings.batch_size, seed=seed)
+    exploration = settings.build(dmp, duration_sigma0)
+    if isinstance(settings, ENACSettings):
+        return EpisodicNAC(theta0, exploration, settings, seed=seed)
+    if isinstance(settings, VanillaSettings):
+        gpomdp = settings.estimator == "gpomdp"
+        return VanillaPolicyGradient(
+            theta0,
+            exploration,
+            estimator=settings.estimator,
+            batch_size=settings.batch_size,
+            step_size=settings.step_size,
+            step_rule=settings.step_rule,
+            seed=seed,
+            step_rewards=effort_step_rewards(dmp, effort_per_unit) if gpomdp else None,
+        )
+    return PoWER(
+        theta0,
+        batch_size=settings.batch_size,
+        n_best=settings.n_best,
+        beta=settings.beta,
+        seed=seed,
+        exploration=exploration,
+    )
+
+
+__all__ = [
+    "SETTINGS",
+    "LearnerSettings",
+    "build_learner",
+    "learner_name",
+    "make_settings",
+]
