@@ -197,7 +197,7 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
         (["--learners", "power", "--set", "enac_step.step_size=1"], "not among --learners"),
         (["--learners", "power", "--set", "power"], "LEARNER.NAME=VALUE"),
         (["--learners", "power", "--set", "power.beta=abc"], "power.beta must be a number"),
-        (["--learners", "power", "--set", "power.beta=-1"], "beta must be > 0"),
+        (["--learners", "power", "--set", "power.beta=-1"], "beta must be a finite number > 0"),
         (
             ["--learners", "reinforce", "--set", "reinforce.step_rule=big"],
             "'kl', 'fixed' or 'natural'",

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from dataclasses import replace
 from collections.abc import Mapping
 from typing import Any
 
@@ -33,6 +34,7 @@ from nac_robot.learners.enac import ENACSettings, EpisodicNAC
 from nac_robot.learners.interface import Learner
 from nac_robot.learners.power import PoWER, PoWERSettings
 from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings, effort_step_rewards
+from nac_robot.policies.exploration import GaussianExploration
 from nac_robot.primitives.dmp import DMP
 
 LearnerSettings = ENACSettings | VanillaSettings | PoWERSettings | CMAESSettings
@@ -71,9 +73,39 @@ def make_settings(name: str, values: Mapping[str, Any] | None = None) -> Learner
             )
         kwargs[key] = _coerce(f"{name}.{key}", hints[key], value)
     try:
-        return cls(**kwargs)
+        settings = cls(**kwargs)
+        _probe(settings)
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{name}: {exc}") from exc
+    return settings
+
+
+def _probe(settings: LearnerSettings) -> None:
+    """Build the learner of ``settings`` on two parameters, so that a bad value is reported
+    when the settings are made, by the learner's own checks (they are written once, there)."""
+    if isinstance(settings, ENACSettings):
+        return  # checked by ENACSettings itself
+    if isinstance(settings, CMAESSettings):
+        CMAES(np.zeros(2), settings.sigma0, batch_size=settings.batch_size)
+        return
+    exploration = GaussianExploration(kind="parameter", n_w=2, sigma0=settings.sigma0)
+    if isinstance(settings, VanillaSettings):
+        VanillaPolicyGradient(
+            np.zeros(2),
+            exploration,
+            estimator=settings.estimator,
+            batch_size=settings.batch_size,
+            step_size=settings.step_size,
+            step_rule=settings.step_rule,
+        )
+    else:
+        PoWER(
+            np.zeros(2),
+            batch_size=settings.batch_size,
+            n_best=settings.n_best,
+            beta=settings.beta,
+            exploration=replace(exploration, learn_sigma=False),
+        )
 
 
 def _coerce(name: str, hint: Any, value: Any) -> Any:
