@@ -200,7 +200,7 @@ def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
         (["--learners", "power", "--set", "power.beta=-1"], "beta must be a finite number > 0"),
         (
             ["--learners", "reinforce", "--set", "reinforce.step_rule=big"],
-            "'kl', 'fixed' or 'natural'",
+            "reinforce.step_rule must be one of kl, fixed, natural",
         ),
         (["--learners", "power", "--episodes", "3"], "at least power's batch size"),
     ):

@@ -69,7 +69,7 @@ def hyperparameters(row: str, overrides: Mapping[str, Any] | None = None) -> Lea
     if row not in ROWS:
         raise ConfigError(f"unknown learner {row!r}; known: {', '.join(LEARNERS)}")
     learner, values = ROWS[row]
-    return make_settings(learner, {**values, **(overrides or {})})
+    return make_settings(learner, {**values, **(overrides or {})}, label=row)
 
 
 __all__ = ["LEARNERS", "ROWS", "hyperparameters"]

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from dataclasses import replace
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -57,9 +57,13 @@ def learner_name(settings: LearnerSettings) -> str:
     raise ConfigError(f"no learner takes settings of type {type(settings).__name__}")
 
 
-def make_settings(name: str, values: Mapping[str, Any] | None = None) -> LearnerSettings:
+def make_settings(
+    name: str, values: Mapping[str, Any] | None = None, *, label: str | None = None
+) -> LearnerSettings:
     """The settings of learner ``name`` with ``values`` (JSON numbers or strings from a command
-    line) in place of their defaults; unknown names and bad values are a ConfigError."""
+    line) in place of their defaults; unknown names and bad values are a ConfigError, whose
+    message names the settings ``label`` (default: ``name``)."""
+    label = label or name
     if name not in SETTINGS:
         raise ConfigError(f"unknown learner {name!r}; known: {', '.join(SETTINGS)}")
     cls = SETTINGS[name]
@@ -69,14 +73,14 @@ def make_settings(name: str, values: Mapping[str, Any] | None = None) -> Learner
     for key, value in (values or {}).items():
         if key not in known:
             raise ConfigError(
-                f"learner {name!r} has no setting {key!r}; it has: {', '.join(sorted(known))}"
+                f"learner {label!r} has no setting {key!r}; it has: {', '.join(sorted(known))}"
             )
-        kwargs[key] = _coerce(f"{name}.{key}", hints[key], value)
+        kwargs[key] = _coerce(f"{label}.{key}", hints[key], value)
     try:
         settings = cls(**kwargs)
         _probe(settings)
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{name}: {exc}") from exc
+        raise ConfigError(f"{label}: {exc}") from exc
     return settings
 
 
