@@ -77,9 +77,9 @@ browser-check: $(BROWSER_STAMP)
 	$(VENV)/bin/nac-robot imitate --out-dir $(BROWSER_RUN)/imitation --no-progress
 	$(VENV)/bin/nac-robot learn-swing --out-dir $(BROWSER_RUN)/learn-swing \
 		--imitation-dir $(BROWSER_RUN)/imitation --no-progress
-	$(PY) -m nac_robot.swing.browser_check $(BROWSER_RUN)/imitation/imitation.rrd \
+	$(PY) tests/browser_check.py $(BROWSER_RUN)/imitation/imitation.rrd \
 		--out $(BROWSER_RUN)/imitation/viewer.png --flight
-	$(PY) -m nac_robot.swing.browser_check $(BROWSER_RUN)/learn-swing/episodes.rrd \
+	$(PY) tests/browser_check.py $(BROWSER_RUN)/learn-swing/episodes.rrd \
 		--out $(BROWSER_RUN)/learn-swing/viewer.png --flight
 
 clean:

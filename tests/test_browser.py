@@ -15,31 +15,27 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
-from _learn_swing_standin import make_scripted_imitation  # noqa: E402
-
-from nac_robot.cli import main as cli  # noqa: E402
-from nac_robot.errors import InvalidInputError  # noqa: E402
-from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions  # noqa: E402
-from nac_robot.recording.browser import (  # noqa: E402
+from _learn_swing_standin import make_scripted_imitation
+from browser_check import tball_view
+from browser_support import (
     BrowserUnavailableError,
+    ExpectedColour,
     ViewExpectation,
     browser_unavailable_reason,
     check_recording,
-    main,
-)
-from nac_robot.recording.colours import (  # noqa: E402
-    ExpectedColour,
     count_colours,
     find_view_region,
+    main,
     parse_colour,
     parse_expected_colour,
 )
-from nac_robot.recording.server import WebViewerServer, free_port  # noqa: E402
-from nac_robot.swing.browser_check import tball_view  # noqa: E402
-from nac_robot.swing.learn import VIEW_CAMERA  # noqa: E402
-from nac_robot.tball.world import build_model  # noqa: E402
+
+from nac_robot.cli import main as cli
+from nac_robot.errors import InvalidInputError
+from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
+from nac_robot.recording.server import WebViewerServer, free_port
+from nac_robot.swing.learn import VIEW_CAMERA
+from nac_robot.tball.world import build_model
 
 SKY = (135, 184, 224)
 GROUND = (57, 109, 48)
@@ -190,14 +186,14 @@ def test_without_chromium_the_check_says_so_in_one_line(tmp_path: Path) -> None:
         ViewExpectation(view_background=SKY, region=(0, 0, 10, 10))
 
 
-@pytest.mark.parametrize("module", ["nac_robot.recording.browser", "nac_robot.swing.browser_check"])
+@pytest.mark.parametrize("script", ["browser_support.py", "browser_check.py"])
 def test_the_command_lines_print_one_line_and_exit_2_without_chromium(
-    tmp_path: Path, module: str
+    tmp_path: Path, script: str
 ) -> None:
     rrd = _tiny_recording(tmp_path / "tiny.rrd")
     proc = subprocess.run(
-        [sys.executable, "-m", module, str(rrd), "--out", str(tmp_path / "shot.png"),
-         "--chromium", str(tmp_path / "no-chromium")],
+        [sys.executable, str(Path(__file__).parent / script), str(rrd),
+         "--out", str(tmp_path / "shot.png"), "--chromium", str(tmp_path / "no-chromium")],
         capture_output=True, text=True, timeout=120, check=False,
     )  # fmt: skip
     assert proc.returncode == 2

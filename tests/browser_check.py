@@ -1,11 +1,10 @@
 """The T-ball recordings in a real browser: what their 3D view must show, taken from the model.
-
-``python -m nac_robot.swing.browser_check FILE.rrd --out PNG`` serves a recording of the T-ball
-world to rerun's web viewer, screenshots it in headless Chromium
-(:func:`nac_robot.recording.browser.check_recording`) and checks that the 3D view shows the arm,
-the bat and the ball in their model colours, and (``--flight``) the ball's trail and landing
-marker. It exits 0 when they are all there, 1 when one is missing, 2 on an error (one line, e.g.
-no Chromium). ``make browser-check`` runs it.
+``python tests/browser_check.py FILE.rrd --out PNG`` serves a recording of the T-ball world to
+rerun's web viewer, screenshots it in headless Chromium (:func:`browser_support.check_recording`,
+beside this script) and checks that the 3D view shows the arm, the bat and the ball in their model
+colours, and (``--flight``) the ball's trail and landing marker. It exits 0 when they are all
+there, 1 when one is missing, 2 on an error (one line, e.g. no Chromium). ``make browser-check``
+runs it.
 """
 
 from __future__ import annotations
@@ -15,10 +14,9 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+from browser_support import ExpectedColour, ViewExpectation, build_parser, run_check
 
 from nac_robot.errors import NacRobotError
-from nac_robot.recording.browser import ViewExpectation, build_parser, run_check
-from nac_robot.recording.colours import ExpectedColour
 from nac_robot.recording.flight import MARKER_RGB, TRAIL_RGB
 from nac_robot.recording.geometry import material_rgba
 from nac_robot.recording.layout import VIEW_BACKGROUND_RGB
@@ -53,7 +51,7 @@ def tball_view(model: mujoco.MjModel, *, flight: bool = False) -> ViewExpectatio
 
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line (see the module docstring)."""
-    parser = build_parser(prog="python -m nac_robot.swing.browser_check")
+    parser = build_parser(prog="python tests/browser_check.py")
     parser.add_argument("--flight", action="store_true", help="the trail and marker too")
     args = parser.parse_args(argv)
     try:
