@@ -1,17 +1,11 @@
-"""The cart-pole of Section 4.1: physics, reset rule, linearisation, and NAC reaching the Riccati
-gain."""
-
-import sys
-from pathlib import Path
+"""The cart-pole of Section 4.1: physics, reset rule, linearisation. (NAC reaching its Riccati
+gain is checked on the experiment itself, ``tests/test_experiments_lq.py``.)"""
 
 import numpy as np
 import pytest
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.testbeds.cartpole import PAPER_K, CartPole
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-from cartpole import Budget, first_time_within, initial_policies, run_lstdq  # noqa: E402  (experiments/cartpole.py)
+from nac_robot.testbeds.cartpole import CartPole
 
 
 def test_energy_is_conserved_without_force():
@@ -66,23 +60,3 @@ def test_reset_rule_and_start_distribution():
     np.testing.assert_allclose(s.std(axis=0), cp.start_std, rtol=0.03)
     with pytest.raises(InvalidInputError, match="force"):
         cp.step(np.zeros((2, 4)), np.zeros(3))
-
-
-def test_nac_lstdq_reaches_the_riccati_gain_within_2_percent():
-    """Table 1 on the nonlinear cart-pole, 3 random initial policies, 90 s of simulated time."""
-    cp = CartPole()
-    lt = cp.linearised()
-    K_star = lt.riccati_gain()
-    np.testing.assert_allclose(K_star, PAPER_K, rtol=0.012)
-    theta0 = initial_policies(lt, np.random.default_rng(0), 3)
-    assert np.all(np.abs(theta0[:, :4] / K_star - 1) > 0.02)  # every gain starts > 2 % off
-    res = run_lstdq(cp, theta0, Budget(policies=3, lstdq_seconds=90.0), np.random.default_rng(1))
-    final = res["thetas"][-1]
-    np.testing.assert_array_less(np.abs(final[:, :4] / K_star - 1), 0.02)
-    sigma = 0.1 + 1 / (1 + np.exp(final[:, 4]))
-    np.testing.assert_allclose(sigma, 0.1, atol=1e-3)
-    # the run stopped at its budget, and every policy got within 2 % well before it (paper: under
-    # 10 minutes of simulated time; the budget is 90 s)
-    assert res["simulated_seconds"] == pytest.approx(90.0)
-    reached = first_time_within(res["times"], res["thetas"], K_star)
-    assert np.all(reached < 0.9 * res["simulated_seconds"]), reached

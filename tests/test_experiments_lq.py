@@ -64,6 +64,7 @@ def test_cartpole_experiment(tmp_path):
     # 2 % in the first half of it (the run stopped at its budget)
     assert nac["simulated_seconds"] == pytest.approx(s["budget"]["lstdq_seconds"])
     assert 60 * max(nac["minutes_to_2pct_per_policy"]) < 0.5 * nac["simulated_seconds"]
+    assert min(nac["minutes_to_2pct_per_policy"]) > 0.0  # no policy starts within 2 % of K*
     enac = s["learners"]["enac"]
     np.testing.assert_array_less(np.abs(np.array(enac["K_final"]) / K_star - 1), 0.02)
     # the true vanilla gradient is still far from the optimum after the same number of updates
