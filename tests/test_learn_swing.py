@@ -15,8 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
 from _learn_swing_standin import D_MAX, make, make_scripted_imitation, standin_config  # noqa: E402
 
 from nac_robot.cli import main  # noqa: E402

@@ -16,8 +16,6 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
 from _learn_swing_standin import make_scripted_imitation  # noqa: E402
 
 from nac_robot.cli import main  # noqa: E402

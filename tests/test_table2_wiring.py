@@ -10,13 +10,10 @@ the Table-2 learner.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
 from _learn_swing_standin import QuadraticTask, standin_config  # noqa: E402
 
 from nac_robot.comparison.hyperparameters import (  # noqa: E402
