@@ -12,8 +12,6 @@ scripted hit in each flight model.
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -21,18 +19,16 @@ from scipy.integrate import solve_ivp
 
 from nac_robot.tball import BaseballAero, TBallSimulator, world
 from nac_robot.tball import constants as C
+from nac_robot.tball.probes import fire_at_fixed_bat
 from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import test_tball_physics as physics_tests  # noqa: E402
 
 
 def fixed_bat_rebound(speeds: list[float], n_phase: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Ball fired straight down at the fixed bat's sweet spot (no gravity, no air) with random
-    contact phases, exactly as ``tests/test_tball_physics.py`` fires it: (rebound / incoming
-    speed, deepest penetration [m]) per shot."""
-    _v, e, gap, rsum = physics_tests._fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M, n_phase)
-    return e, rsum - gap
+    contact phases, as ``tests/test_tball_physics.py`` fires it: (rebound / incoming speed,
+    deepest penetration [m]) per shot."""
+    shots = fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M, n_phase)
+    return shots.restitution, shots.contact_radius_m - shots.closest_gap_m
 
 
 def fine_reference_landing(

@@ -29,7 +29,6 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -37,13 +36,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from bench_physics import landing_errors_m, physics_figures, print_physics  # beside this script
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_physics import landing_errors_m, physics_figures, print_physics  # noqa: E402
-
-from nac_robot.tball import TBallSimulator, default_n_threads  # noqa: E402
-from nac_robot.tball import constants as C  # noqa: E402
-from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing  # noqa: E402
+from nac_robot.tball import TBallSimulator, default_n_threads
+from nac_robot.tball import constants as C
+from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 FLIGHTS = ("mujoco", "ode")  # old, new

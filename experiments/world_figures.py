@@ -1,10 +1,11 @@
 """The measured figures of the T-ball world in the README, from one command.
 
-Each figure is measured the way its test measures it (the tests' own set-ups are imported from
-``tests/``, so the numbers printed are those the tests bound): the ball resting in the tee's cup,
-the tee's stiffness, frequencies and strike, the fairness of tee strikes (each swing with and
-without robot-tee collisions), MuJoCo's ballistics during the swing phase, the bat-ball
-restitution, the exit speed of a square sweet-spot hit with the arm holding the bat, the
+Each figure is measured the way its test measures it (the set-ups the tests bound are the
+package's, :mod:`nac_robot.tball.probes`, :mod:`~nac_robot.tball.reference_flight` and
+:mod:`~nac_robot.tball.scripted`; the swings are the tests' data, ``tests/data/``): the ball
+resting in the tee's cup, the tee's stiffness, frequencies and strike, the fairness of tee strikes
+(each swing with and without robot-tee collisions), MuJoCo's ballistics during the swing phase, the
+bat-ball restitution, the exit speed of a square sweet-spot hit with the arm holding the bat, the
 bat-ball contact's smoothness along parameter lines (against the former stiff onset), the baseball
 aerodynamics against the published lift relation and an independent scipy integration (landing
 error per RK4 step), the flights of real swings re-integrated from their recorded launch states,
@@ -20,7 +21,6 @@ Usage::
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -28,20 +28,18 @@ import mujoco
 import numpy as np
 from _common import make_parser, write_summary  # experiments/_common.py, beside this script
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import _flight_reference as ref  # noqa: E402
-import test_contact_smoothness as smoothness  # noqa: E402
-import test_exit_speed as exit_speed  # noqa: E402
-import test_launch as launch_tests  # noqa: E402
-import test_tball_physics as physics  # noqa: E402
-import test_tee as tee  # noqa: E402
-import test_tee_fairness as fairness  # noqa: E402
-from test_free_flight import _corner_launches  # noqa: E402
+from nac_robot.primitives import DMP
+from nac_robot.swing.reward import SwingRewardWeights
+from nac_robot.swing.task import TBallSwingTask
+from nac_robot.tball import BaseballAero, TBallSimulator, integrate_flight, world
+from nac_robot.tball import constants as C
+from nac_robot.tball import probes as P
+from nac_robot.tball import reference_flight as ref
+from nac_robot.tball.scripted import hold_pose, low_swing_batches, varied_swings
 
-from nac_robot.primitives import DMP  # noqa: E402
-from nac_robot.tball import BaseballAero, TBallSimulator, integrate_flight, world  # noqa: E402
-from nac_robot.tball import constants as C  # noqa: E402
-from nac_robot.tball.scripted import hold_pose  # noqa: E402
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+SWINGS = DATA / "swings"
+"""The imitation and the swings learn-swing learned from it, seeds 0-4 (the tests' swings)."""
 
 
 def ball_at_rest() -> dict:
@@ -58,7 +56,7 @@ def ball_at_rest() -> dict:
 
 def tee_figures() -> dict:
     """The tube's static deflection, natural frequencies and damping, and a bat-speed strike."""
-    model, d, q_eq = tee._bare_tee()
+    model, d, q_eq = P.bare_tee()
     tube, top = model.body(C.TEE_TUBE_BODY).id, model.site(C.TEE_TOP_SITE).id
     for _ in range(int(3.0 / model.opt.timestep)):  # a constant 5 N along +x at the cup
         d.qfrc_applied[:] = 0.0
@@ -69,22 +67,22 @@ def tee_figures() -> dict:
         ("bend_bare", "tee_bend_y", 0.05, 0.6),
         ("squash_bare", C.TEE_SQUASH_JOINT, 1e-3, 0.15),
     ):
-        model, d, q_eq = tee._bare_tee()
+        model, d, q_eq = P.bare_tee()
         j = model.joint(joint)
         rest = q_eq if joint == C.TEE_SQUASH_JOINT else 0.0
         d.qpos[j.qposadr[0]] = rest + offset
-        st = tee._run(model, d, int(span / model.opt.timestep))
-        w, z = tee._frequency_and_damping(st[:, 0], st[:, 1 + j.qposadr[0]] - rest)
+        st = P.roll_on(model, d, int(span / model.opt.timestep))
+        w, z = P.frequency_and_damping(st[:, 0], st[:, 1 + j.qposadr[0]] - rest)
         out[name] = {"omega_radps": float(w), "damping_ratio": float(z)}
     model = world.build_flight_model()
     d = mujoco.MjData(model)
     j = model.joint("tee_bend_y")
     d.qvel[j.dofadr[0]] = 0.2
-    st = tee._run(model, d, int(1.0 / model.opt.timestep))
-    w, z = tee._frequency_and_damping(st[:, 0], st[:, 1 + j.qposadr[0]])
+    st = P.roll_on(model, d, int(1.0 / model.opt.timestep))
+    w, z = P.frequency_and_damping(st[:, 0], st[:, 1 + j.qposadr[0]])
     out["bend_with_ball"] = {"omega_radps": float(w), "damping_ratio": float(z)}
     for v in (20.0, 35.0):
-        t, vel, _x, theta, touch = tee._strike(v)
+        t, vel, _x, theta, touch = P.strike_tee(v)
         after = vel[np.nonzero(touch)[0][-1] + 1]
         out[f"strike_{v:.0f}mps"] = {
             "bat_slowed_fraction": float(1 - after[0] / v),
@@ -95,20 +93,21 @@ def tee_figures() -> dict:
 
 
 def tee_fairness() -> dict:
-    """Each swing of the fairness set with the tee and with robot-tee collisions disabled."""
+    """Each swing of the fairness set (the learned tee-strike swings, then the low scripted ones)
+    with the tee and with robot-tee collisions disabled."""
+    z = np.load(DATA / "learned_tee_strike_swings.npz")
+    batches = [(z["t_s"], z["q_rad"], z["qd_radps"]), *low_swing_batches()]
     res = {}
     for name, model in (
         ("tee", world.build_model()),
         ("free", world.build_model(robot_tee_collisions=False)),
     ):
         with TBallSimulator(model, n_threads=2) as sim:
-            res[name] = [
-                o for t, q, qd in fairness._batches() for o in sim.simulate(t, q, qd).outcomes
-            ]
+            res[name] = [o for t, q, qd in batches for o in sim.simulate(t, q, qd).outcomes]
     pairs = [(a, b) for a, b in zip(res["tee"], res["free"], strict=True)]
     strikes = [(a, b) for a, b in pairs if a.hit and a.tee_strike and b.hit]
-    hits = [(a, b) for a, b in strikes if b.distance_m >= fairness.DRIBBLE_M]
-    dribbles = [(a, b) for a, b in strikes if b.distance_m < fairness.DRIBBLE_M]
+    hits = [(a, b) for a, b in strikes if b.distance_m >= P.DRIBBLE_M]
+    dribbles = [(a, b) for a, b in strikes if b.distance_m < P.DRIBBLE_M]
     ratio = np.array([a.carry_m / b.carry_m for a, b in hits])
     return {
         "swings": len(pairs),
@@ -126,14 +125,14 @@ def tee_fairness() -> dict:
 def exit_speeds() -> dict:
     """Exit speed over sweet-spot speed of a square sweet-spot hit, the arm holding the bat."""
     model = world.build_model()
-    m_eff = exit_speed.effective_mass(model, C.CONTACT_POSE_RAD, [1, 0, 0])
+    m_eff = P.effective_mass(model, C.CONTACT_POSE_RAD, [1, 0, 0])
     out: dict = {"effective_mass_kg": m_eff}
     for speed in (10.0, 20.0, 30.0):
         ratios = []
         for phase in (0.0, 0.25, 0.5, 0.75):
-            exit_v, v_bat, _axis, _miss = exit_speed._square_hit(model, speed, phase)
+            exit_v, v_bat, _axis, _miss = P.square_hit(model, speed, phase)
             ratios.append(np.linalg.norm(exit_v) / np.linalg.norm(v_bat))
-        _v, e, _gap, _r = physics._fire_at_fixed_bat([speed], C.SWEET_SPOT_X_ON_BAT_M, n_phase=8)
+        _v, e, _gap, _r = P.fire_at_fixed_bat([speed], C.SWEET_SPOT_X_ON_BAT_M, n_phase=8)
         out[f"{speed:.0f}mps"] = {
             "ratio": float(np.mean(ratios)),
             "expected_(1+e)m/(m+m_ball)": float((1 + e.mean()) * m_eff / (m_eff + C.BALL_MASS_KG)),
@@ -151,10 +150,10 @@ def contact_figures() -> dict:
     angle and carry along parameter lines through learned swings, the ramped onset (the world)
     against the former stiff one."""
     speeds = [5.0, 15.0, 30.0, 45.0, 60.0]
-    _v, e, _gap, _r = physics._fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M)
+    _v, e, _gap, _r = P.fire_at_fixed_bat(speeds, C.SWEET_SPOT_X_ON_BAT_M)
     e = e.reshape(len(speeds), -1)
     v_fast = 1.5 * C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS
-    _v, _e, gap, rsum = physics._fire_at_fixed_bat([v_fast], C.SWEET_SPOT_X_ON_BAT_M, n_phase=6)
+    _v, _e, gap, rsum = P.fire_at_fixed_bat([v_fast], C.SWEET_SPOT_X_ON_BAT_M, n_phase=6)
     out: dict = {
         "restitution_per_speed": {f"{v:.0f}mps": float(x) for v, x in zip(speeds, e.mean(1))},
         "restitution_phase_spread_max": float(np.ptp(e, axis=1).max()),
@@ -168,10 +167,10 @@ def contact_figures() -> dict:
             model.pair_solimp[:] = STIFF_ONSET
         with TBallSimulator(model, n_threads=2) as sim:
             for name, line in (("learned_seed0", 0), ("learned_seed2", 1)):
-                dmp = DMP.load(smoothness.SWINGS / f"{name}.npz")
+                dmp = DMP.load(SWINGS / f"{name}.npz")
                 theta = dmp.get_params()
                 d = np.random.default_rng(line).standard_normal(theta.size)
-                x = smoothness.OFFSETS_RAD
+                x = P.LINE_OFFSETS_RAD
                 r = dmp.rollout(theta[None] + x[:, None] * d[None], None)
                 q = np.clip(r.q, C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD)
                 outs = sim.simulate(r.t_s, q, r.qd).outcomes
@@ -180,10 +179,10 @@ def contact_figures() -> dict:
                 ca = np.array([o.carry_m for o in outs])
                 lines[f"{onset}_{name}"] = {
                     "launch_speed_mps": float(sp.mean()),
-                    "speed_roughness_pct": 100 * smoothness._roughness(x, sp) / float(sp.mean()),
-                    "angle_roughness_deg": smoothness._roughness(x, an),
+                    "speed_roughness_pct": 100 * P.roughness(x, sp) / float(sp.mean()),
+                    "angle_roughness_deg": P.roughness(x, an),
                     "carry_m": float(ca.mean()),
-                    "carry_roughness_m": smoothness._roughness(x, ca),
+                    "carry_roughness_m": P.roughness(x, ca),
                 }
     out["parameter_lines"] = lines
     return out
@@ -192,22 +191,20 @@ def contact_figures() -> dict:
 def mujoco_ballistics() -> dict:
     """MuJoCo's ball (the swing phase's air): vacuum and drag flights, restitution."""
     out = {}
-    for name, with_air, qa, va, hold in physics._models():
-        model = physics._no_air(with_air)
+    for name, with_air, qa, va, hold in P.flight_models():
+        model = P.no_air(with_air)
         p0, v0 = np.array([0.0, 0.0, 1.0]), np.array([20.0, 3.0, 15.0])
-        times, pos, _ = physics._free_flight(model, qa, va, p0, v0, t_max=3.5, arm_hold=hold)
-        (x, _y, _), _t = physics._landing(times, pos)
-        tf = (v0[2] + math.sqrt(v0[2] ** 2 + 2 * physics.G * (p0[2] - C.BALL_RADIUS_M))) / physics.G
+        times, pos, _ = P.free_flight(model, qa, va, p0, v0, t_max=3.5, arm_hold=hold)
+        (x, _y, _), _t = P.landing(times, pos)
+        tf = (v0[2] + math.sqrt(v0[2] ** 2 + 2 * P.G * (p0[2] - C.BALL_RADIUS_M))) / P.G
         out[f"vacuum_{name}_range_error"] = float(abs(x / (v0[0] * tf) - 1))
-    for name, model, qa, va, hold in physics._models():
+    for name, model, qa, va, hold in P.flight_models():
         p0, v0 = np.array([0.0, 0.0, 0.9]), np.array([30.0, 0.0, 15.0])  # clear of the cup
-        times, pos, _ = physics._free_flight(model, qa, va, p0, v0, t_max=4.5, arm_hold=hold)
-        (x, _y, _), _t = physics._landing(times, pos)
-        x_ref = physics._quadratic_drag_landing(p0, v0, physics.CD_NOMINAL)[0]
+        times, pos, _ = P.free_flight(model, qa, va, p0, v0, t_max=4.5, arm_hold=hold)
+        (x, _y, _), _t = P.landing(times, pos)
+        x_ref = P.quadratic_drag_landing(p0, v0, P.SCENE_DRAG_COEFFICIENT)[0]
         out[f"drag_{name}_range_error"] = float(abs(x / x_ref - 1))
-    _v, e, _gap, _r = physics._fire_at_fixed_bat(
-        [5.0, 15.0, 30.0, 45.0, 60.0], C.SWEET_SPOT_X_ON_BAT_M
-    )
+    _v, e, _gap, _r = P.fire_at_fixed_bat([5.0, 15.0, 30.0, 45.0, 60.0], C.SWEET_SPOT_X_ON_BAT_M)
     out["restitution_fixed_bat"] = {"min": e.min(), "mean": e.mean(), "max": e.max()}
     return out
 
@@ -223,7 +220,7 @@ def aerodynamics(full: bool) -> dict:
         )
     }
     p, v, w = ref.random_launches(600 if full else 40, seed=11)
-    pc, vc, wc = _corner_launches()
+    pc, vc, wc = ref.corner_launches()
     p, v, w = np.concatenate([p, pc]), np.concatenate([v, vc]), np.concatenate([w, wc])
     refs = [ref.reference_flight(p[b], v[b], w[b]) for b in range(len(p))]
     land = np.array([r[1][:3] for r in refs])
@@ -248,19 +245,22 @@ def launches_and_flights() -> dict:
     flights re-integrated from the recorded launch, and MuJoCo's flight of the same swings."""
     with TBallSimulator(n_threads=2) as sim, TBallSimulator(n_threads=2, flight="mujoco") as muj:
         ode_out, muj_out = [], []
-        for t, q, qd in launch_tests._scripted_batch():
+        for t, q, qd in varied_swings():
             ode_out += sim.simulate(t, q, qd).outcomes
             muj_out += muj.simulate(t, q, qd).outcomes
-        learned = [(name, sim.simulate(*targets).outcomes[0])
-                   for name, targets in launch_tests._primitive_swings(sim)]  # fmt: skip
+        learned = []
+        for path in sorted(SWINGS.glob("*.npz")):
+            dmp = DMP.load(path)
+            task = TBallSwingTask(dmp, weights=SwingRewardWeights(), simulator=sim)
+            t, q, qd, _effort = task.targets(dmp.get_params()[None], None)
+            learned.append((path.stem, sim.simulate(t, q, qd).outcomes[0]))
     diff = np.array([a.carry_m / b.carry_m - 1 for a, b in zip(ode_out, muj_out, strict=True)
                      if a.flight_model == "ode" and a.carry_m > 5.0])  # fmt: skip
-    explained = launch_tests.assert_explained_by_launch
     return {
         "scripted_swings": len(ode_out),
-        "scripted_reintegrated_worst_relative_error": explained(ode_out, min_flights=1),
-        "primitive_swings_reintegrated_worst_relative_error": explained(
-            [o for _, o in learned], min_flights=1
+        "scripted_reintegrated_worst_relative_error": float(ref.launch_errors(ode_out)[:, 0].max()),
+        "primitive_swings_reintegrated_worst_relative_error": float(
+            ref.launch_errors([o for _, o in learned])[:, 0].max()
         ),
         "primitive_swings": {
             name: {

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from _flight_reference import nathan_drag, sawicki_lift
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball.aerodynamics import BaseballAero
+from nac_robot.tball.reference_flight import nathan_drag, sawicki_lift
 
 MODEL = BaseballAero()
 S_GRID = np.linspace(0.0, 0.5, 501)

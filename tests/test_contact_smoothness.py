@@ -18,15 +18,11 @@ import pytest
 
 from nac_robot.primitives import DMP
 from nac_robot.tball import constants as C
+from nac_robot.tball.probes import LINE_OFFSETS_RAD as OFFSETS_RAD
+from nac_robot.tball.probes import roughness
 from nac_robot.tball.simulator import TBallSimulator
 
 SWINGS = Path(__file__).parent / "data" / "swings"
-OFFSETS_RAD = np.linspace(-0.01, 0.01, 25)
-
-
-def _roughness(x: np.ndarray, y: np.ndarray) -> float:
-    """Largest deviation of ``y`` from its least-squares cubic in ``x``."""
-    return float(np.max(np.abs(y - np.polyval(np.polyfit(x, y, 3), x))))
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +45,6 @@ def test_launch_and_carry_are_smooth_along_a_parameter_line(sim, name, line):
     angle = np.array([o.launch_angle_deg for o in out])
     carry = np.array([o.carry_m for o in out])
     assert speed.mean() > 15.0  # a real hit, not a tap
-    assert _roughness(OFFSETS_RAD, speed) < 0.005 * speed.mean(), speed
-    assert _roughness(OFFSETS_RAD, angle) < 0.25, angle
-    assert _roughness(OFFSETS_RAD, carry) < 0.3, carry
+    assert roughness(OFFSETS_RAD, speed) < 0.005 * speed.mean(), speed
+    assert roughness(OFFSETS_RAD, angle) < 0.25, angle
+    assert roughness(OFFSETS_RAD, carry) < 0.3, carry

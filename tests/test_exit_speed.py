@@ -21,39 +21,15 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from mujoco import rollout
-from test_tball_physics import _fire_at_fixed_bat
 
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
-
-STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+from nac_robot.tball.probes import effective_mass, fire_at_fixed_bat, square_hit
 
 
 @pytest.fixture(scope="module")
 def model() -> mujoco.MjModel:
     return world.build_model()
-
-
-def _arm(model):
-    q = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
-    v = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
-    return q, v
-
-
-def effective_mass(model, q_arm, direction):
-    """The arm-and-bat's effective mass [kg] at the sweet spot along ``direction`` (3,)."""
-    d = mujoco.MjData(model)
-    qa, va = _arm(model)
-    d.qpos[qa] = q_arm
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
-    full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, d, full)
-    j, m = jacp[:, va], full[np.ix_(va, va)]
-    n = np.asarray(direction, float) / np.linalg.norm(direction)
-    return float(1.0 / (n @ j @ np.linalg.solve(m, j.T) @ n))
 
 
 def test_effective_mass_from_the_mass_matrix_is_what_an_impulse_meets(model):
@@ -68,8 +44,7 @@ def test_effective_mass_from_the_mass_matrix_is_what_an_impulse_meets(model):
     free.dof_damping[:] = 0.0
     free.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)  # the ball is in the way
     d = mujoco.MjData(free)
-    qa, _ = _arm(free)
-    d.qpos[qa] = C.CONTACT_POSE_RAD
+    d.qpos[[free.joint(j).qposadr[0] for j in C.ARM_JOINTS]] = C.CONTACT_POSE_RAD
     mujoco.mj_forward(free, d)
     site, bat = free.site(C.SWEET_SPOT_SITE).id, free.body(C.BAT_BODY).id
     force, dt = 10.0, free.opt.timestep
@@ -88,53 +63,12 @@ def test_effective_mass_from_the_mass_matrix_is_what_an_impulse_meets(model):
     assert 0.5 < m_eff < 0.9  # a wood bat in the hands: ~0.5-0.7 kg
 
 
-def _square_hit(model, speed_mps, phase):
-    """Exit speed, sweet-spot velocity at contact, and bat axis at contact of a square hit at
-    ``speed_mps``, the start offset by ``phase`` of a time step (contact phase within a step)."""
-    qa, va = _arm(model)
-    d = mujoco.MjData(model)
-    d.qpos[qa] = C.CONTACT_POSE_RAD
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
-    radius = jacp[0, va[0]]  # sweet-spot speed per yaw rate [m/rad], the swing's radius
-    omega = speed_mps / radius
-    dt = model.opt.timestep
-    lead = C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M + speed_mps * (0.002 + phase * dt)
-    q0 = np.array(C.CONTACT_POSE_RAD)
-    q0[0] -= lead / radius
-    mujoco.mj_resetData(model, d)
-    d.qpos[qa] = q0
-    d.qvel[va[0]] = omega
-    init = np.empty(mujoco.mj_stateSize(model, STATE))
-    mujoco.mj_getState(model, d, init, STATE)
-    n = int(0.03 / dt)
-    q_des = np.repeat(q0[None], n, axis=0)
-    q_des[:, 0] += omega * np.arange(n) * dt
-    kv_over_kp = -model.actuator_biasprm[:, 2] / model.actuator_gainprm[:, 0]
-    ctrl = q_des + kv_over_kp * np.eye(7)[0] * omega  # u = q_des + (kv/kp) qd_des
-    st, sens = rollout.rollout(
-        model, d, init[None], ctrl[None], initial_warmstart=np.zeros((1, model.nv))
-    )
-    s_bat = int(model.sensor("contact_ball_bat").adr[0])
-    s_v = int(model.sensor("sweet_spot_linvel").adr[0])
-    k = np.nonzero(sens[0, :, s_bat] > 0)[0]
-    assert k.size and np.all(np.diff(k) == 1), "one contact"
-    bv = 1 + model.nq + model.joint(C.BALL_JOINT).dofadr[0]
-    exit_v = st[0, k[-1], bv : bv + 3]  # the state after the last contact step
-    mujoco.mj_setState(model, d, st[0, k[0] - 1], STATE)
-    mujoco.mj_forward(model, d)
-    axis = d.site(C.BARREL_END_SITE).xpos - d.site(C.GRIP_SITE).xpos
-    miss = d.site(C.SWEET_SPOT_SITE).xpos - d.body(C.BALL_BODY).xpos
-    return exit_v, sens[0, k[0], s_v : s_v + 3], axis, miss
-
-
 @pytest.mark.parametrize("speed", [10.0, 20.0, 30.0])
 def test_square_sweet_spot_hit_exit_speed_with_the_arm_holding_the_bat(model, speed):
     m_eff = effective_mass(model, C.CONTACT_POSE_RAD, [1, 0, 0])
     ratios = []
     for phase in (0.0, 0.25, 0.5, 0.75):
-        exit_v, v_bat, axis, miss = _square_hit(model, speed, phase)
+        exit_v, v_bat, axis, miss = square_hit(model, speed, phase)
         u = exit_v / np.linalg.norm(exit_v)
         # square: the ball leaves along the sweet spot's path, across the bat's axis, and the
         # sweet spot meets the ball's centre (its offset is along the path only). The ramped
@@ -146,6 +80,6 @@ def test_square_sweet_spot_hit_exit_speed_with_the_arm_holding_the_bat(model, sp
         ratios.append(np.linalg.norm(exit_v) / np.linalg.norm(v_bat))
     ratio = float(np.mean(ratios))
     assert 1.1 <= ratio <= 1.35
-    _v, e, _gap, _r = _fire_at_fixed_bat([speed], C.SWEET_SPOT_X_ON_BAT_M, n_phase=8)
+    _v, e, _gap, _r = fire_at_fixed_bat([speed], C.SWEET_SPOT_X_ON_BAT_M, n_phase=8)
     expected = (1 + e.mean()) * m_eff / (m_eff + C.BALL_MASS_KG)
     assert ratio == pytest.approx(expected, rel=0.05)

@@ -4,42 +4,28 @@ import math
 
 import numpy as np
 import pytest
-from _flight_reference import (
-    BALL_RADIUS_M,
-    VACUUM,
-    launch,
-    random_launches,
-    reference_flight,
-)
 from scipy.integrate import solve_ivp
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball.aerodynamics import BaseballAero
 from nac_robot.tball.free_flight import FlightResult, integrate_flight
+from nac_robot.tball.reference_flight import (
+    BALL_RADIUS_M,
+    VACUUM,
+    corner_launches,
+    launch,
+    random_launches,
+    reference_flight,
+)
 
 R = BALL_RADIUS_M
 G = 9.81
 
 
-def _corner_launches():
-    cases = [
-        launch(10.0, -10.0),
-        launch(10.0, 60.0, backspin=400.0),
-        launch(40.0, 60.0, backspin=400.0),
-        launch(40.0, 30.0),
-        launch(40.0, 25.0, backspin=-400.0),  # topspin
-        launch(40.0, 20.0, 60.0, sidespin=400.0),
-        launch(40.0, 20.0, -60.0, sidespin=-400.0),
-        launch(35.0, 30.0, backspin=250.0),
-        launch(25.0, 45.0, -30.0, backspin=150.0, sidespin=-150.0),
-    ]
-    return tuple(np.concatenate(parts) for parts in zip(*cases))
-
-
 @pytest.fixture(scope="module")
 def sample():
     p, v, w = random_launches(40, seed=11)
-    pc, vc, wc = _corner_launches()
+    pc, vc, wc = corner_launches()
     p, v, w = np.concatenate([p, pc]), np.concatenate([v, vc]), np.concatenate([w, wc])
     refs = [reference_flight(p[b], v[b], w[b]) for b in range(len(p))]
     return p, v, w, refs

@@ -3,8 +3,8 @@
 The launch read-outs on constructed contact arrays; the spin in the world frame against MuJoCo's
 own; a second bat contact and a ball-arm contact in constructed swings; fair and foul hits; and
 real swings whose recorded launch state (position, velocity, spin), re-integrated by the
-independent scipy reference (``_flight_reference.py``), lands within 1 % of ``distance_m`` (of
-the carry for a foul ball).
+independent scipy reference (``nac_robot.tball.reference_flight``), lands within 1 % of
+``distance_m`` (of the carry for a foul ball).
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from _flight_reference import reference_flight
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.primitives import DMP
@@ -29,9 +28,9 @@ from nac_robot.tball.launch import (
     launch_from_track,
     world_spin,
 )
-from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
+from nac_robot.tball.reference_flight import launch_errors
+from nac_robot.tball.scripted import FOUL_AIM, HIT_AIM, min_jerk_swing, varied_swings, yaw_swing
 
-FOUL_AIM = (0.1, 0.4, 0.0, 0.8)  # the bat's face turned by the wrist: the ball leaves at -54 deg
 SWINGS = Path(__file__).parent / "data" / "swings"
 
 
@@ -41,19 +40,6 @@ def _rows(n, *spans):
     for lo, hi in spans:
         a[0, lo:hi] = True
     return a
-
-
-def yaw_swing(back_rad, ahead_rad, duration_s, n=81):
-    """A min-jerk sweep of the shoulder yaw about the contact pose, from ``back_rad`` behind the
-    ball to ``ahead_rad`` past it: t (n,), q (n, 7), qd (n, 7)."""
-    q0 = np.array(C.CONTACT_POSE_RAD)
-    q1 = q0.copy()
-    q0[0] -= back_rad
-    q1[0] += ahead_rad
-    t = np.linspace(0.0, duration_s, n)
-    s = t / duration_s
-    pos, vel = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
-    return t, q0 + np.outer(pos, q1 - q0), np.outer(vel, q1 - q0)
 
 
 # ---- read-outs on constructed arrays ------------------------------------------------------------
@@ -184,42 +170,17 @@ def test_fair_and_foul(sim):
 
 
 # ---- every distance explained by its launch ----------------------------------------------------
-def _scripted_batch():
-    """Scripted swings of many kinds: the bench's scatter of hits, low and high aims, slow and
-    fast sweeps, the foul one and the double contact."""
-    rng = np.random.default_rng(7)
-    aims = [
-        tuple(np.asarray(HIT_AIM) + rng.normal(0.0, [0.03, 0.05, 0.03, 0.05])) for _ in range(20)
-    ]
-    aims += [FOUL_AIM, (0.06, 0.2, 0.0, 0.0), (0.14, 0.3, 0.0, 0.0), (0.1, 0.2, 0.0, 0.5)]
-    out = [min_jerk_swing(0.3, a) for a in aims]  # type: ignore[arg-type]
-    out += [min_jerk_swing(0.4, a) for a in aims[20:]]  # type: ignore[arg-type]
-    return out + [yaw_swing(0.2, 1.0, 0.5, n=61), yaw_swing(0.3, 2.0, 0.3, n=61)]
-
-
 def assert_explained_by_launch(outcomes, min_flights):
     """Every ODE flight of ``outcomes`` re-integrated from its recorded launch state by the
     independent reference lands within 1 % of the distance it scores (of its carry if foul)."""
-    n = 0
-    worst = 0.0
-    for o in outcomes:
-        if o.flight_model != "ode" or not o.landed:
-            continue
-        _t, y, _sol = reference_flight(
-            o.launch_position_m, o.launch_velocity_mps, o.launch_spin_radps
-        )
-        carry = math.hypot(y[0] - C.TEE_POSITION_M[0], y[1] - C.TEE_POSITION_M[1])
-        scored = o.distance_m if o.fair else o.carry_m
-        assert abs(carry - scored) <= 0.01 * max(scored, 1.0), (o, carry)
-        assert o.flight_time_s == pytest.approx(_t, rel=0.01)
-        worst = max(worst, abs(carry - scored) / max(scored, 1.0))
-        n += 1
-    assert n >= min_flights
-    return worst
+    errors = launch_errors(outcomes)
+    assert np.all(errors[:, 0] <= 0.01), errors
+    assert np.all(errors[:, 1] <= 0.01), errors
+    assert len(errors) >= min_flights
 
 
 def test_every_distance_of_scripted_swings_is_explained_by_its_launch(sim):
-    swings = _scripted_batch()
+    swings = varied_swings()
     outcomes = []
     for t, q, qd in swings:
         outcomes += sim.simulate(t, q, qd).outcomes

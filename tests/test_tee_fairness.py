@@ -18,32 +18,18 @@ import pytest
 from mujoco import rollout
 
 from nac_robot.tball import world
-from nac_robot.tball.scripted import min_jerk_swing
+from nac_robot.tball.probes import DRIBBLE_M
+from nac_robot.tball.scripted import low_swing_batches
 from nac_robot.tball.simulator import TBallSimulator
 
 DATA = Path(__file__).parent / "data" / "learned_tee_strike_swings.npz"
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-DRIBBLE_M = 2.0
-"""Carry below which a struck ball is a dribble off the tee, not a hit [m]."""
-# (duration [s], (shoulder pitch, wrist pitch, elbow, wrist yaw) aim [rad]): the level hit is
-# (0.06, 0.2); a larger shoulder pitch lowers the swing into the post
-LOW_SWINGS = [
-    (d, (sp, wp, 0.0, 0.0))
-    for d in (0.3, 0.35, 0.4)
-    for sp in (0.12, 0.14, 0.16, 0.18)
-    for wp in (0.1, 0.2, 0.3)
-]
 
 
 def _batches():
-    """(t, q, qd) batches: the learned swings, then the scripted ones grouped by duration."""
+    """(t, q, qd) batches: the learned swings, then the scripted low ones grouped by duration."""
     z = np.load(DATA)
-    out = [(z["t_s"], z["q_rad"], z["qd_radps"])]
-    for d in sorted({s[0] for s in LOW_SWINGS}):
-        swings = [min_jerk_swing(d, aim) for dd, aim in LOW_SWINGS if dd == d]
-        q, qd = (np.stack([s[i] for s in swings]) for i in (1, 2))
-        out.append((swings[0][0], q, qd))
-    return out
+    return [(z["t_s"], z["q_rad"], z["qd_radps"]), *low_swing_batches()]
 
 
 @pytest.fixture(scope="module")

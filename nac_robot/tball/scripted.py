@@ -23,6 +23,16 @@ HIT_AIM = (0.1, 0.2, 0.0, 0.0)
 # the same swing lifted by 0.2 rad at the shoulder: the bat's axis passes 0.24 m right above the
 # ball's centre (0.17 m above its top)
 ABOVE_AIM = (-0.1, 0.2, 0.0, 0.0)
+# the bat's face turned by the wrist: the ball leaves at -54 deg, foul
+FOUL_AIM = (0.1, 0.4, 0.0, 0.8)
+# (duration [s], aim) of low swings whose barrel passes through the tee post during impact: a
+# larger shoulder pitch than the level hit's (0.06, 0.2) lowers the swing into the post
+LOW_SWINGS = tuple(
+    (d, (sp, wp, 0.0, 0.0))
+    for d in (0.3, 0.35, 0.4)
+    for sp in (0.12, 0.14, 0.16, 0.18)
+    for wp in (0.1, 0.2, 0.3)
+)
 
 
 def min_jerk_swing(
@@ -39,10 +49,61 @@ def min_jerk_swing(
     return t, READY + np.outer(pos, follow - READY), np.outer(vel, follow - READY)
 
 
+def yaw_swing(
+    back_rad: float, ahead_rad: float, duration_s: float, n: int = 81
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A min-jerk sweep of the shoulder yaw about the contact pose, from ``back_rad`` behind the
+    ball to ``ahead_rad`` past it: ``t (n,)`` [s], ``q (n, 7)`` [rad], ``qd (n, 7)`` [rad/s]."""
+    q0 = np.array(C.CONTACT_POSE_RAD)
+    q1 = q0.copy()
+    q0[0] -= back_rad
+    q1[0] += ahead_rad
+    t = np.linspace(0.0, duration_s, n)
+    s = t / duration_s
+    pos, vel = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
+    return t, q0 + np.outer(pos, q1 - q0), np.outer(vel, q1 - q0)
+
+
+def varied_swings() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Scripted swings of many kinds, each ``(t, q, qd)``: a scatter of hits about
+    :data:`HIT_AIM`, low and high aims, slow and fast sweeps, a foul one and two yaw sweeps that
+    meet the ball while still speeding up (a second bat contact)."""
+    rng = np.random.default_rng(7)
+    aims = [
+        tuple(np.asarray(HIT_AIM) + rng.normal(0.0, [0.03, 0.05, 0.03, 0.05])) for _ in range(20)
+    ]
+    aims += [FOUL_AIM, (0.06, 0.2, 0.0, 0.0), (0.14, 0.3, 0.0, 0.0), (0.1, 0.2, 0.0, 0.5)]
+    out = [min_jerk_swing(0.3, a) for a in aims]  # type: ignore[arg-type]
+    out += [min_jerk_swing(0.4, a) for a in aims[20:]]  # type: ignore[arg-type]
+    return out + [yaw_swing(0.2, 1.0, 0.5, n=61), yaw_swing(0.3, 2.0, 0.3, n=61)]
+
+
+def low_swing_batches() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The :data:`LOW_SWINGS` as batches ``(t (T,), q (B, T, 7), qd (B, T, 7))``, one per
+    duration."""
+    out = []
+    for d in sorted({s[0] for s in LOW_SWINGS}):
+        swings = [min_jerk_swing(d, aim) for dd, aim in LOW_SWINGS if dd == d]
+        q, qd = (np.stack([s[i] for s in swings]) for i in (1, 2))
+        out.append((swings[0][0], q, qd))
+    return out
+
+
 def hold_pose(pose: np.ndarray, duration_s: float, n: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """A trajectory that holds ``pose`` (7,) for ``duration_s`` [s]: ``t (n,)``, ``q (n, 7)``."""
     t = np.linspace(0.0, duration_s, n)
     return t, np.repeat(np.asarray(pose, dtype=float)[None], n, axis=0)
 
 
-__all__ = ["ABOVE_AIM", "HIT_AIM", "READY", "hold_pose", "min_jerk_swing"]
+__all__ = [
+    "ABOVE_AIM",
+    "FOUL_AIM",
+    "HIT_AIM",
+    "LOW_SWINGS",
+    "READY",
+    "hold_pose",
+    "low_swing_batches",
+    "min_jerk_swing",
+    "varied_swings",
+    "yaw_swing",
+]

@@ -1,0 +1,388 @@
+"""Probes of the T-ball world's physics: set-ups that fire the ball, or a barrel, at one part of
+the world and return what a physical figure is read from.
+
+The tests of the world bound these read-outs and ``experiments/world_figures.py`` and
+``benchmarks/bench_physics.py`` report them, from the same code:
+
+* the ball launched in the full or the ball-only model (:func:`free_flight`, :func:`landing`),
+  against quadratic drag integrated by scipy (:func:`quadratic_drag_landing`);
+* the ball fired straight down at the fixed bat (:func:`fire_at_fixed_bat`): restitution and
+  penetration;
+* the arm-and-bat's effective mass at the sweet spot (:func:`effective_mass`) and a square
+  sweet-spot hit with the arm holding the bat (:func:`square_hit`);
+* the bare tee's free decays (:func:`bare_tee`, :func:`roll_on`, :func:`frequency_and_damping`)
+  and a barrel fired at its tube (:func:`strike_tee`);
+* the roughness of a read-out along a line through parameter space (:func:`roughness`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+from mujoco import rollout
+from scipy.integrate import solve_ivp
+from scipy.optimize import curve_fit
+
+from nac_robot.errors import NacRobotError
+from nac_robot.tball import constants as C
+from nac_robot.tball import world
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+G = C.GRAVITY_MPS2
+SCENE_DRAG_COEFFICIENT = 0.35
+"""The ball's drag coefficient in MuJoCo's air (scene.xml: ``fluidcoef[0] = 0.175 = Cd / 2``)."""
+STRIKE_PROBE_MASS_KG = 0.55
+"""Mass [kg] of the barrel :func:`strike_tee` fires: the bat's effective mass at the sweet spot."""
+DRIBBLE_M = 2.0
+"""Carry below which a struck ball is a dribble off the tee, not a hit [m]."""
+LINE_OFFSETS_RAD = np.linspace(-0.01, 0.01, 25)
+"""Offsets [rad] along a random unit-normal direction through a swing's parameters."""
+LINE_OFFSETS_RAD.flags.writeable = False
+
+
+class ProbeError(NacRobotError):
+    """A probe did not see the event it measures (the ball never landed, not one contact)."""
+
+
+def _rollout(model: mujoco.MjModel, d: mujoco.MjData, init: np.ndarray, ctrl: np.ndarray):
+    """``mujoco.rollout`` of the states ``init (B, nstate)`` under ``ctrl (B, n, nu)``, cold."""
+    warm = np.zeros((len(init), model.nv))
+    return rollout.rollout(model, d, init, ctrl, initial_warmstart=warm)
+
+
+def _state(model: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
+    init = np.empty(mujoco.mj_stateSize(model, STATE))
+    mujoco.mj_getState(model, d, init, STATE)
+    return init
+
+
+# ---- the ball in flight -------------------------------------------------------------------------
+def no_air(model: mujoco.MjModel) -> mujoco.MjModel:
+    """``model`` with MuJoCo's air (density, viscosity) switched off, in place."""
+    model.opt.density = 0.0
+    model.opt.viscosity = 0.0
+    return model
+
+
+def ball_addresses(model: mujoco.MjModel) -> tuple[int, int]:
+    """The ball's free joint's qpos and qvel addresses in ``model``."""
+    j = model.joint(C.BALL_JOINT)
+    return int(j.qposadr[0]), int(j.dofadr[0])
+
+
+def flight_models() -> list[tuple[str, mujoco.MjModel, int, int, np.ndarray | None]]:
+    """(name, model, ball qpos address, ball qvel address, arm pose to hold or None) of the full
+    model (the arm held at its ready pose) and of the ball-only flight model."""
+    full = world.build_model()
+    flight = world.build_flight_model()
+    return [
+        ("full", full, *ball_addresses(full), np.array(C.READY_POSE_RAD)),
+        ("flight", flight, *ball_addresses(flight), None),
+    ]
+
+
+def free_flight(
+    model: mujoco.MjModel,
+    ball_qpos: int,
+    ball_qvel: int,
+    p0: Sequence[float] | np.ndarray,
+    v0: Sequence[float] | np.ndarray,
+    *,
+    t_max: float,
+    w0: Sequence[float] = (0.0, 0.0, 0.0),
+    arm_hold: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Launch the ball at ``p0`` [m] with ``v0`` [m/s] and spin ``w0`` [rad/s] (the arm, if
+    ``arm_hold``, servoed to that pose) for ``t_max`` [s]: times (n,), positions and velocities
+    (n, 3) of the ball, the launch first."""
+    d = mujoco.MjData(model)
+    if arm_hold is not None:
+        d.qpos[[model.joint(n).qposadr[0] for n in C.ARM_JOINTS]] = arm_hold
+    d.qpos[ball_qpos : ball_qpos + 3] = p0
+    d.qvel[ball_qvel : ball_qvel + 3] = v0
+    d.qvel[ball_qvel + 3 : ball_qvel + 6] = w0
+    n = int(t_max / model.opt.timestep)
+    ctrl = np.zeros((1, n, model.nu)) if arm_hold is None else np.tile(arm_hold, (1, n, 1))
+    st, _ = _rollout(model, d, _state(model, d)[None], ctrl)
+    v = 1 + model.nq + ball_qvel
+    times = np.concatenate([[0.0], st[0, :, 0]])
+    pos = np.concatenate([np.asarray(p0, float)[None], st[0, :, 1 + ball_qpos : 4 + ball_qpos]])
+    vel = np.concatenate([np.asarray(v0, float)[None], st[0, :, v : v + 3]])
+    return times, pos, vel
+
+
+def landing(times: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
+    """The interpolated position (3,) [m] and time [s] at which the ball's centre first comes
+    down to its radius above the ground."""
+    z = pos[:, 2] - C.BALL_RADIUS_M
+    k = int(np.argmax((z[1:] <= 0) & (z[:-1] > 0))) + 1
+    if not z[k] <= 0 < z[k - 1]:
+        raise ProbeError("the ball did not land")
+    a = z[k - 1] / (z[k - 1] - z[k])
+    return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(
+        times[k - 1] + a * (times[k] - times[k - 1])
+    )
+
+
+def quadratic_drag_landing(p0: np.ndarray, v0: np.ndarray, cd: float) -> np.ndarray:
+    """Landing point (3,) [m] of a ball under ``m dv/dt = -m g z - 0.5 rho Cd A |v| v``, no spin,
+    integrated by scipy (RK45, rtol 1e-10) to a terminal ground event."""
+    k = 0.5 * C.AIR_DENSITY_KG_PER_M3 * cd * np.pi * C.BALL_RADIUS_M**2 / C.BALL_MASS_KG
+
+    def f(_t: float, y: np.ndarray) -> np.ndarray:
+        v = y[3:]
+        return np.concatenate([v, -k * np.linalg.norm(v) * v - [0, 0, G]])
+
+    def ground(_t: float, y: np.ndarray) -> float:
+        return float(y[2] - C.BALL_RADIUS_M)
+
+    ground.terminal, ground.direction = True, -1  # type: ignore[attr-defined]
+    sol = solve_ivp(f, (0, 20), np.concatenate([p0, v0]), events=ground, rtol=1e-10, atol=1e-10)
+    return np.asarray(sol.y_events[0][0][:3])
+
+
+# ---- the ball against the bat -------------------------------------------------------------------
+class FixedBatShots(NamedTuple):
+    """Shots at the fixed bat, one per (speed, contact phase)."""
+
+    speed_mps: np.ndarray  # (N,) incoming speed
+    restitution: np.ndarray  # (N,) rebound vz / incoming speed
+    closest_gap_m: np.ndarray  # (N,) closest distance of the ball's centre to the bat's axis
+    contact_radius_m: float  # ball radius + the bat's radius where it was hit
+
+
+def fire_at_fixed_bat(
+    speeds: Sequence[float], x_on_bat: float, n_phase: int = 8, seed: int = 0
+) -> FixedBatShots:
+    """Fire the ball straight down onto the fixed, horizontal bat at ``x_on_bat`` [m] from the
+    grip, ``n_phase`` times per speed [m/s] with random contact phases within a time step; no
+    gravity, no air. Penetration is ``contact_radius_m - closest_gap_m``."""
+    model = no_air(world.build_fixed_bat_model())
+    model.opt.gravity[:] = 0.0
+    d = mujoco.MjData(model)
+    axis_point = np.array(world.FIXED_BAT_ORIGIN_M) + [x_on_bat, 0, 0]
+    geom = next(
+        model.geom(f"bat/{g}")
+        for g in ("handle", "taper", "barrel")
+        if abs(model.geom(f"bat/{g}").pos[0] - x_on_bat) <= model.geom(f"bat/{g}").size[1]
+    )
+    rsum = C.BALL_RADIUS_M + float(geom.size[0])
+    rng = np.random.default_rng(seed)
+    v_all = np.repeat(np.asarray(speeds, float), n_phase)
+    init = np.empty((v_all.size, mujoco.mj_stateSize(model, STATE)))
+    for i, v in enumerate(v_all):
+        mujoco.mj_resetData(model, d)
+        d.qpos[:3] = axis_point + [0, 0, rsum + 1e-3 + rng.uniform(0, v * model.opt.timestep)]
+        d.qvel[:3] = [0, 0, -v]
+        init[i] = _state(model, d)
+    n = int(0.006 / model.opt.timestep)
+    st, _ = _rollout(model, d, init, np.zeros((v_all.size, n, 0)))
+    gap = st[:, :, 3] - axis_point[2]  # ball centre height above the bat's axis
+    return FixedBatShots(v_all, st[:, -1, 1 + 7 + 2] / v_all, gap.min(axis=1), rsum)
+
+
+def _arm(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    q = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
+    v = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+    return q, v
+
+
+def effective_mass(model: mujoco.MjModel, q_arm: Sequence[float], direction: Sequence[float]):
+    """The arm-and-bat's effective mass [kg] at the sweet spot along ``direction`` (3,) in the arm
+    pose ``q_arm`` (7,): ``1 / (n^T J M^-1 J^T n)``, J the sweet spot's translational Jacobian
+    over the arm's joints, M their inertia (rotor armature included)."""
+    d = mujoco.MjData(model)
+    qa, va = _arm(model)
+    d.qpos[qa] = q_arm
+    mujoco.mj_forward(model, d)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, d, full)
+    j, m = jacp[:, va], full[np.ix_(va, va)]
+    n = np.asarray(direction, float) / np.linalg.norm(direction)
+    return float(1.0 / (n @ j @ np.linalg.solve(m, j.T) @ n))
+
+
+class SquareHit(NamedTuple):
+    """A square sweet-spot hit: the ball's exit velocity (3,) [m/s], and at first contact the
+    sweet spot's velocity (3,) [m/s], the bat's axis grip -> barrel end (3,) [m] and the sweet
+    spot's offset from the ball's centre (3,) [m]."""
+
+    exit_velocity_mps: np.ndarray
+    sweet_spot_velocity_mps: np.ndarray
+    bat_axis_m: np.ndarray
+    miss_m: np.ndarray
+
+
+def square_hit(model: mujoco.MjModel, speed_mps: float, phase: float) -> SquareHit:
+    """The arm in the contact pose sweeps about the shoulder-yaw axis at ``speed_mps`` of the
+    sweet spot, starting 2 ms (plus ``phase`` of a time step) before contact, the servos tracking
+    the yaw ramp and holding the other joints."""
+    qa, va = _arm(model)
+    d = mujoco.MjData(model)
+    d.qpos[qa] = C.CONTACT_POSE_RAD
+    mujoco.mj_forward(model, d)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    radius = jacp[0, va[0]]  # sweet-spot speed per yaw rate [m/rad], the swing's radius
+    omega = speed_mps / radius
+    dt = model.opt.timestep
+    lead = C.BALL_RADIUS_M + C.BAT_BARREL_RADIUS_M + speed_mps * (0.002 + phase * dt)
+    q0 = np.array(C.CONTACT_POSE_RAD)
+    q0[0] -= lead / radius
+    mujoco.mj_resetData(model, d)
+    d.qpos[qa] = q0
+    d.qvel[va[0]] = omega
+    n = int(0.03 / dt)
+    q_des = np.repeat(q0[None], n, axis=0)
+    q_des[:, 0] += omega * np.arange(n) * dt
+    kv_over_kp = -model.actuator_biasprm[:, 2] / model.actuator_gainprm[:, 0]
+    ctrl = q_des + kv_over_kp * np.eye(7)[0] * omega  # u = q_des + (kv/kp) qd_des
+    st, sens = _rollout(model, d, _state(model, d)[None], ctrl[None])
+    s_bat = int(model.sensor("contact_ball_bat").adr[0])
+    s_v = int(model.sensor("sweet_spot_linvel").adr[0])
+    k = np.nonzero(sens[0, :, s_bat] > 0)[0]
+    if not (k.size and np.all(np.diff(k) == 1)):
+        raise ProbeError(f"a square hit at {speed_mps} m/s made not one contact")
+    bv = 1 + model.nq + model.joint(C.BALL_JOINT).dofadr[0]
+    exit_v = st[0, k[-1], bv : bv + 3]  # the state after the last contact step
+    mujoco.mj_setState(model, d, st[0, k[0] - 1], STATE)
+    mujoco.mj_forward(model, d)
+    axis = d.site(C.BARREL_END_SITE).xpos - d.site(C.GRIP_SITE).xpos
+    miss = d.site(C.SWEET_SPOT_SITE).xpos - d.body(C.BALL_BODY).xpos
+    return SquareHit(exit_v, sens[0, k[0], s_v : s_v + 3], axis, miss)
+
+
+# ---- the tee ------------------------------------------------------------------------------------
+def _scene_without_ball() -> mjcf.RootElement:
+    scene = mjcf.from_path(str(C.SCENE_XML))
+    scene.find("body", C.BALL_BODY).remove()
+    return scene
+
+
+def roll_on(model: mujoco.MjModel, d: mujoco.MjData, n_steps: int) -> np.ndarray:
+    """Roll ``model`` on from ``d``'s state for ``n_steps`` without controls: states
+    (n_steps, nstate), time first."""
+    st, _ = _rollout(model, d, _state(model, d)[None], np.zeros((1, n_steps, model.nu)))
+    return np.asarray(st[0])
+
+
+def frequency_and_damping(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    """Undamped natural frequency [rad/s] and damping ratio of a free decay x(t): a least-squares
+    fit of ``A exp(-zeta w t) sin(w sqrt(1 - zeta^2) t + phi) + c``, started from the signal's
+    dominant frequency (FFT) and its decay over the record."""
+    f = np.fft.rfftfreq(len(t), t[1] - t[0])
+    w0 = 2 * np.pi * f[np.argmax(np.abs(np.fft.rfft(x - x.mean()))[1:]) + 1]
+
+    def decay(tt: np.ndarray, *p: float) -> np.ndarray:
+        a, w, z, ph, c = p
+        return a * np.exp(-z * w * tt) * np.sin(w * np.sqrt(1 - z * z) * tt + ph) + c
+
+    p0 = (np.abs(x).max(), w0, 0.05, 0.0, 0.0)
+    (_a, w, z, _ph, _c), _ = curve_fit(decay, t - t[0], x, p0=p0, maxfev=20000)
+    return float(w), float(z)
+
+
+def bare_tee() -> tuple[mujoco.MjModel, mujoco.MjData, float]:
+    """The scene without the ball: its model, data with the tube at rest on its squash spring,
+    and that spring's equilibrium [m]."""
+    model = world.compile_mjcf(_scene_without_ball(), add_sensors=False)
+    d = mujoco.MjData(model)
+    sq = model.joint(C.TEE_SQUASH_JOINT)
+    q_eq = model.qpos_spring[sq.qposadr[0]] - C.TEE_TUBE_MASS_KG * G / sq.stiffness[0]
+    d.qpos[sq.qposadr[0]] = q_eq
+    return model, d, float(q_eq)
+
+
+class TeeStrike(NamedTuple):
+    """A barrel fired at the tee: time (N,) [s] and tube bend about y (N,) [rad] over 2.5 s, and
+    over the first 60 ms (n steps) the barrel's velocity (n, 3) [m/s], x (n,) [m] and whether it
+    touches the tee (n,)."""
+
+    time_s: np.ndarray
+    velocity_mps: np.ndarray
+    x_m: np.ndarray
+    bend_rad: np.ndarray
+    touch: np.ndarray
+
+
+def strike_tee(
+    v_mps: float, vz_mps: float = 0.0, height_m: float = 0.6, joints: Sequence[str] = C.TEE_JOINTS
+) -> TeeStrike:
+    """Fire a barrel (a capsule of the barrel's radius and :data:`STRIKE_PROBE_MASS_KG`, its axis
+    along y, no gravity) at ``v_mps`` along x (``vz_mps`` along z) at the bare tube at
+    ``height_m``; the tee keeps only ``joints`` (the others locked)."""
+    scene = _scene_without_ball()
+    for j in C.TEE_JOINTS:
+        if j not in joints:
+            scene.find("joint", j).remove()
+    probe = scene.worldbody.add("body", name="probe", pos=[-0.06, 0, height_m])
+    probe.add("freejoint", name="probe_free")
+    probe.add(
+        "geom", name="probe", type="capsule", fromto=[0, -0.15, 0, 0, 0.15, 0],
+        size=[C.BAT_BARREL_RADIUS_M], mass=STRIKE_PROBE_MASS_KG,
+        contype=C.COLLISION_BIT_ROBOT, conaffinity=C.COLLISION_BIT_WORLD | C.COLLISION_BIT_BALL,
+    )  # fmt: skip
+    model = world.compile_mjcf(scene, add_sensors=False)
+    model.opt.gravity[:] = 0.0
+    d = mujoco.MjData(model)
+    pq, pv = model.joint("probe_free").qposadr[0], model.joint("probe_free").dofadr[0]
+    bend = model.joint("tee_bend_y").qposadr[0] if "tee_bend_y" in joints else None
+    probe_geom = model.geom("probe").id
+    tee = set(world.tee_geom_ids(model))
+    d.qvel[pv : pv + 3] = [v_mps, 0.0, vz_mps]
+    # the strike, step by step to see the contacts; then the recovery in one native rollout
+    n = int(0.06 / model.opt.timestep)
+    t, vel, x, theta = np.empty(n), np.empty((n, 3)), np.empty(n), np.zeros(n)
+    touch = np.zeros(n, dtype=bool)
+    for k in range(n):
+        mujoco.mj_step(model, d)
+        t[k], vel[k], x[k] = d.time, d.qvel[pv : pv + 3], d.qpos[pq]
+        theta[k] = d.qpos[bend] if bend is not None else 0.0
+        touch[k] = any(
+            {c.geom1, c.geom2} & tee and probe_geom in (c.geom1, c.geom2)
+            for c in d.contact[: d.ncon]
+        )
+    if touch[-1]:
+        raise ProbeError("the strike lasts longer than its stepped part")
+    rest = roll_on(model, d, int(2.44 / model.opt.timestep))
+    t = np.concatenate([t, rest[:, 0]])
+    theta = np.concatenate([theta, rest[:, 1 + bend] if bend is not None else 0.0 * rest[:, 0]])
+    return TeeStrike(t, vel, x, theta, touch)
+
+
+# ---- smoothness -------------------------------------------------------------------------------
+def roughness(x: np.ndarray, y: np.ndarray) -> float:
+    """Largest deviation of ``y`` from its least-squares cubic in ``x``."""
+    return float(np.max(np.abs(y - np.polyval(np.polyfit(x, y, 3), x))))
+
+
+__all__ = [
+    "DRIBBLE_M",
+    "LINE_OFFSETS_RAD",
+    "SCENE_DRAG_COEFFICIENT",
+    "STRIKE_PROBE_MASS_KG",
+    "FixedBatShots",
+    "ProbeError",
+    "SquareHit",
+    "TeeStrike",
+    "ball_addresses",
+    "bare_tee",
+    "effective_mass",
+    "fire_at_fixed_bat",
+    "flight_models",
+    "free_flight",
+    "frequency_and_damping",
+    "landing",
+    "no_air",
+    "quadratic_drag_landing",
+    "roll_on",
+    "roughness",
+    "square_hit",
+    "strike_tee",
+]
