@@ -1,8 +1,10 @@
-"""Package contracts: the numerical core never imports a simulator; the public API resolves."""
+"""Package contracts: the numerical core never imports a simulator; the public API resolves;
+nothing outside the package reaches code by editing the import path."""
 
 from __future__ import annotations
 
 import importlib
+import re
 import subprocess
 import sys
 import tomllib
@@ -82,3 +84,21 @@ def test_pyproject_lists_every_package_and_maps_the_assets() -> None:
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert set(config["packages"]) == {*PACKAGES, "nac_robot.assets"}
     assert config["package-dir"] == {"nac_robot.assets": "assets"}
+
+
+SYS_PATH_EDIT = re.compile(
+    r"\bsys\.path\s*(\.\s*(insert|append|extend|remove|pop|clear)\b|\[|\+?=)",
+)
+
+
+def test_no_script_or_test_edits_the_import_path() -> None:
+    """Tests, experiments and benchmarks import the package, and (run as scripts, or by pytest)
+    modules beside themselves; shared code lives in the package, not reached through sys.path."""
+    edits = [
+        f"{path.relative_to(ROOT)}:{n}"
+        for folder in ("tests", "experiments", "benchmarks")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if SYS_PATH_EDIT.search(line)
+    ]
+    assert not edits, f"sys.path edited at {edits}"
