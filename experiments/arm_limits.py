@@ -59,7 +59,7 @@ from mujoco import rollout
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.primitives import DMP
-from nac_robot.swing.learn import ensure_imitation
+from nac_robot.swing.imitation import ensure_imitation
 from nac_robot.swing.reward import SwingRewardWeights
 from nac_robot.swing.task import TBallSwingTask
 from nac_robot.tball import constants as C

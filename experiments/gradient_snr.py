@@ -30,7 +30,7 @@ import numpy as np
 from nac_robot.estimators.fisher_ridge import enac_fisher_ridge, fisher_angle_deg
 from nac_robot.policies.learned_exploration import primitive_exploration
 from nac_robot.primitives import DMP
-from nac_robot.swing.learn import ensure_imitation
+from nac_robot.swing.imitation import ensure_imitation
 from nac_robot.swing.records import distance_or_zero
 from nac_robot.swing.reward import SwingRewardWeights
 from nac_robot.swing.task import TBallSwingTask

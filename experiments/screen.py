@@ -20,7 +20,7 @@ from pathlib import Path
 from nac_robot.comparison.jobs import WORKER, compare_jobs
 from nac_robot.comparison.sweep import run_sweep
 from nac_robot.primitives import DMP
-from nac_robot.swing.learn import ensure_imitation
+from nac_robot.swing.imitation import ensure_imitation
 
 
 def parse_variant(text: str) -> tuple[str, dict[str, str]]:

@@ -38,7 +38,7 @@ from nac_robot.recording.colours import (  # noqa: E402
 )
 from nac_robot.recording.server import WebViewerServer, free_port  # noqa: E402
 from nac_robot.swing.browser_check import tball_view  # noqa: E402
-from nac_robot.swing.learn import VIEW_CAMERA  # noqa: E402
+from nac_robot.swing.recording import VIEW_CAMERA  # noqa: E402
 from nac_robot.tball.world import build_model  # noqa: E402
 
 SKY = (135, 184, 224)

@@ -29,7 +29,7 @@ from nac_robot.recording import (
 )
 from nac_robot.recording.flight import cut_at_landing, departure, flight_frames
 from nac_robot.recording.geometry import material_rgba
-from nac_robot.swing.learn import VIEW_CAMERA
+from nac_robot.swing.recording import VIEW_CAMERA
 from nac_robot.tball import constants as C
 from nac_robot.tball.world import build_model
 

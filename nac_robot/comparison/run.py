@@ -19,7 +19,7 @@ from nac_robot.errors import ConfigError
 from nac_robot.primitives import DMP
 from nac_robot.storage import atomic_write_text, write_json
 from nac_robot.storage.json_io import JSON
-from nac_robot.swing.learn import ensure_imitation, imitation_distance
+from nac_robot.swing.imitation import ensure_imitation, imitation_distance
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,13 @@ if TYPE_CHECKING:
         save_demonstration,
     )
     from nac_robot.swing.ik import IKResult, IKSettings, solve_ik
-    from nac_robot.swing.imitation import ImitationConfig, ImitationSummary, run_imitation
-    from nac_robot.swing.learn import build_learner, build_task, ensure_imitation, learn_swing
+    from nac_robot.swing.imitation import (
+        ImitationConfig,
+        ImitationSummary,
+        ensure_imitation,
+        run_imitation,
+    )
+    from nac_robot.swing.learn import build_learner, build_task, learn_swing
     from nac_robot.swing.loop import run_learning
     from nac_robot.swing.records import RunSummary, Stopped
     from nac_robot.swing.replay import ReplayResult, replay_episode
@@ -38,10 +43,10 @@ _HOME = {
     "solve_ik": "ik",
     "ImitationConfig": "imitation",
     "ImitationSummary": "imitation",
+    "ensure_imitation": "imitation",
     "run_imitation": "imitation",
     "build_learner": "learn",
     "build_task": "learn",
-    "ensure_imitation": "learn",
     "learn_swing": "learn",
     "run_learning": "loop",
     "RunSummary": "records",

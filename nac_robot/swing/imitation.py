@@ -16,6 +16,7 @@ Pipeline (:func:`run_imitation`):
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -26,7 +27,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from nac_robot.errors import ConfigError
+from nac_robot.errors import CheckpointError, ConfigError
 from nac_robot.primitives import DMP, FitSettings
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
 from nac_robot.storage import jsonable, write_json
@@ -39,6 +40,7 @@ from nac_robot.swing.demonstration import (
 )
 from nac_robot.swing.ik import IKResult, IKSettings, solve_ik
 from nac_robot.swing.plots import COLORS, plot_imitation
+from nac_robot.swing.recording import VIEW_CAMERA, ball_flight
 from nac_robot.tball import SwingBatch, TBallSimulator, append_flight
 from nac_robot.tball.constants import (
     ARM_JOINTS,
@@ -439,8 +441,6 @@ def _record(
     strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's flight
     to its landing with its trail and landing marker (episode 0), and the outcome under
     ``metrics/``; the 3D view opens from the scene's camera ``VIEW_CAMERA``."""
-    from nac_robot.swing.learn import VIEW_CAMERA, ball_flight  # noqa: PLC0415 (no cycle)
-
     time_s, qpos = batch.time_s, batch.qpos[0]
     ball_t = batch.ball_time_s[0] if batch.ball_time_s else np.zeros(0)
     ball_p = batch.ball_pos_m[0] if batch.ball_pos_m else np.zeros((0, 3))
@@ -476,11 +476,32 @@ def _record(
     return path
 
 
+def ensure_imitation(imitation_dir: Path, *, progress: bool = True) -> Path:
+    """Path of the imitated primitive; runs the imitation first if it is missing."""
+    primitive = Path(imitation_dir) / "primitive.npz"
+    if not primitive.is_file():
+        run_imitation(out_dir=Path(imitation_dir), progress=progress)
+        if not primitive.is_file():
+            raise CheckpointError(f"the imitation ran but wrote no {primitive}")
+    return primitive
+
+
+def imitation_distance(imitation_dir: Path) -> float | None:
+    """The imitated swing's distance [m] from its ``summary.json`` (None if there is none)."""
+    try:
+        d = json.loads((Path(imitation_dir) / "summary.json").read_text()).get("distance_m")
+    except (OSError, json.JSONDecodeError):
+        return None
+    return float(d) if isinstance(d, int | float) else None
+
+
 __all__ = [
     "ImitationConfig",
     "ImitationSummary",
     "PrimitiveFit",
+    "ensure_imitation",
     "fit_primitive",
+    "imitation_distance",
     "run_imitation",
     "sweet_spot_path",
 ]

@@ -72,7 +72,7 @@ Frames = tuple[np.ndarray, np.ndarray]
 
 
 class UpdatePart(Protocol):
-    """One update's part of the recording (see :class:`nac_robot.swing.learn.RecordingPartsSink`).
+    """One update's part of the recording (:class:`~nac_robot.swing.recording.RecordingPartsSink`).
 
     ``frames`` is None where a rollout has no frames to draw (an unstable one, or a task that
     records none); its values are recorded all the same.

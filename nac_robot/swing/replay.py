@@ -27,8 +27,9 @@ from nac_robot.recording import TIMELINE_SIM_TIME, EpisodeRecorder, Layout, Plot
 from nac_robot.storage import read_json
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.config import LearnSwingConfig
-from nac_robot.swing.learn import VIEW_CAMERA, ball_flight, build_learner, build_task
+from nac_robot.swing.learn import build_learner, build_task
 from nac_robot.swing.loop import update_name
+from nac_robot.swing.recording import VIEW_CAMERA, ball_flight
 from nac_robot.swing.records import distance_or_zero
 from nac_robot.swing.task import BatchResult, TBallSwingTask
 from nac_robot.tball import constants
