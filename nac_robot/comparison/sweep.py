@@ -149,14 +149,14 @@ def _import_ray(address: str) -> Any:
         os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # never phone home
     try:
-        import ray  # noqa: PLC0415
+        import ray  # noqa: PLC0415 (ray is an optional extra, imported only for --ray)
     except ModuleNotFoundError as exc:
         raise ConfigError(
             "--ray needs the optional Ray extra: pip install -e '.[ray]' "
             "(or: pip install 'ray>=2.9')"
         ) from exc
     if address == "local":
-        from ray._private import ray_constants  # noqa: PLC0415
+        from ray._private import ray_constants  # noqa: PLC0415 (optional extra, as above)
 
         ray_constants.ENABLE_RAY_CLUSTER = False  # if ray was imported before the variable was set
     return ray

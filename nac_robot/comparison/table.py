@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from scipy.stats import t as student_t
 
 from nac_robot.errors import ConfigError
 from nac_robot.storage.json_io import JSON
@@ -27,9 +29,7 @@ from nac_robot.swing.plots import save_figure
 
 def _t975(n: int) -> float:
     """Two-sided 95 % Student-t quantile for ``n`` samples (``n - 1`` degrees of freedom)."""
-    from scipy.stats import t  # noqa: PLC0415
-
-    return float(t.ppf(0.975, n - 1)) if n > 1 else math.nan
+    return float(student_t.ppf(0.975, n - 1)) if n > 1 else math.nan
 
 
 @dataclass(frozen=True)
@@ -188,12 +188,8 @@ def plot_curves(
     path: Path, curves: Sequence[LearnerCurves], reference_distance_m: float | None = None
 ) -> None:
     """``learning_curves.png``: seed mean and 95 % confidence band per learner."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig = Figure(figsize=(8, 5))
+    ax = fig.subplots()
     for i, c in enumerate(curves):
         color = f"C{i}"
         ax.plot(

@@ -47,12 +47,14 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+from tqdm import tqdm
 
 from nac_robot.errors import CheckpointError, InvalidInputError
 from nac_robot.estimators.fisher_ridge import fisher_angle_deg
 from nac_robot.learners.interface import Learner, Proposal
 from nac_robot.storage import jsonable, load_checkpoint, read_json, save_checkpoint, write_json
 from nac_robot.swing.config import LearnSwingConfig
+from nac_robot.swing.plots import plot_learning_curve
 from nac_robot.swing.records import (
     BestEpisode,
     EpisodeRecord,
@@ -205,8 +207,6 @@ def run_learning(
     Returns:
         The summary (also written to ``summary.json``), or :class:`Stopped`.
     """
-    from tqdm import tqdm  # noqa: PLC0415 (kept out of the module import, like the simulator)
-
     out = config.out_dir
     for sub in ("policies", "updates", "recording"):
         (out / sub).mkdir(parents=True, exist_ok=True)
@@ -447,8 +447,6 @@ def _finish(
     wall_s: float,
 ) -> RunSummary:
     """Evaluate the final policy and write the summary, the merged recording and the plot."""
-    from nac_robot.swing.plots import plot_learning_curve  # noqa: PLC0415 (matplotlib)
-
     out = config.out_dir
     theta = learner.mean()
     result = task.run(theta[None, :], None, record=recording is not None)

@@ -1,15 +1,18 @@
 """The swing jobs' figures: the learning curve of learn-swing and the imitation's comparison.
 
-matplotlib is imported when a figure is drawn (Agg backend: no display needed).
+Figures are drawn with matplotlib's object API (:class:`matplotlib.figure.Figure`, saved by its
+Agg canvas): no pyplot, so no display, no global backend and no figure to close.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 from nac_robot.storage import atomic_replace, read_json
 from nac_robot.swing.records import UpdateRecord
@@ -27,20 +30,10 @@ if TYPE_CHECKING:
     from nac_robot.tball import SwingBatch
 
 
-def _pyplot() -> Any:
-    import matplotlib  # noqa: PLC0415 (only needed when plotting)
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    return plt
-
-
-def save_figure(fig: Any, path: Path, *, dpi: int) -> None:
-    """Save a figure to ``path`` atomically (a reader never sees half a PNG) and close it."""
+def save_figure(fig: Figure, path: Path, *, dpi: int) -> None:
+    """Save a figure to ``path`` atomically (a reader never sees half a PNG)."""
     with atomic_replace(path, suffix=path.suffix) as tmp:
         fig.savefig(tmp, dpi=dpi)
-    _pyplot().close(fig)
 
 
 def plot_learning_curve(
@@ -54,7 +47,6 @@ def plot_learning_curve(
     mean policy (no exploration) at the number of episodes it was learned from; ``final`` is the
     (distance [m], return) of the policy after the last update. The imitation's distance is the
     reference line."""
-    plt = _pyplot()
     ep, dist, ret = [], [], []
     x_mean, d_mean, r_mean = [], [], []
     for h in history:
@@ -71,7 +63,8 @@ def plot_learning_curve(
         d_mean.append(final[0])
         r_mean.append(final[1])
     x_batch = [h.episodes for h in history]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    fig = Figure(figsize=(8, 6.5))
+    axes = fig.subplots(2, 1, sharex=True)
     panels = (
         (axes[0], dist, [h.mean_distance_m for h in history], d_mean, "tab:blue",
          "distance scored [m] (fair carry)"),
@@ -115,7 +108,6 @@ def plot_imitation(
     executed: np.ndarray,
 ) -> Path:
     """Demonstration vs IK vs DMP vs executed: sweet spot (top view, height, speed), 7 joints."""
-    plt = _pyplot()
     t_exec = batch.time_s
     paths = {
         "demonstration": (demo.t_s, demo.position_m),
@@ -123,7 +115,8 @@ def plot_imitation(
         "DMP": (fit.t_s, dmp_path),
         "executed": (t_exec, executed),
     }
-    fig, axes = plt.subplots(3, 4, figsize=(17, 11))
+    fig = Figure(figsize=(17, 11))
+    axes = fig.subplots(3, 4)
     fig.subplots_adjust(left=0.05, right=0.98, bottom=0.05, top=0.93, wspace=0.3, hspace=0.35)
     ax_top, ax_z, ax_v, ax_note = axes[0]
     for name, (t, p) in paths.items():
@@ -135,7 +128,7 @@ def plot_imitation(
         speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
         ax_v.plot(t, speed, **style)
     ball_xy = (float(BALL_REST_POSITION_M[0]), float(BALL_REST_POSITION_M[1]))
-    ball = plt.Circle(ball_xy, BALL_RADIUS_M, color="k", alpha=0.4)
+    ball = Circle(ball_xy, BALL_RADIUS_M, color="k", alpha=0.4)
     ax_top.add_patch(ball)
     ax_top.plot(*SHOULDER_POSITION_M[:2], "k+", ms=10)
     ax_top.set(xlabel="x [m] (field direction)", ylabel="y [m]", title="sweet spot, top view")
@@ -187,7 +180,6 @@ def plot_imitation(
     joint_axes[-1].axis("off")
     fig.suptitle("Imitation: demonstration -> mink IK -> DMP -> executed in the T-ball world")
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return path
 
 
