@@ -114,11 +114,11 @@ def make_scripted_imitation(imitation_dir: Path, duration_s: float = 0.5) -> Pat
     hits the ball (nac_robot.tball.scripted), and a summary with its distance."""
     import json  # noqa: PLC0415
 
-    from nac_robot.primitives import DMP, FitSettings  # noqa: PLC0415
+    from nac_robot.primitives import FitSettings, fit_dmp  # noqa: PLC0415
     from nac_robot.tball.scripted import min_jerk_swing  # noqa: PLC0415
 
     imitation_dir.mkdir(parents=True, exist_ok=True)
     t, q, _ = min_jerk_swing(duration_s=duration_s, n=int(round(duration_s / 0.002)) + 1)
-    DMP.fit(t, q, 6, settings=FitSettings(dt_s=0.002)).save(imitation_dir / "primitive.npz")
+    fit_dmp(t, q, 6, settings=FitSettings(dt_s=0.002)).save(imitation_dir / "primitive.npz")
     (imitation_dir / "summary.json").write_text(json.dumps({"distance_m": 30.0}))
     return imitation_dir / "primitive.npz"

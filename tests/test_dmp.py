@@ -11,6 +11,7 @@ from nac_robot.primitives import (
     FitSettings,
     basis_centres_widths,
     derivatives,
+    fit_dmp,
     phase_closed_form,
 )
 
@@ -91,7 +92,7 @@ def test_zero_weights_is_a_critically_damped_step_without_overshoot():
 # ---------------------------------------------------------------- imitation
 def test_fit_reproduces_a_demonstration_below_one_percent_of_its_range():
     t, q = _demo()
-    dmp = DMP.fit(t, q, n_basis=20)
+    dmp = fit_dmp(t, q, n_basis=20)
     assert dmp.duration_s == pytest.approx(1.5) and dmp.dt_s == pytest.approx(0.002)
     np.testing.assert_allclose(dmp.start, q[0])
     np.testing.assert_allclose(dmp.goal, q[-1])
@@ -106,14 +107,14 @@ def test_fit_is_robust_to_measurement_noise_and_nonuniform_sampling():
     t, q = _demo()
     rng = np.random.default_rng(1)
     noisy = q + rng.normal(0.0, 5e-4, q.shape)
-    err = _rms_over_range(DMP.fit(t, noisy, n_basis=20).rollout().q[0], q)
+    err = _rms_over_range(fit_dmp(t, noisy, n_basis=20).rollout().q[0], q)
     assert np.all(err < 0.01), err
     # jittered time stamps: resampled onto a uniform grid before differentiation
     tj = np.sort(t + rng.uniform(-2e-4, 2e-4, t.shape))
     tj[0], tj[-1] = 0.0, t[-1]
     s = tj / t[-1]
     qj = np.stack([0.8 * np.sin(np.pi * s) ** 2, 1.2 * _min_jerk(s), -_min_jerk(s)], axis=1)
-    dmp = DMP.fit(tj, qj, n_basis=20)
+    dmp = fit_dmp(tj, qj, n_basis=20)
     ref = np.stack(
         [0.8 * np.sin(np.pi * t / 1.5) ** 2, 1.2 * _min_jerk(t / 1.5), -_min_jerk(t / 1.5)], 1
     )
@@ -124,8 +125,8 @@ def test_fit_with_given_derivatives_equals_fit_with_estimated_ones():
     t, q = _demo()
     qd = np.gradient(q, t, axis=0, edge_order=2)
     qdd = np.gradient(qd, t, axis=0, edge_order=2)
-    a = DMP.fit(t, q, 15, qd=qd, qdd=qdd).rollout().q
-    b = DMP.fit(t, q, 15).rollout().q
+    a = fit_dmp(t, q, 15, qd=qd, qdd=qdd).rollout().q
+    b = fit_dmp(t, q, 15).rollout().q
     assert np.max(np.abs(a - b)) < 2e-3
 
 
@@ -141,7 +142,7 @@ def test_savitzky_golay_derivatives_are_exact_for_cubics():
 @pytest.mark.parametrize("factor", [0.5, 2.0])
 def test_temporal_scaling_preserves_the_path(factor):
     t, q = _demo()
-    dmp = DMP.fit(t, q, n_basis=20, settings=FitSettings(dt_s=0.0005))
+    dmp = fit_dmp(t, q, n_basis=20, settings=FitSettings(dt_s=0.0005))
     base = dmp.rollout()
     scaled = dmp.rollout(duration_s=factor * dmp.duration_s)
     assert scaled.t_s[-1] == pytest.approx(factor * dmp.duration_s)
@@ -224,7 +225,7 @@ def test_start_equal_to_goal_is_fitted_and_run_without_nan():
     t = np.linspace(0.0, 1.0, 501)
     q = (0.6 * np.sin(np.pi * t) ** 2 * np.sin(2 * np.pi * t))[:, None]  # returns to its start
     q[-1] = q[0]  # exactly: the 2013 form would divide by g - y0 = 0 here
-    dmp = DMP.fit(t, q, n_basis=20)
+    dmp = fit_dmp(t, q, n_basis=20)
     assert dmp.start[0] == dmp.goal[0]
     r = dmp.rollout()
     assert np.all(np.isfinite(r.q))
@@ -242,7 +243,7 @@ def test_goal_moved_towards_or_past_the_start_neither_mirrors_nor_blows_up(fract
     2013 form would instead multiply the whole shape by `fraction` (mirrored for fraction < 0).
     """
     t, q = _demo()
-    dmp = DMP.fit(t, q, n_basis=20)
+    dmp = fit_dmp(t, q, n_basis=20)
     y0, g = dmp.start, dmp.goal
     g_new = y0 + fraction * (g - y0)
     base = dmp.rollout().q[0]
@@ -269,9 +270,9 @@ def test_bad_inputs_raise_errors_that_say_what_is_allowed():
     with pytest.raises(InvalidInputError, match=r"accel_noise must have shape \(B, 100, 2\)"):
         dmp.rollout(accel_noise=np.zeros((3, 99, 2)))
     with pytest.raises(InvalidInputError, match="strictly increasing"):
-        DMP.fit(np.array([0, 0.1, 0.1, 0.3, 0.4, 0.5]), np.zeros(6), n_basis=3)
+        fit_dmp(np.array([0, 0.1, 0.1, 0.3, 0.4, 0.5]), np.zeros(6), n_basis=3)
     with pytest.raises(InvalidInputError, match="NaN"):
-        DMP.fit(np.linspace(0, 1, 10), np.r_[np.zeros(9), np.nan], n_basis=3)
+        fit_dmp(np.linspace(0, 1, 10), np.r_[np.zeros(9), np.nan], n_basis=3)
     with pytest.raises(ConfigError, match="n_basis"):
         DMP(n_dofs=1, n_basis=0, duration_s=1.0, dt_s=0.01)
     with pytest.raises(InvalidInputError, match="learned parameters"):
@@ -295,7 +296,7 @@ def test_flat_parameter_vector_round_trips():
 
 def test_save_load_round_trip_and_corrupt_files(tmp_path):
     t, q = _demo()
-    dmp = DMP.fit(t, q, n_basis=12, settings=FitSettings(learn_goal=True))
+    dmp = fit_dmp(t, q, n_basis=12, settings=FitSettings(learn_goal=True))
     path = dmp.save(tmp_path / "sub" / "primitive.npz")
     back = DMP.load(path)
     np.testing.assert_array_equal(back.get_params(), dmp.get_params())

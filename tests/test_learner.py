@@ -15,7 +15,7 @@ from nac_robot.policies.exploration import (
     PrimitiveExploration,
 )
 from nac_robot.policies.primitive import ParameterExplorationPolicy, StepExplorationPolicy
-from nac_robot.primitives import DMP, FitSettings
+from nac_robot.primitives import DMP, FitSettings, fit_dmp
 from nac_robot.primitives.timing import timed_primitive
 
 N = 4
@@ -242,7 +242,7 @@ def test_exact_fisher_sets_the_metric_of_the_kl_step() -> None:
 def test_primitive_exploration_adapter_regenerates_noise_and_psi_from_seeds() -> None:
     t = np.linspace(0, 0.5, 251)
     q = np.stack([np.sin(2 * t), t**2, np.cos(t)], axis=1)
-    dmp = DMP.fit(t, q, 4, settings=FitSettings(dt_s=0.002))
+    dmp = fit_dmp(t, q, 4, settings=FitSettings(dt_s=0.002))
     theta = dmp.get_params()
     seeds = np.array([11, 12, 13], dtype=np.int64)
     step = PrimitiveExploration(StepExplorationPolicy(dmp, 30.0))
@@ -263,7 +263,7 @@ def test_primitive_exploration_adapter_regenerates_noise_and_psi_from_seeds() ->
 def _small_dmp() -> DMP:
     t = np.linspace(0, 0.5, 251)
     q = np.stack([np.sin(2 * t), t**2], axis=1)
-    return DMP.fit(t, q, 3, settings=FitSettings(dt_s=0.002))
+    return fit_dmp(t, q, 3, settings=FitSettings(dt_s=0.002))
 
 
 def test_learned_time_scale_traces_the_same_path_slower() -> None:

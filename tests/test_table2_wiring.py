@@ -28,7 +28,7 @@ from nac_robot.comparison.jobs import build_compare_learner  # noqa: E402
 from nac_robot.errors import ConfigError  # noqa: E402
 from nac_robot.learners import EpisodicNAC, Learner, Table2NAC, Table2Settings  # noqa: E402
 from nac_robot.policies import LearnedGaussianExploration  # noqa: E402
-from nac_robot.primitives import DMP  # noqa: E402
+from nac_robot.primitives import fit_dmp  # noqa: E402
 from nac_robot.storage import config_fingerprint  # noqa: E402
 from nac_robot.swing.config import TABLE2_KEYS, LearnSwingConfig  # noqa: E402
 from nac_robot.swing.loop import run_learning  # noqa: E402
@@ -90,7 +90,7 @@ def test_bad_table2_options_are_config_errors():
 
 
 def test_table2_rows_build_the_table2_learner():
-    dmp = DMP.fit(np.linspace(0, 1, 51), np.linspace(0, 1, 51)[:, None] * np.ones(2), 4)
+    dmp = fit_dmp(np.linspace(0, 1, 51), np.linspace(0, 1, 51)[:, None] * np.ones(2), 4)
     for name in TABLE2_LEARNERS:
         for kind in ("parameter", "per_step"):
             hp = hyperparameters(name, {"exploration": kind, "sigma": "0.3"})

@@ -68,7 +68,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -81,9 +81,6 @@ from nac_robot.primitives.files import (
     load_arguments,
     save_arguments,
 )
-
-if TYPE_CHECKING:
-    from nac_robot.primitives.fitting import FitSettings
 
 #: Semi-implicit Euler is accurate while the spring's time constant is resolved; we require
 #: ``alpha_z * dt / tau <= MAX_ALPHA_Z_DT_OVER_TAU`` (natural frequency times dt <= 0.5 rad).
@@ -453,23 +450,7 @@ class DMP:
                 jac[:, d, self.n_dofs * nb + d] = kp * (1.0 - phase)
         return jac
 
-    # ------------------------------------------------------------------ fitting and files
-    @classmethod
-    def fit(
-        cls,
-        t_s: np.ndarray,
-        q: np.ndarray,
-        n_basis: int,
-        *,
-        qd: np.ndarray | None = None,
-        qdd: np.ndarray | None = None,
-        settings: FitSettings | None = None,
-    ) -> DMP:
-        """A DMP fitted to a demonstrated path: :func:`nac_robot.primitives.fitting.fit_dmp`."""
-        from nac_robot.primitives.fitting import fit_dmp  # noqa: PLC0415 (it builds on DMP)
-
-        return fit_dmp(t_s, q, n_basis, qd=qd, qdd=qdd, settings=settings)
-
+    # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write the primitive to an ``.npz`` file (config and arrays); returns the path."""
         return save_arguments(path, self.arguments())

@@ -9,7 +9,7 @@ Pipeline (:func:`run_imitation`):
 
 1. :func:`~nac_robot.swing.ik.solve_ik`: the joint path that follows the demonstration.
 2. :func:`fit_primitive`: the 7 joint paths are fitted into one DMP with a shared phase
-   (:meth:`nac_robot.primitives.DMP.fit`) and the fit error per joint is measured.
+   (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
 3. The primitive's rollout is executed in the T-ball world (servo lag, contact, flight), and the
    outputs are written: ``primitive.npz``, ``summary.json``, ``imitation.png``, ``imitation.rrd``.
 """
@@ -28,7 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from nac_robot.errors import CheckpointError, ConfigError
-from nac_robot.primitives import DMP, FitSettings
+from nac_robot.primitives import DMP, FitSettings, fit_dmp
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
 from nac_robot.storage import jsonable, write_json
 from nac_robot.storage.json_io import JSON
@@ -86,7 +86,7 @@ def fit_primitive(
     """Fit the joint paths into one multi-DOF DMP with a shared phase (paper Eq. 13).
 
     The supervised first step of imitation learning (Sec. 4.2): the weights of each joint's forcing
-    term are found by regularised least squares (:meth:`nac_robot.primitives.DMP.fit`); start, goal
+    term are found by regularised least squares (:func:`nac_robot.primitives.fit_dmp`); start, goal
     and duration are the path's. The rollout is compared with the path linearly interpolated to the
     rollout's times.
 
@@ -98,7 +98,7 @@ def fit_primitive(
     """
     t = np.asarray(t_s, dtype=float) - float(t_s[0])
     q = np.asarray(q_rad, dtype=float)
-    dmp = DMP.fit(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
+    dmp = fit_dmp(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
     rollout = dmp.rollout()
     q_fit, qd_fit = rollout.q[0], rollout.qd[0]  # (K, 7)
     t_fit = rollout.t_s

@@ -18,7 +18,7 @@ from nac_robot.policies import (
     StepExplorationPolicy,
 )
 from nac_robot.policies.learned_exploration import primitive_exploration
-from nac_robot.primitives import DMP, FitSettings
+from nac_robot.primitives import DMP, FitSettings, fit_dmp
 from nac_robot.storage import RunLock, config_fingerprint
 from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.imitation import ensure_imitation, imitation_distance
@@ -32,13 +32,13 @@ def prepare_primitive(imitated: DMP, n_basis: int, learn_goal: bool) -> DMP:
     """The primitive learning starts from: the imitation's, refitted to ``n_basis`` if asked.
 
     A refit fits the imitated primitive's own noise-free joint paths (the DMP's rollout) with
-    ``n_basis`` basis functions per joint (:meth:`nac_robot.primitives.DMP.fit`), same duration,
+    ``n_basis`` basis functions per joint (:func:`~nac_robot.primitives.fit_dmp`), same duration,
     step, gains, start and goal.
     """
     dmp = imitated
     if n_basis and n_basis != imitated.n_basis:
         r = imitated.rollout()
-        dmp = DMP.fit(
+        dmp = fit_dmp(
             r.t_s,
             r.q[0],
             n_basis,
