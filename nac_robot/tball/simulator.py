@@ -75,9 +75,9 @@ from nac_robot.tball.readouts import (
     is_fatal,
     layout,
     read_swing,
-    swing_outcomes,
 )
 from nac_robot.tball.recorded import Part, join_parts, record_states
+from nac_robot.tball.scoring import swing_outcomes
 from nac_robot.tball.stepping import (
     STATE_SPEC,
     attribute_warnings,
