@@ -9,13 +9,10 @@ import numpy as np
 import pytest
 
 from nac_robot.errors import ConfigError, InvalidInputError
+from nac_robot.primitives import fit_primitive
 from nac_robot.swing.demonstration import Demonstration, default_demonstration, save_demonstration
 from nac_robot.swing.ik import IKSettings, solve_ik
-from nac_robot.swing.imitation import (
-    ImitationConfig,
-    fit_primitive,
-    sweet_spot_path,
-)
+from nac_robot.swing.imitation import ImitationConfig, sweet_spot_path
 from nac_robot.tball import constants as C
 from nac_robot.tball.simulator import TBallSimulator
 from nac_robot.tball.world import build_model

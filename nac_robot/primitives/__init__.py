@@ -7,7 +7,7 @@ from nac_robot.primitives.basis import (
     phase_closed_form,
 )
 from nac_robot.primitives.dmp import DMP, DMPRollout
-from nac_robot.primitives.fitting import FitSettings, fit_dmp
+from nac_robot.primitives.fitting import FitSettings, PrimitiveFit, fit_dmp, fit_primitive
 from nac_robot.primitives.timing import LOG_TIME_SCALE_BOUNDS, timed_primitive
 
 __all__ = [
@@ -16,9 +16,11 @@ __all__ = [
     "LOG_TIME_SCALE_BOUNDS",
     "DMPRollout",
     "FitSettings",
+    "PrimitiveFit",
     "basis_centres_widths",
     "derivatives",
     "fit_dmp",
+    "fit_primitive",
     "phase_closed_form",
     "timed_primitive",
 ]

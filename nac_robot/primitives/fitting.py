@@ -16,6 +16,7 @@ squared feature, so it does not depend on T).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -146,4 +147,56 @@ def fit_dmp(
     return dmp.replace(weights=w)
 
 
-__all__ = ["FitSettings", "fit_dmp"]
+class PrimitiveFit(NamedTuple):
+    """A DMP fitted to joint paths (the swing's: its IK paths), its rollout and the fit error.
+
+    Attributes:
+        dmp: The fitted primitive (D DOFs, one shared phase).
+        t_s: Rollout times [s], from 0 in steps of ``dmp.dt_s``. # (K,)
+        q_rad: Rollout joint angles [rad]. # (K, D)
+        qd_radps: Rollout joint velocities [rad/s]. # (K, D)
+        rmse_rad: RMS of (rollout - path) per joint, over the rollout times [rad]. # (D,)
+        motion_range_rad: Range (max - min) of each joint along the path [rad]. # (D,)
+    """
+
+    dmp: DMP
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    qd_radps: np.ndarray
+    rmse_rad: np.ndarray
+    motion_range_rad: np.ndarray
+
+
+def fit_primitive(
+    t_s: np.ndarray,
+    q_rad: np.ndarray,
+    n_basis: int,
+    *,
+    dt_s: float = 0.002,
+    regularisation: float = 1e-6,
+) -> PrimitiveFit:
+    """Fit the joint paths into one multi-DOF DMP with a shared phase (paper Eq. 13).
+
+    The supervised first step of imitation learning (Sec. 4.2): the weights of each joint's forcing
+    term are found by regularised least squares (:func:`fit_dmp`); start, goal
+    and duration are the path's. The rollout is compared with the path linearly interpolated to the
+    rollout's times.
+
+    Args:
+        t_s: Path times [s]. # (T,)
+        q_rad: Joint paths [rad]. # (T, D)
+        n_basis: Gaussian basis functions per joint.
+        dt_s: Integration step of the primitive [s].
+    """
+    t = np.asarray(t_s, dtype=float) - float(t_s[0])
+    q = np.asarray(q_rad, dtype=float)
+    dmp = fit_dmp(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
+    rollout = dmp.rollout()
+    q_fit, qd_fit = rollout.q[0], rollout.qd[0]  # (K, D)
+    t_fit = rollout.t_s
+    q_ref = np.stack([np.interp(t_fit, t, q[:, j]) for j in range(q.shape[1])], axis=1)
+    rmse = np.sqrt(np.mean((q_fit - q_ref) ** 2, axis=0))
+    return PrimitiveFit(dmp, t_fit, q_fit, qd_fit, rmse, np.ptp(q, axis=0))
+
+
+__all__ = ["FitSettings", "PrimitiveFit", "fit_dmp", "fit_primitive"]

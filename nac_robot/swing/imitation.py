@@ -8,8 +8,8 @@ imitated swing does not hit the ball well (Fig. 5(c)), which the episodic NAC th
 Pipeline (:func:`run_imitation`):
 
 1. :func:`~nac_robot.swing.ik.solve_ik`: the joint path that follows the demonstration.
-2. :func:`fit_primitive`: the 7 joint paths are fitted into one DMP with a shared phase
-   (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
+2. :func:`~nac_robot.primitives.fit_primitive`: the 7 joint paths are fitted into one DMP with a
+   shared phase (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
 3. The primitive's rollout is executed in the T-ball world (servo lag, contact, flight), and the
    outputs are written: ``primitive.npz``, ``summary.json``, ``imitation.png``, ``imitation.rrd``.
 """
@@ -28,7 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from nac_robot.errors import CheckpointError, ConfigError
-from nac_robot.primitives import DMP, FitSettings, fit_dmp
+from nac_robot.primitives import PrimitiveFit, fit_primitive
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
 from nac_robot.storage import jsonable, write_json
 from nac_robot.storage.json_io import JSON
@@ -53,58 +53,6 @@ from nac_robot.tball.constants import (
     SWEET_SPOT_SITE,
 )
 from nac_robot.tball.world import build_model
-
-
-class PrimitiveFit(NamedTuple):
-    """A DMP fitted to the IK joint paths, its rollout and the fit error.
-
-    Attributes:
-        dmp: The fitted primitive (7 DOFs, one shared phase).
-        t_s: Rollout times [s], from 0 in steps of ``dmp.dt_s``. # (K,)
-        q_rad: Rollout joint angles [rad]. # (K, 7)
-        qd_radps: Rollout joint velocities [rad/s]. # (K, 7)
-        rmse_rad: RMS of (rollout - IK path) per joint, over the rollout times [rad]. # (7,)
-        motion_range_rad: Range (max - min) of each joint along the IK path [rad]. # (7,)
-    """
-
-    dmp: DMP
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    qd_radps: np.ndarray
-    rmse_rad: np.ndarray
-    motion_range_rad: np.ndarray
-
-
-def fit_primitive(
-    t_s: np.ndarray,
-    q_rad: np.ndarray,
-    n_basis: int,
-    *,
-    dt_s: float = 0.002,
-    regularisation: float = 1e-6,
-) -> PrimitiveFit:
-    """Fit the joint paths into one multi-DOF DMP with a shared phase (paper Eq. 13).
-
-    The supervised first step of imitation learning (Sec. 4.2): the weights of each joint's forcing
-    term are found by regularised least squares (:func:`nac_robot.primitives.fit_dmp`); start, goal
-    and duration are the path's. The rollout is compared with the path linearly interpolated to the
-    rollout's times.
-
-    Args:
-        t_s: Path times [s]. # (T,)
-        q_rad: Joint paths [rad]. # (T, 7)
-        n_basis: Gaussian basis functions per joint.
-        dt_s: Integration step of the primitive [s].
-    """
-    t = np.asarray(t_s, dtype=float) - float(t_s[0])
-    q = np.asarray(q_rad, dtype=float)
-    dmp = fit_dmp(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
-    rollout = dmp.rollout()
-    q_fit, qd_fit = rollout.q[0], rollout.qd[0]  # (K, 7)
-    t_fit = rollout.t_s
-    q_ref = np.stack([np.interp(t_fit, t, q[:, j]) for j in range(q.shape[1])], axis=1)
-    rmse = np.sqrt(np.mean((q_fit - q_ref) ** 2, axis=0))
-    return PrimitiveFit(dmp, t_fit, q_fit, qd_fit, rmse, np.ptp(q, axis=0))
 
 
 @dataclass(frozen=True)
@@ -498,9 +446,7 @@ def imitation_distance(imitation_dir: Path) -> float | None:
 __all__ = [
     "ImitationConfig",
     "ImitationSummary",
-    "PrimitiveFit",
     "ensure_imitation",
-    "fit_primitive",
     "imitation_distance",
     "run_imitation",
     "sweet_spot_path",

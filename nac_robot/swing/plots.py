@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from nac_robot.primitives import PrimitiveFit
 from nac_robot.storage import atomic_replace, read_json
 from nac_robot.swing.records import UpdateRecord
 from nac_robot.tball.constants import (
@@ -26,7 +27,6 @@ from nac_robot.tball.constants import (
 if TYPE_CHECKING:
     from nac_robot.swing.demonstration import Demonstration
     from nac_robot.swing.ik import IKResult
-    from nac_robot.swing.imitation import PrimitiveFit
     from nac_robot.tball import SwingBatch
 
 
