@@ -1,4 +1,4 @@
-"""Fair territory: the foul lines at +-45 deg, on them, near them, behind the tee."""
+"""Fair territory: the foul lines at +-FOUL_LINE_DEG, on them, near them, behind the tee."""
 
 import math
 
@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from nac_robot.errors import InvalidInputError
+from nac_robot.tball import territory
 from nac_robot.tball.territory import FOUL_LINE_DEG, fair_territory
 
 
@@ -17,18 +18,27 @@ def test_on_the_foul_lines_is_fair():
     np.testing.assert_allclose(out.carry_m, np.hypot(pts[:, 0], pts[:, 1]))
 
 
+def _landings(azimuth_deg: np.ndarray, radius_m: float = 60.0) -> np.ndarray:
+    angles = np.radians(azimuth_deg)
+    return radius_m * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_just_inside_and_just_outside_the_lines(side):
-    radius = 60.0
-    angles = np.radians(
-        side * np.array([44.999, 45.0 - 1e-9, 45.0 + 1e-9, 45.001, 90.0, 30.0, 0.0])
-    )
-    pts = radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    out = fair_territory(pts)
-    assert out.fair.tolist() == [True, True, False, False, False, True, True]
-    np.testing.assert_allclose(out.azimuth_deg, np.degrees(angles), atol=1e-9)
-    np.testing.assert_allclose(out.carry_m, radius)
-    assert FOUL_LINE_DEG == 45.0
+    line = FOUL_LINE_DEG
+    azimuths = side * np.array([line - 1e-3, line - 1e-9, line + 1e-9, line + 1e-3, 90.0, 0.0])
+    out = fair_territory(_landings(azimuths))
+    assert out.fair.tolist() == [True, True, False, False, False, True]
+    np.testing.assert_allclose(out.azimuth_deg, azimuths, atol=1e-9)
+    np.testing.assert_allclose(out.carry_m, 60.0)
+
+
+@pytest.mark.parametrize("line", [30.0, 60.0])
+def test_the_foul_lines_are_where_the_constant_says(monkeypatch, line):
+    monkeypatch.setattr(territory, "FOUL_LINE_DEG", line)
+    for side in (1.0, -1.0):
+        azimuths = side * np.array([line - 1e-6, line + 1e-6, 45.0])
+        assert fair_territory(_landings(azimuths)).fair.tolist() == [True, False, line > 45.0]
 
 
 def test_behind_the_tee_and_at_the_tee():

@@ -1,10 +1,12 @@
 """Fair territory of the T-ball field: where a landing counts, and how far it carried.
 
-The foul lines run from the tee at +-45 deg from the field direction +x (the ground plane's
-azimuth, measured from +x towards +y). A ball is fair when it lands between them or on one of
-them (the foul lines are in fair territory, as in baseball): with ``(dx, dy)`` the landing point
-relative to the tee, ``fair`` is ``dx >= |dy|``, tested exactly (no trigonometry), so a landing
-exactly on a line is fair. Its carry is the horizontal distance ``hypot(dx, dy)`` from the tee.
+The foul lines run from the tee at +-:data:`FOUL_LINE_DEG` (45 deg, a baseball field's right
+angle) from the field direction +x (the ground plane's azimuth, measured from +x towards +y). A
+ball is fair when it lands between them or on one of them (the foul lines are in fair territory,
+as in baseball): with ``(dx, dy)`` the landing point relative to the tee and its azimuth
+``atan2(dy, dx)``, ``fair`` is ``|azimuth| <= FOUL_LINE_DEG``. ``atan2`` of two equal magnitudes
+is exactly +-45 deg in floating point, so a landing with ``dx == |dy|`` is on a 45 deg line and
+fair. Its carry is the horizontal distance ``hypot(dx, dy)`` from the tee.
 """
 
 from __future__ import annotations
@@ -67,9 +69,9 @@ def fair_territory(
         )
     dx = pts[:, 0] - tee[0]
     dy = pts[:, 1] - tee[1]
-    fair = ~missing & (dx >= np.abs(dy))
     carry = np.hypot(dx, dy)
     azimuth = np.degrees(np.arctan2(dy, dx))
+    fair = ~missing & (np.abs(azimuth) <= FOUL_LINE_DEG)
     return Territory(fair=fair, carry_m=carry, azimuth_deg=azimuth)
 
 
