@@ -18,19 +18,24 @@ it:
   the strategy's state only, never on numpy's global random state. ``noise_seeds`` of the proposal
   are the integers drawn from that same generator (recorded, not needed for a replay: the
   population's parameters are stored in the proposal).
-* :meth:`CMAES.state_dict` is a pickle of the strategy object (a ``uint8`` array, so it travels in
-  a checkpoint's ``npz``). A pickle restores pycma's state exactly; it is only as portable as the
-  pycma version that wrote it (the version is recorded and checked).
+* :meth:`CMAES.state_dict` is data only: the initial mean and every generation told so far (its
+  solutions and fitness values, plain float arrays in a checkpoint's ``npz``). Loading it builds
+  a fresh strategy from the constructor's arguments and replays those generations, each ``ask``
+  from the same generator and each ``tell`` of the stored arrays, which leaves pycma in the state
+  the run had, bit for bit. Nothing is unpickled, so a run folder cannot make the learner run
+  code. The replay is exact under the pycma version that wrote the state and a learner built
+  with the same arguments (version, seed, population, ``sigma0`` and ``theta0`` are checked). A
+  state grows by one population per update (16 x 71 floats for the swing).
 
 Plain numpy + cma; never imports a simulator.
 """
 
 from __future__ import annotations
 
-import pickle
 import warnings
-from typing import Any
+from typing import Any, NamedTuple
 
+import cma
 import numpy as np
 
 from nac_robot.errors import InvalidInputError
@@ -48,7 +53,7 @@ from nac_robot.learners.interface import (
 
 
 class _UpdateRandn:
-    """pycma's ``randn(*shape)`` from a generator the learner resets per update (picklable)."""
+    """pycma's ``randn(*shape)`` from a generator the learner resets per update."""
 
     def __init__(self) -> None:
         self.rng = np.random.default_rng(0)
@@ -57,14 +62,11 @@ class _UpdateRandn:
         return self.rng.standard_normal(shape)
 
 
-def _cma() -> Any:
-    try:
-        import cma  # noqa: PLC0415
-    except ModuleNotFoundError as exc:  # pragma: no cover - cma is a dependency
-        raise InvalidInputError(
-            "the CMA-ES learner needs the 'cma' package: pip install cma"
-        ) from exc
-    return cma
+class _Told(NamedTuple):
+    """One generation as it was told to pycma: what a replay needs to repeat it."""
+
+    params: np.ndarray  # (M, n) the solutions told
+    fitness: np.ndarray  # (M,) their fitness, -return
 
 
 def default_popsize(n_params: int) -> int:
@@ -101,18 +103,16 @@ class CMAES:
             raise InvalidInputError(
                 f"batch_size (population) must be an integer >= 2, got {popsize}"
             )
-        cma = _cma()
         self.n_params = int(theta0.size)
         self.batch_size = int(popsize)
         self.sigma0 = float(sigma0)
         self.seed = int(seed)
         self.cma_version = str(cma.__version__)
-        self._randn = _UpdateRandn()
+        self._theta0 = theta0.copy()
         opts = dict(options or {})
         opts.update(
             {
                 "popsize": self.batch_size,
-                "randn": self._randn,
                 "seed": self.seed % (2**32 - 1) + 1,  # unused with a custom randn; set anyway
                 "verbose": -9,
                 "verb_disp": 0,
@@ -123,12 +123,22 @@ class CMAES:
                 "tolstagnation": 10**9,
             }
         )
-        self.options = {k: v for k, v in opts.items() if k != "randn"}
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # "seed will never be used" with a custom randn
-            self._es = cma.CMAEvolutionStrategy(theta0.copy(), self.sigma0, opts)
+        self.options = opts
+        self._randn, self._es = self._new_strategy()
         self._update = 0
         self._asked: list[np.ndarray] | None = None
+        self._told: list[_Told] = []
+        self._own_rng = False  # an ask drew from a caller's generator: not replayable
+
+    def _new_strategy(self) -> tuple[_UpdateRandn, Any]:
+        """A fresh pycma strategy at ``theta0`` and ``sigma0``, drawing from its own randn."""
+        randn = _UpdateRandn()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "seed will never be used" with a custom randn
+            es = cma.CMAEvolutionStrategy(
+                self._theta0.copy(), self.sigma0, {**self.options, "randn": randn}
+            )
+        return randn, es
 
     @property
     def update(self) -> int:
@@ -146,10 +156,8 @@ class CMAES:
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """The next population, a pure function of ``(seed, update)`` and the strategy state."""
-        self._randn.rng = update_rng(self.seed, self._update) if rng is None else rng
-        seeds = self._randn.rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
-        solutions = self._es.ask()
-        self._asked = solutions
+        self._own_rng |= rng is not None
+        seeds, solutions = self._ask(update_rng(self.seed, self._update) if rng is None else rng)
         return Proposal(
             update=self._update,
             theta=self.mean(),
@@ -160,22 +168,41 @@ class CMAES:
         )
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
-        """Rank the population by ``-returns`` and update mean, sigma and covariance."""
+        """Rank the population by ``-returns`` and update mean, sigma and covariance.
+
+        pycma tells each generation once, after its ``ask``: ``proposal`` is the one this
+        learner's last :meth:`ask` returned (its parameters may have been changed since).
+        """
         returns = checked_returns(
             proposal, returns, update=self._update, batch_size=self.batch_size
         )
-        solutions = self._asked
-        if solutions is None or not np.array_equal(np.array(solutions), proposal.params):
-            solutions = [np.array(p, dtype=float) for p in proposal.params]
+        if self._asked is None:
+            raise InvalidInputError("CMA-ES tells the generation it asked for: call ask first")
         before = self.mean()
-        self._es.tell(solutions, list(-returns))
-        self._asked = None
+        self._tell(np.array(proposal.params, dtype=float), -returns)
         after = self.mean()
         axes = np.asarray(self._es.D)  # the covariance's axis lengths
         condition = float(axes.max() / axes.min()) ** 2 if np.all(axes > 0) else float("inf")
         info = update_info(self._update, returns, after - before, condition_number=condition)
         self._update += 1
         return info
+
+    def _ask(self, rng: np.random.Generator) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The noise seeds and pycma's population, both drawn from ``rng``."""
+        self._randn.rng = rng
+        seeds = rng.integers(0, SEED_HIGH, size=self.batch_size, dtype=np.int64)
+        self._asked = self._es.ask()
+        return seeds, self._asked
+
+    def _tell(self, params: np.ndarray, fitness: np.ndarray) -> None:
+        """Tell pycma the asked generation (the asked solutions if ``params`` are them) and keep
+        it for :meth:`state_dict`."""
+        solutions = self._asked
+        if solutions is None or not np.array_equal(np.array(solutions), params):
+            solutions = [np.array(p, dtype=float) for p in params]
+        self._es.tell(solutions, list(fitness))
+        self._told.append(_Told(params.copy(), np.array(fitness, dtype=float)))
+        self._asked = None
 
     def _settings(self) -> dict[str, Any]:
         return {
@@ -186,35 +213,59 @@ class CMAES:
         }
 
     def state_dict(self) -> dict[str, Any]:
-        """The pickled strategy (``es_pickle``, uint8 array), the update index and the settings."""
-        blob = pickle.dumps(self._es, protocol=4)
+        """The learner as plain arrays: the initial mean ``theta0`` (n,), every generation told
+        (``told_params`` (U, M, n), ``told_fitness`` (U, M)), the update index U and the
+        settings.
+
+        Raises:
+            InvalidInputError: an ``ask`` drew from a caller's generator, which a replay cannot
+                repeat.
+        """
+        if self._own_rng:
+            raise InvalidInputError(
+                "this CMA-ES run was asked with a caller's generator; its state cannot be replayed"
+            )
+        m, n = self.batch_size, self.n_params
         return {
             "learner": "CMAES",
             "update": self._update,
-            "es_pickle": np.frombuffer(blob, dtype=np.uint8).copy(),
+            "theta0": self._theta0.copy(),
+            "told_params": np.array([t.params for t in self._told]).reshape(-1, m, n),
+            "told_fitness": np.array([t.fitness for t in self._told]).reshape(-1, m),
             **self._settings(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict` (settings, including pycma's version, must match)."""
-        check_state(state, "CMAES", self._settings())
-        blob = np.asarray(state["es_pickle"], dtype=np.uint8).tobytes()
-        try:
-            es = pickle.loads(blob)  # noqa: S301 - our own checkpoint, written by state_dict
-        except Exception as exc:
-            raise InvalidInputError(f"the CMA-ES state cannot be unpickled: {exc}") from exc
-        self._es = es
-        randn = es.opts["randn"]
-        if not isinstance(randn, _UpdateRandn):
+        """Restore :meth:`state_dict` by replaying its generations on a fresh strategy.
+
+        Raises:
+            InvalidInputError: other settings or pycma version, another initial mean, arrays of
+                the wrong shape, or a state that holds a pickle (never loaded).
+        """
+        if "es_pickle" in state:
             raise InvalidInputError(
-                "the CMA-ES state was not written by nac_robot.learners.cma_es.CMAES"
+                "this CMA-ES state holds a pickled strategy, which is never loaded (unpickling "
+                "can run code); start the run over"
             )
-        self._randn = randn
-        sampler = getattr(es, "sm", None)
-        if sampler is not None and hasattr(sampler, "randn"):
-            sampler.randn = randn  # the same object after unpickling; keep it explicit
-        self._update = int(state["update"])
-        self._asked = None
+        check_state(state, "CMAES", self._settings())
+        u = int(state["update"])
+        m, n = self.batch_size, self.n_params
+        theta0 = np.asarray(state["theta0"], dtype=float)
+        if theta0.shape != (n,) or not np.array_equal(theta0, self._theta0):
+            raise InvalidInputError("the CMA-ES state starts from another initial mean theta0")
+        params = np.asarray(state["told_params"], dtype=float)
+        fitness = np.asarray(state["told_fitness"], dtype=float)
+        if params.shape != (u, m, n) or fitness.shape != (u, m):
+            raise InvalidInputError(
+                f"the CMA-ES state of {u} updates must hold told_params ({u}, {m}, {n}) and "
+                f"told_fitness ({u}, {m}); got {params.shape} and {fitness.shape}"
+            )
+        self._randn, self._es = self._new_strategy()
+        self._asked, self._told = None, []
+        for k in range(u):
+            self._ask(update_rng(self.seed, k))
+            self._tell(params[k], fitness[k])
+        self._update = u
 
 
 __all__ = ["CMAES", "default_popsize"]
