@@ -34,7 +34,7 @@ from nac_robot.cli import main as cli
 from nac_robot.errors import InvalidInputError
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
 from nac_robot.recording.server import WebViewerServer, free_port
-from nac_robot.swing.learn import VIEW_CAMERA
+from nac_robot.swing.recording import VIEW_CAMERA
 from nac_robot.tball.world import build_model
 
 SKY = (135, 184, 224)

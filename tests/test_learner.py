@@ -16,7 +16,7 @@ from nac_robot.errors import ConfigError, InvalidInputError
 from nac_robot.estimators import enac_gradient
 from nac_robot.learners import CriticInfo, ENACSettings, EpisodicNAC, Proposal, UpdateInfo
 from nac_robot.policies.exploration import GaussianExploration, primitive_exploration
-from nac_robot.primitives import DMP, DMPRollout, FitSettings
+from nac_robot.primitives import DMP, DMPRollout, FitSettings, fit_dmp
 from nac_robot.primitives.timing import timed_primitive
 
 N = 4
@@ -349,7 +349,7 @@ def _per_step_log_density(
 def test_primitive_exploration_regenerates_noise_and_psi_from_seeds() -> None:
     t = np.linspace(0, 0.5, 251)
     q = np.stack([np.sin(2 * t), t**2, np.cos(t)], axis=1)
-    dmp = DMP.fit(t, q, 4, settings=FitSettings(dt_s=0.002))
+    dmp = fit_dmp(t, q, 4, settings=FitSettings(dt_s=0.002))
     theta = dmp.get_params()
     sigma = 30.0
     seeds = np.array([11, 12, 13], dtype=np.int64)
@@ -406,7 +406,7 @@ def fd_at(f: Any, theta: np.ndarray, h: float) -> np.ndarray:
 def _small_dmp() -> DMP:
     t = np.linspace(0, 0.5, 251)
     q = np.stack([np.sin(2 * t), t**2], axis=1)
-    return DMP.fit(t, q, 3, settings=FitSettings(dt_s=0.002))
+    return fit_dmp(t, q, 3, settings=FitSettings(dt_s=0.002))
 
 
 def test_learned_time_scale_traces_the_same_path_slower() -> None:

@@ -28,12 +28,12 @@ from nac_robot.learners import (
     build_learner,
     make_settings,
 )
-from nac_robot.primitives import DMP
+from nac_robot.primitives import fit_dmp
 from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.loop import run_learning
 from nac_robot.swing.records import RunSummary, Stopped, UpdateRecord
 
-DMP_2D = DMP.fit(np.linspace(0, 1, 51), np.linspace(0, 1, 51)[:, None] * np.ones(2), 4)
+DMP_2D = fit_dmp(np.linspace(0, 1, 51), np.linspace(0, 1, 51)[:, None] * np.ones(2), 4)
 CLASSES = {"enac": EpisodicNAC, "vanilla": VanillaPolicyGradient, "power": PoWER, "cma_es": CMAES}
 
 

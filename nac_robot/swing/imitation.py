@@ -8,14 +8,15 @@ imitated swing does not hit the ball well (Fig. 5(c)), which the episodic NAC th
 Pipeline (:func:`run_imitation`):
 
 1. :func:`~nac_robot.swing.ik.solve_ik`: the joint path that follows the demonstration.
-2. :func:`fit_primitive`: the 7 joint paths are fitted into one DMP with a shared phase
-   (:meth:`nac_robot.primitives.DMP.fit`) and the fit error per joint is measured.
+2. :func:`~nac_robot.primitives.fit_primitive`: the 7 joint paths are fitted into one DMP with a
+   shared phase (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
 3. The primitive's rollout is executed in the T-ball world (servo lag, contact, flight), and the
    outputs are written: ``primitive.npz``, ``summary.json``, ``imitation.png``, ``imitation.rrd``.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -26,8 +27,8 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from nac_robot.errors import ConfigError
-from nac_robot.primitives import DMP, FitSettings
+from nac_robot.errors import CheckpointError, ConfigError
+from nac_robot.primitives import PrimitiveFit, fit_primitive
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
 from nac_robot.storage import jsonable, write_json
 from nac_robot.storage.json_io import JSON
@@ -39,6 +40,7 @@ from nac_robot.swing.demonstration import (
 )
 from nac_robot.swing.ik import IKResult, IKSettings, solve_ik
 from nac_robot.swing.plots import COLORS, plot_imitation
+from nac_robot.swing.recording import VIEW_CAMERA, ball_flight
 from nac_robot.tball import SwingBatch, TBallSimulator, append_flight
 from nac_robot.tball.constants import (
     ARM_JOINTS,
@@ -51,58 +53,6 @@ from nac_robot.tball.constants import (
     SWEET_SPOT_SITE,
 )
 from nac_robot.tball.world import build_model
-
-
-class PrimitiveFit(NamedTuple):
-    """A DMP fitted to the IK joint paths, its rollout and the fit error.
-
-    Attributes:
-        dmp: The fitted primitive (7 DOFs, one shared phase).
-        t_s: Rollout times [s], from 0 in steps of ``dmp.dt_s``. # (K,)
-        q_rad: Rollout joint angles [rad]. # (K, 7)
-        qd_radps: Rollout joint velocities [rad/s]. # (K, 7)
-        rmse_rad: RMS of (rollout - IK path) per joint, over the rollout times [rad]. # (7,)
-        motion_range_rad: Range (max - min) of each joint along the IK path [rad]. # (7,)
-    """
-
-    dmp: DMP
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    qd_radps: np.ndarray
-    rmse_rad: np.ndarray
-    motion_range_rad: np.ndarray
-
-
-def fit_primitive(
-    t_s: np.ndarray,
-    q_rad: np.ndarray,
-    n_basis: int,
-    *,
-    dt_s: float = 0.002,
-    regularisation: float = 1e-6,
-) -> PrimitiveFit:
-    """Fit the joint paths into one multi-DOF DMP with a shared phase (paper Eq. 13).
-
-    The supervised first step of imitation learning (Sec. 4.2): the weights of each joint's forcing
-    term are found by regularised least squares (:meth:`nac_robot.primitives.DMP.fit`); start, goal
-    and duration are the path's. The rollout is compared with the path linearly interpolated to the
-    rollout's times.
-
-    Args:
-        t_s: Path times [s]. # (T,)
-        q_rad: Joint paths [rad]. # (T, 7)
-        n_basis: Gaussian basis functions per joint.
-        dt_s: Integration step of the primitive [s].
-    """
-    t = np.asarray(t_s, dtype=float) - float(t_s[0])
-    q = np.asarray(q_rad, dtype=float)
-    dmp = DMP.fit(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
-    rollout = dmp.rollout()
-    q_fit, qd_fit = rollout.q[0], rollout.qd[0]  # (K, 7)
-    t_fit = rollout.t_s
-    q_ref = np.stack([np.interp(t_fit, t, q[:, j]) for j in range(q.shape[1])], axis=1)
-    rmse = np.sqrt(np.mean((q_fit - q_ref) ** 2, axis=0))
-    return PrimitiveFit(dmp, t_fit, q_fit, qd_fit, rmse, np.ptp(q, axis=0))
 
 
 @dataclass(frozen=True)
@@ -439,8 +389,6 @@ def _record(
     strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's flight
     to its landing with its trail and landing marker (episode 0), and the outcome under
     ``metrics/``; the 3D view opens from the scene's camera ``VIEW_CAMERA``."""
-    from nac_robot.swing.learn import VIEW_CAMERA, ball_flight  # noqa: PLC0415 (no cycle)
-
     time_s, qpos = batch.time_s, batch.qpos[0]
     ball_t = batch.ball_time_s[0] if batch.ball_time_s else np.zeros(0)
     ball_p = batch.ball_pos_m[0] if batch.ball_pos_m else np.zeros((0, 3))
@@ -476,11 +424,30 @@ def _record(
     return path
 
 
+def ensure_imitation(imitation_dir: Path, *, progress: bool = True) -> Path:
+    """Path of the imitated primitive; runs the imitation first if it is missing."""
+    primitive = Path(imitation_dir) / "primitive.npz"
+    if not primitive.is_file():
+        run_imitation(out_dir=Path(imitation_dir), progress=progress)
+        if not primitive.is_file():
+            raise CheckpointError(f"the imitation ran but wrote no {primitive}")
+    return primitive
+
+
+def imitation_distance(imitation_dir: Path) -> float | None:
+    """The imitated swing's distance [m] from its ``summary.json`` (None if there is none)."""
+    try:
+        d = json.loads((Path(imitation_dir) / "summary.json").read_text()).get("distance_m")
+    except (OSError, json.JSONDecodeError):
+        return None
+    return float(d) if isinstance(d, int | float) else None
+
+
 __all__ = [
     "ImitationConfig",
     "ImitationSummary",
-    "PrimitiveFit",
-    "fit_primitive",
+    "ensure_imitation",
+    "imitation_distance",
     "run_imitation",
     "sweet_spot_path",
 ]
