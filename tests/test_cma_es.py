@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _learn_swing_standin import QuadraticTask, standin_config
 
-sys.path.insert(0, str(Path(__file__).parent))
-from _learn_swing_standin import QuadraticTask, standin_config  # noqa: E402
-
-from nac_robot.errors import InvalidInputError  # noqa: E402
-from nac_robot.learners.cma_es import CMAES  # noqa: E402
-from nac_robot.storage import config_fingerprint, load_checkpoint, save_checkpoint  # noqa: E402
-from nac_robot.swing.loop import run_learning  # noqa: E402
-from nac_robot.swing.records import RunSummary, Stopped  # noqa: E402
+from nac_robot.errors import InvalidInputError
+from nac_robot.learners.cma_es import CMAES
+from nac_robot.storage import config_fingerprint, load_checkpoint, save_checkpoint
+from nac_robot.swing.loop import run_learning
+from nac_robot.swing.records import RunSummary, Stopped
 
 OPTIMUM = np.array([1.0, -2.0, 0.5, 3.0])
 
