@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+
+from threadpoolctl import threadpool_limits
 
 from nac_robot.cli.options import OneLineErrorParser
 from nac_robot.errors import NacRobotError
@@ -25,6 +28,31 @@ COMMANDS: dict[str, str] = {
     "replay": "replay",
     "compare": "compare",
 }
+
+
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""The environment variables that set the thread counts of BLAS and OpenMP libraries."""
+
+
+def configure_process() -> None:
+    """The process settings of the command line, made before any sub-command is imported.
+
+    * ``MUJOCO_GL``: nac_robot simulates headlessly and never renders. dm_control picks an OpenGL
+      backend when its rendering module is imported (``dm_control.mjcf`` imports it) and, with
+      ``MUJOCO_GL`` unset, tries GLFW first, which warns on machines with no display; with
+      ``MUJOCO_GL=egl`` it fails where libEGL is missing. Unless the user chose a backend: none.
+    * BLAS threads: the numerical core's linear algebra is on matrices of at most a few hundred
+      rows, where BLAS threads gain nothing; on a loaded machine they spin against the
+      simulator's lanes and each other. Unless the user chose a thread count, use one: the
+      libraries already loaded (numpy's BLAS, imported with nac_robot) are limited through
+      threadpoolctl, those loaded later and every worker process read the environment variables.
+    """
+    os.environ.setdefault("MUJOCO_GL", "disable")
+    user_chose = any(name in os.environ for name in BLAS_THREAD_VARIABLES)
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+    if not user_chose:
+        threadpool_limits(limits=1)
 
 
 def _available_commands() -> dict[str, ModuleType]:
@@ -55,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``nac-robot`` with ``argv`` (default: the process's); returns the exit code."""
+    configure_process()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -67,4 +96,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["BLAS_THREAD_VARIABLES", "COMMANDS", "build_parser", "configure_process", "main"]
