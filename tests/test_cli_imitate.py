@@ -34,7 +34,7 @@ def imitation_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("imitation")
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MUJOCO_GL": "egl"}
     proc = subprocess.run(
-        [sys.executable, "-m", "nac_robot.cli", "imitate", "--out", str(out)],
+        [sys.executable, "-m", "nac_robot.cli", "imitate", "--out-dir", str(out)],
         capture_output=True,
         text=True,
         env=env,
@@ -96,12 +96,13 @@ def test_recording_holds_the_swing(imitation_run) -> None:
 def test_cli_bad_demo_file_is_a_one_line_error(tmp_path, capsys) -> None:
     bad = tmp_path / "bad.csv"
     bad.write_text("t,x,y,z,qw,qx,qy\n0,0,0,0,1,0,0\n")
-    assert main(["imitate", "--demo", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert main(["imitate", "--demo", str(bad), "--out-dir", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.split("\r")[-1].strip()  # after the cleared progress bar
     assert err.count("\n") == 0 and "missing column(s) qz" in err, err
-    assert main(["imitate", "--demo", str(tmp_path / "none.npz"), "--out", str(tmp_path)]) == 2
+    assert main(["imitate", "--demo", str(tmp_path / "none.npz"), "--out-dir", str(tmp_path)]) == 2
     assert "does not exist" in capsys.readouterr().err
-    assert main(["imitate", "--demo", str(bad), "--speed", "9", "--out", str(tmp_path)]) == 2
+    speed = ["--contact-speed-mps", "9"]
+    assert main(["imitate", "--demo", str(bad), *speed, "--out-dir", str(tmp_path)]) == 2
     assert "only apply to the generated demonstration" in capsys.readouterr().err
 
 
@@ -112,7 +113,7 @@ def test_cli_imitates_a_user_demonstration_file(imitation_run, tmp_path, capsys)
     assert proc.returncode == 0, proc.stderr
     demo_file = save_demonstration(default_demonstration(), tmp_path / "my_swing.csv")
     out = tmp_path / "user"
-    assert main(["imitate", "--demo", str(demo_file), "--out", str(out), "--no-progress"]) == 0
+    assert main(["imitate", "--demo", str(demo_file), "--out-dir", str(out), "--no-progress"]) == 0
     assert "distance" in capsys.readouterr().out
     mine, default = DMP.load(out / "primitive.npz"), DMP.load(out_default / "primitive.npz")
     np.testing.assert_allclose(mine.weights, default.weights, rtol=0, atol=1e-6)

@@ -78,10 +78,8 @@ def test_each_bad_input_gives_one_line_and_exit_code_2(tmp_path, swing_arrays, c
         assert re.search(match, err), (name, err)
 
 
-def test_argparse_errors_are_one_line_too(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["swing"])
-    assert exc.value.code == 2
+def test_usage_errors_are_one_line_too(capsys):
+    assert main(["swing"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "TRAJ.npz" in err
 

@@ -10,7 +10,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import fields
+from dataclasses import MISSING, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +27,6 @@ from nac_robot.storage import jsonable, load_checkpoint  # noqa: E402
 from nac_robot.swing.config import LearnSwingConfig  # noqa: E402
 from nac_robot.swing.loop import run_learning  # noqa: E402
 from nac_robot.swing.records import RunSummary, Stopped  # noqa: E402
-from nac_robot.swing.reward import SwingRewardWeights  # noqa: E402
 
 STANDIN = Path(__file__).parent / "_learn_swing_standin.py"
 
@@ -386,15 +385,12 @@ def test_cli_bad_values_are_one_line_errors(
     cases = [
         (["--episodes", "-5"], "episodes must be an integer >= 0"),
         (["--batch-size", "1"], "batch_size must be an integer >= 2"),
-        (["--batch-size", "ten"], "invalid int value"),
+        (["--batch-size", "ten"], "--batch-size"),
         (["--exploration", "random"], "invalid choice"),
-        (["--reward-miss", "-1"], "reward weight miss=-1.0 must be a finite number >= 0"),
+        (["--reward.miss", "-1"], "reward weight miss=-1.0 must be a finite number >= 0"),
     ]
     for extra, match in cases:
-        try:
-            rc = main(["learn-swing", "--out-dir", str(tmp_path / "x"), *extra])
-        except SystemExit as exc:  # argparse's errors (bad type, bad choice) exit directly
-            rc = exc.code
+        rc = main(["learn-swing", "--out-dir", str(tmp_path / "x"), *extra])
         err = capsys.readouterr().err
         assert rc == 2, (extra, err)
         assert match in err and "Traceback" not in err, err
@@ -416,10 +412,14 @@ def test_cli_help_lists_every_config_field() -> None:
     )  # fmt: skip
     assert proc.returncode == 0
     for f in fields(LearnSwingConfig):
-        if f.name != "reward":
+        default = f.default_factory() if f.default is MISSING else f.default  # type: ignore[misc]
+        if not is_dataclass(default):
             assert "--" + f.name.replace("_", "-") in proc.stdout, f.name
-    for f in fields(SwingRewardWeights):
-        assert "--reward-" + f.name.replace("_", "-") in proc.stdout, f.name
+            continue
+        # a group of settings: the reward weights as --reward.<weight>, the others unprefixed
+        prefix = "--reward." if f.name == "reward" else "--"
+        for g in fields(default):
+            assert prefix + g.name.replace("_", "-") in proc.stdout, (f.name, g.name)
 
 
 def test_cli_killed_mid_run_keeps_its_recording_and_resumes_exactly(

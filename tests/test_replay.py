@@ -84,16 +84,16 @@ def test_replay_full_rate_recording_reads_back(run_dir: Path) -> None:
 def test_replay_cli_reports_identical_where_the_file_is_and_errors(
     run_dir: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["replay", "--run", str(run_dir), "--episode", "1"]) == 0
+    assert main(["replay", "--out-dir", str(run_dir), "--episode", "1"]) == 0
     out = capsys.readouterr().out
     assert "identical to the recorded outcome" in out and "distance_m" in out
     assert f"full-rate recording: {run_dir / 'replay_episode_1.rrd'}" in out
     assert "open it: rerun " in out and "--episode 1 --serve" in out
-    assert main(["replay", "--run", str(run_dir), "--final"]) == 0
+    assert main(["replay", "--out-dir", str(run_dir), "--final"]) == 0
     out = capsys.readouterr().out
     assert "replay of the final policy (after 2 updates)" in out
     assert "identical to the recorded outcome" in out and "replay_final.rrd" in out
-    assert main(["replay", "--run", str(run_dir), "--episode", "99"]) == 2
+    assert main(["replay", "--out-dir", str(run_dir), "--episode", "99"]) == 2
     assert "episode 99 is not in" in capsys.readouterr().err
     with pytest.raises(InvalidInputError, match="episode must be an integer >= 0"):
         replay_episode(run_dir, -1)
@@ -104,10 +104,10 @@ def test_replay_without_episode_and_without_display_explains_serving(
 ) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    assert main(["replay", "--run", str(run_dir)]) == 0
+    assert main(["replay", "--out-dir", str(run_dir)]) == 0
     out = capsys.readouterr().out
     assert "--serve-web" in out and "episodes.rrd" in out
-    assert main(["replay", "--run", str(run_dir.parent / "nope")]) == 2
+    assert main(["replay", "--out-dir", str(run_dir.parent / "nope")]) == 2
 
 
 def test_a_display_without_x_server_falls_back_to_serving(run_dir: Path) -> None:

@@ -102,12 +102,12 @@ def test_a_killed_worker_is_reported_and_its_job_runs_again(tmp_path):
 # ------------------------------------------------------------------ the comparison, via the CLI
 TINY = [
     "compare",
-    "--learners", "enac_step,power",
+    "--learners", "enac_step", "power",
     "--seeds", "2",
     "--episodes", "4",
     "--set", "enac_step.batch_size=2",
     "--set", "power.batch_size=2",
-    "--jobs", "2",
+    "--n-threads", "2",
     "--no-progress",
 ]  # fmt: skip
 
@@ -116,7 +116,7 @@ TINY = [
 def imitation(tmp_path_factory) -> Path:
     """A real imitation folder (the comparison starts from it): `nac-robot imitate`."""
     out = tmp_path_factory.mktemp("imitation")
-    assert main(["imitate", "--out", str(out), "--no-progress"]) == 0
+    assert main(["imitate", "--out-dir", str(out), "--no-progress"]) == 0
     return out
 
 
@@ -124,7 +124,7 @@ def imitation(tmp_path_factory) -> Path:
 def pool_run(imitation, tmp_path_factory) -> tuple[list[str], Path]:
     """The tiny comparison on the process pool, run once: its CLI arguments and output folder."""
     out = tmp_path_factory.mktemp("compare")
-    args = [*TINY, "--out", str(out), "--imitation", str(imitation)]
+    args = [*TINY, "--out-dir", str(out), "--imitation-dir", str(imitation)]
     assert main(args) == 0
     return args, out
 
@@ -163,7 +163,7 @@ def test_same_table_on_ray_local_as_on_the_process_pool(imitation, pool_run, tmp
     import psutil  # noqa: PLC0415 (a dependency of Ray)
 
     pool_out, ray_out = pool_run[1], tmp_path / "ray"
-    base = [*TINY, "--imitation", str(imitation)]
+    base = [*TINY, "--imitation-dir", str(imitation)]
 
     # Start Ray exactly as `--ray local` does, check that it listens on loopback only, then let
     # the CLI use it (it leaves a Ray it did not start running).
@@ -178,7 +178,7 @@ def test_same_table_on_ray_local_as_on_the_process_pool(imitation, pool_run, tmp
         ]
         assert listening, "found none of Ray's servers"
         assert all(ip in ("127.0.0.1", "::1", "::ffff:127.0.0.1") for ip in listening), listening
-        assert main([*base, "--out", str(ray_out), "--ray", "local"]) == 0
+        assert main([*base, "--out-dir", str(ray_out), "--ray", "local"]) == 0
     finally:
         ray.shutdown()
     pool = json.loads((pool_out / "table.json").read_text())
@@ -189,9 +189,10 @@ def test_same_table_on_ray_local_as_on_the_process_pool(imitation, pool_run, tmp
 
 
 def test_bad_compare_options_are_one_line_errors(imitation, tmp_path, capsys):
-    base = ["compare", "--imitation", str(imitation), "--out", str(tmp_path), "--no-progress"]
+    base = ["compare", "--imitation-dir", str(imitation), "--out-dir", str(tmp_path)]
+    base.append("--no-progress")
     for extra, match in (
-        (["--learners", "enac_step,nope"], "unknown learners"),
+        (["--learners", "enac_step", "nope"], "unknown learners"),
         (["--seeds", "0"], "--seeds must be >= 1"),
         (["--learners", "power", "--set", "power.sigma=1"], "no hyperparameter 'sigma'"),
         (["--learners", "power", "--set", "enac_step.step_size=1"], "not among --learners"),

@@ -1,9 +1,11 @@
 """The ``nac-robot`` command line: one sub-command per job, one vocabulary of options."""
 
-# Each sub-command lives in its own module here and exposes HELP (a one-line description),
-# add_arguments(parser) and run(args) -> exit code. Options shared by the sub-commands are spelled
-# alike (nac_robot.cli.options). Errors the user caused are raised as NacRobotError and printed
-# here as one line ("nac-robot COMMAND: error: ...") with exit code 2, never as a traceback.
+# Each sub-command lives in its own module here (COMMANDS) and exposes parse(argv, prog) -> its
+# arguments, a dataclass whose fields are the options (nac_robot.cli.options), and run(args) ->
+# exit code. Only the sub-command that runs is imported, after the process settings are made
+# (configure_process), so `nac-robot --help` needs no simulator. Errors the user caused are raised
+# as NacRobotError and printed here as one line ("nac-robot COMMAND: error: ...") with exit
+# code 2, never as a traceback.
 
 from __future__ import annotations
 
@@ -12,22 +14,53 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
-from types import ModuleType
+from typing import NamedTuple, NoReturn
 
 from threadpoolctl import threadpool_limits
 
-from nac_robot.cli.options import OneLineErrorParser
+from nac_robot.cli.options import UsageError
 from nac_robot.errors import NacRobotError
 
-# sub-command name -> module under nac_robot.cli (imported lazily, so `--help` is fast and a
-# sub-command's heavy imports, e.g. mujoco or rerun, are paid only when it runs).
-COMMANDS: dict[str, str] = {
-    "swing": "swing",
-    "imitate": "imitate",
-    "learn-swing": "learn_swing",
-    "replay": "replay",
-    "compare": "compare",
+
+class Command(NamedTuple):
+    """A sub-command: its module under ``nac_robot.cli`` and its one-line description."""
+
+    module: str
+    help: str
+
+
+COMMANDS: dict[str, Command] = {
+    "swing": Command(
+        "swing",
+        "simulate a joint trajectory (npz with t [s] (T,), q [rad] (T, 7), optional qd [rad/s]) "
+        "in the T-ball world and print the outcome",
+    ),
+    "imitate": Command(
+        "imitate",
+        "imitate a demonstrated swing: mink IK, DMP fit, simulated swing (writes runs/imitation/)",
+    ),
+    "learn-swing": Command(
+        "learn_swing",
+        "learn the swing with episodic NAC from the imitated primitive (resumes if interrupted)",
+    ),
+    "replay": Command(
+        "replay",
+        "open a learn-swing recording, or re-simulate one rollout (--episode/--update/--final)",
+    ),
+    "compare": Command(
+        "compare",
+        "compare eNAC, REINFORCE, GPOMDP, CMA-ES and PoWER on the swing "
+        "(cached sweep, Ray optional)",
+    ),
 }
+"""The sub-commands by name."""
+
+
+class _OneLineErrorParser(argparse.ArgumentParser):
+    """An argparse parser whose usage errors (no or an unknown sub-command) are one line, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -55,45 +88,50 @@ def configure_process() -> None:
         threadpool_limits(limits=1)
 
 
-def _available_commands() -> dict[str, ModuleType]:
-    modules: dict[str, ModuleType] = {}
-    for name, module_name in COMMANDS.items():
-        try:
-            modules[name] = importlib.import_module(f"nac_robot.cli.{module_name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"nac_robot.cli.{module_name}":
-                raise
-    return modules
-
-
 def build_parser() -> argparse.ArgumentParser:
-    """The ``nac-robot`` parser with every sub-command."""
-    parser = OneLineErrorParser(
+    """The ``nac-robot`` parser of the sub-command's name (its options are the sub-command's)."""
+    parser = _OneLineErrorParser(
         prog="nac-robot",
         description="Natural Actor-Critic for motor-skill learning: a 7-DOF arm hits a T-ball.",
+        epilog="nac-robot COMMAND --help lists the options of COMMAND.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineErrorParser)
     sub.required = True
-    for name, module in _available_commands().items():
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+    for name, command in COMMANDS.items():
+        sub.add_parser(name, help=command.help, add_help=False)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``nac-robot`` with ``argv`` (default: the process's); returns the exit code."""
+    args = list(sys.argv[1:] if argv is None else argv)
     configure_process()
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return int(args._run(args))
+        name = build_parser().parse_args(args[:1]).command
+    except SystemExit as exc:  # --help, or a usage error already printed
+        return exc.code if isinstance(exc.code, int) else 0
+    prog = f"nac-robot {name}"
+    module = importlib.import_module(f"nac_robot.cli.{COMMANDS[name].module}")
+    try:
+        return int(module.run(module.parse(args[1:], prog=prog)))
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
+    except UsageError as exc:
+        print(f"{prog}: error: {exc} (see {prog} --help)", file=sys.stderr)
+        return 2
     except NacRobotError as exc:
-        print(f"nac-robot {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"nac-robot {args.command}: interrupted", file=sys.stderr)
+        print(f"{prog}: interrupted", file=sys.stderr)
         return 130
 
 
-__all__ = ["BLAS_THREAD_VARIABLES", "COMMANDS", "build_parser", "configure_process", "main"]
+__all__ = [
+    "BLAS_THREAD_VARIABLES",
+    "COMMANDS",
+    "Command",
+    "build_parser",
+    "configure_process",
+    "main",
+]

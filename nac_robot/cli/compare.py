@@ -9,40 +9,43 @@ and runs again -- alone with ``--only KEY`` -- next time.
 
 from __future__ import annotations
 
-import argparse
 import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
-from nac_robot.cli.options import add_config_options, config_values
+import tyro
+
+from nac_robot.cli import options
+from nac_robot.comparison import CompareConfig, JobResult, run_compare
 from nac_robot.errors import ConfigError
-
-HELP = "compare eNAC, REINFORCE, GPOMDP, CMA-ES and PoWER on the swing (cached sweep, Ray optional)"
-
-_OWN = ("overrides", "only")  # options spelled here: --set (repeatable), --only (repeatable)
+from nac_robot.storage.json_io import JSON
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from nac_robot.comparison import CompareConfig  # noqa: PLC0415 (keep --help fast)
+@dataclass(frozen=True)
+class CompareArgs(CompareConfig):
+    """The options of ``nac-robot compare``: the comparison's settings, the hyperparameter
+    overrides written as ``--set LEARNER.NAME=VALUE``."""
 
-    add_config_options(parser, CompareConfig, skip=_OWN)
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="LEARNER.NAME=VALUE",
-        help="override a hyperparameter, e.g. --set enac_step.step_size=0.3 (repeatable)",
-    )
-    parser.add_argument(
-        "--only",
-        action="append",
-        default=None,
-        metavar="KEY",
-        help="run only the job with this key (as printed for a failed job; repeatable)",
-    )
+    overrides: tyro.conf.Suppress[Mapping[str, Mapping[str, JSON]]] = field(default_factory=dict)
+
+    set: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
+    """A hyperparameter to change, as LEARNER.NAME=VALUE (e.g. --set enac_step.step_size=0.3);
+    repeatable."""
+
+    def config(self) -> CompareConfig:
+        """The comparison's settings, the overrides parsed (and checked) from ``set``."""
+        values = {f.name: getattr(self, f.name) for f in fields(CompareConfig)}
+        return CompareConfig(**values | {"overrides": parse_overrides(self.set)})
 
 
-def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:
+def parse(argv: Sequence[str], prog: str = "nac-robot compare") -> CompareConfig:
+    """The validated :class:`~nac_robot.comparison.CompareConfig` of the arguments."""
+    return options.parse(CompareArgs, argv, prog=prog, description=__doc__).config()
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, dict[str, Any]]:
     """``["enac_step.step_size=0.3"]`` -> ``{"enac_step": {"step_size": "0.3"}}``."""
     out: dict[str, dict[str, Any]] = {}
     for item in items:
@@ -56,14 +59,8 @@ def parse_overrides(items: list[str]) -> dict[str, dict[str, Any]]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    from nac_robot.comparison import CompareConfig, JobResult, run_compare  # noqa: PLC0415
-
-    config = CompareConfig(
-        **config_values(args, CompareConfig, skip=_OWN),
-        overrides=parse_overrides(args.set),
-        only=None if args.only is None else tuple(args.only),
-    )
+def run(config: CompareConfig) -> int:
+    """Run (or complete) the comparison of ``config`` and print its table; returns the exit code."""
 
     def on_result(r: JobResult) -> None:
         if not config.progress:

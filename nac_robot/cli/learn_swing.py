@@ -1,51 +1,32 @@
 """``nac-robot learn-swing``: episodic NAC on the T-ball swing (resumes if interrupted).
 
-Every field of :class:`nac_robot.swing.config.LearnSwingConfig` is an option (the reward weights
-as ``--reward-<weight>``), built by :mod:`nac_robot.cli.options`. Values are checked by the config
-itself, so a bad value and an unknown option both end in a one-line error with exit code 2, and so
-does a run folder another process is writing. Ctrl-C stops the run once the update under way is
-checkpointed, with a one-line message saying how to resume (exit code 130).
+Every field of :class:`nac_robot.swing.config.LearnSwingConfig` is an option (the fields of its
+groups of settings without a prefix, the reward weights as ``--reward.<weight>``), built by
+:mod:`nac_robot.cli.options`. Values are checked by the config itself, so a bad value and an
+unknown option both end in a one-line error with exit code 2, and so does a run folder another
+process is writing. Ctrl-C stops the run once the update under way is checkpointed, with a
+one-line message saying how to resume (exit code 130).
 """
 
 from __future__ import annotations
 
-import argparse
 import shlex
 import sys
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
 
-from nac_robot.cli.options import add_config_options, config_values
+from nac_robot.cli import options
+from nac_robot.swing.config import LearnSwingConfig
+from nac_robot.swing.learn import learn_swing
+from nac_robot.swing.loop import Interrupted
+from nac_robot.swing.records import StepStatistics
 
-if TYPE_CHECKING:
-    from nac_robot.swing.config import LearnSwingConfig
-    from nac_robot.swing.records import StepStatistics
-
-HELP = "learn the swing with episodic NAC from the imitated primitive (resumes if interrupted)"
-
-_REWARD_PREFIX = "reward_"
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from nac_robot.swing.config import LearnSwingConfig  # noqa: PLC0415 (keep --help fast)
-    from nac_robot.swing.reward import SwingRewardWeights  # noqa: PLC0415
-
-    add_config_options(parser.add_argument_group("run"), LearnSwingConfig, skip=("reward",))
-    reward = parser.add_argument_group(
-        "reward weights",
-        "costs of the reward terms, in metres of ball flight (nac_robot.swing.reward)",
-    )
-    add_config_options(reward, SwingRewardWeights, prefix=_REWARD_PREFIX)
+PREFIXED = ("reward",)
+"""The groups of settings whose options keep the group's name as prefix (``--reward.miss``)."""
 
 
-def config_from_args(args: argparse.Namespace) -> LearnSwingConfig:
-    """The :class:`~nac_robot.swing.config.LearnSwingConfig` of parsed arguments (validated)."""
-    from nac_robot.swing.config import LearnSwingConfig  # noqa: PLC0415
-    from nac_robot.swing.reward import SwingRewardWeights  # noqa: PLC0415
-
-    reward = SwingRewardWeights(**config_values(args, SwingRewardWeights, prefix=_REWARD_PREFIX))
-    return LearnSwingConfig(
-        **config_values(args, LearnSwingConfig, skip=("reward",)), reward=reward
-    )
+def parse(argv: Sequence[str], prog: str = "nac-robot learn-swing") -> LearnSwingConfig:
+    """The validated :class:`~nac_robot.swing.config.LearnSwingConfig` of the arguments."""
+    return options.parse(LearnSwingConfig, argv, prog=prog, description=__doc__, prefixed=PREFIXED)
 
 
 def _same_command(config: LearnSwingConfig) -> str:
@@ -56,11 +37,8 @@ def _same_command(config: LearnSwingConfig) -> str:
     return shlex.join(["nac-robot", "learn-swing", "--out-dir", str(config.out_dir)]) + " ..."
 
 
-def run(args: argparse.Namespace) -> int:
-    from nac_robot.swing.learn import learn_swing  # noqa: PLC0415
-    from nac_robot.swing.loop import Interrupted  # noqa: PLC0415
-
-    config = config_from_args(args)
+def run(config: LearnSwingConfig) -> int:
+    """Learn (or resume) the run of ``config`` and print its summary; returns the exit code."""
     summary = learn_swing(config)
     if isinstance(summary, Interrupted):
         print(

@@ -1,231 +1,140 @@
-"""The command line's one vocabulary of options, built from the configuration dataclasses.
+"""The command line's options, built by tyro from the configuration dataclasses.
 
-Every option of a config dataclass is named after its field (``batch_size`` -> ``--batch-size``),
-with the docstring written under the field as its help and the field's default as its default.
-The options every job shares are spelled the same everywhere (:data:`VOCABULARY`), and their older
-spellings stay accepted as aliases:
+Every field of a sub-command's dataclass is one option named after it (``batch_size`` ->
+``--batch-size``), with the docstring written under the field as its help and its default shown;
+a boolean is ``--name/--no-name``. The options every job shares are spelled alike because their
+fields are: ``--out-dir``, ``--imitation-dir``, ``--seed``, ``--n-threads`` (0: every core),
+``--progress/--no-progress``.
 
-=================  ============================  ==========================================
-field              option                        also accepted
-=================  ============================  ==========================================
-``out_dir``        ``--out-dir DIR``             ``--out``, ``--run``
-``imitation_dir``  ``--imitation-dir DIR``       ``--imitation``
-``seed``           ``--seed N``                  ``--first-seed``
-``n_threads``      ``--threads N`` (0: all)      ``--n-threads``, ``--jobs``
-``progress``       ``--progress/--no-progress``
-=================  ============================  ==========================================
+A field that is itself a dataclass (a group of settings) gives its fields as options without a
+prefix (learn-swing's learner settings: ``--batch-size``), unless the sub-command keeps the
+field's name as their prefix (learn-swing's reward weights: ``--reward.miss``), see :func:`parse`.
 
-A usage error (unknown option, bad value) is one line and exit code 2 (:class:`OneLineErrorParser`).
+A usage error (unknown option, bad value, a value the dataclass rejects with a ``ValueError``
+such as :class:`~nac_robot.errors.ConfigError`) is raised as :class:`UsageError`, tyro's message
+on one line; the ``nac-robot`` entry point prints it with exit code 2.
 """
 
 from __future__ import annotations
 
-import argparse
-import ast
-import inspect
+import contextlib
+import dataclasses
+import io
 import re
-import textwrap
-import types
+import sys
 import typing
-from collections.abc import Collection, Mapping
-from dataclasses import MISSING, Field, dataclass, fields
+from collections.abc import Collection, Sequence
 from functools import cache
-from pathlib import Path
-from typing import Any, NoReturn
+from typing import Annotated, Any, TypeVar
+
+import tyro
+
+from nac_robot.errors import NacRobotError
+
+T = TypeVar("T")
 
 
-class OneLineErrorParser(argparse.ArgumentParser):
-    """An argparse parser whose usage errors (unknown option, bad value) are one line, exit 2.
+class UsageError(NacRobotError):
+    """The command line was not understood (unknown option, bad value, value out of range)."""
 
-    Sub-command parsers made with ``add_subparsers`` are of the same class.
+
+def parse(
+    cls: type[T],
+    args: Sequence[str],
+    *,
+    prog: str,
+    description: str | None = None,
+    prefixed: Collection[str] = (),
+) -> T:
+    """The instance of the dataclass ``cls`` that the command-line arguments ``args`` describe.
+
+    Args:
+        cls: The dataclass; each of its fields is an option (see the module docstring).
+        args: The arguments after the sub-command's name.
+        prog: The program name shown in the help and in errors (``nac-robot learn-swing``).
+        description: The help's description (default: the class docstring).
+        prefixed: The dataclass fields of ``cls`` whose options keep the field's name as their
+            prefix (``reward`` -> ``--reward.miss``); the options of every other dataclass field
+            have none.
+
+    Raises:
+        UsageError: The arguments do not describe a valid instance; the message is one line.
+        SystemExit: ``--help`` was given (the help is printed, exit code 0).
     """
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
-@dataclass(frozen=True)
-class Spelling:
-    """How one shared option is written: its flag, the older flags it accepts, its metavar."""
-
-    flag: str
-    aliases: tuple[str, ...] = ()
-    metavar: str | None = None
-
-
-VOCABULARY: dict[str, Spelling] = {
-    "out_dir": Spelling("--out-dir", ("--out", "--run"), "DIR"),
-    "imitation_dir": Spelling("--imitation-dir", ("--imitation",), "DIR"),
-    "seed": Spelling("--seed", ("--first-seed",), "N"),
-    "n_threads": Spelling("--threads", ("--n-threads", "--jobs"), "N"),
-    "progress": Spelling("--progress"),
-}
-"""The options every sub-command spells alike, by the config field they set."""
-
-_METAVARS = {int: "N", float: "X", Path: "DIR", str: "S"}
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            parsed: Any = tyro.cli(
+                _cli_type(cls, tuple(sorted(prefixed))),  # type: ignore[arg-type]
+                args=list(args),
+                prog=prog,
+                description=description,
+            )
+    except SystemExit as exc:
+        if exc.code not in (0, None):
+            raise UsageError(one_line(captured.getvalue())) from None
+        raise
+    sys.stderr.write(captured.getvalue())  # warnings, if any
+    if type(parsed) is cls:
+        return parsed
+    # the subclass made for the options: the same values in the class asked for
+    values = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(parsed) if f.init}
+    return cls(**values)
 
 
 @cache
-def field_docs(cls: type) -> dict[str, str]:
-    """The docstring written under each field of a dataclass, as ``{name: text}``.
-
-    Read from the source with :mod:`ast` (``name: type = default`` then a string literal); Sphinx
-    roles and literal quotes are dropped, so the text reads well in ``--help``.
-    """
-    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for prev, node in zip(body, body[1:], strict=False):
-        if (
-            isinstance(prev, ast.AnnAssign)
-            and isinstance(prev.target, ast.Name)
-            and isinstance(node, ast.Expr)
-            and isinstance(node.value, ast.Constant)
-            and isinstance(node.value.value, str)
-        ):
-            text = " ".join(node.value.value.split())
-            text = re.sub(r":\w+:`~?([^`]+)`", r"\1", text).replace("``", "")
-            docs[prev.target.id] = text
-    return docs
-
-
-def field_default(f: Field[Any]) -> Any:
-    """A dataclass field's default value (None if it has none)."""
-    if f.default is not MISSING:
-        return f.default
-    if f.default_factory is not MISSING:
-        return f.default_factory()
-    return None
+def _cli_type(cls: type, prefixed: tuple[str, ...]) -> type:
+    """``cls``, or a dataclass subclass of it whose nested dataclass fields that are not in
+    ``prefixed`` are marked for options without a prefix (``tyro.conf.OmitArgPrefixes``)."""
+    hints = typing.get_type_hints(cls, include_extras=True)
+    nested = {
+        f.name: f
+        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+        if f.init and isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name])
+    }
+    unknown = sorted(set(prefixed) - set(nested))
+    if unknown:
+        raise TypeError(f"{cls.__name__} has no dataclass fields {unknown} to prefix")
+    flat = [name for name in nested if name not in prefixed]
+    if not flat:
+        return cls
+    namespace: dict[str, Any] = {
+        "__module__": cls.__module__,
+        "__doc__": cls.__doc__,
+        "__annotations__": {n: Annotated[hints[n], tyro.conf.OmitArgPrefixes] for n in flat},
+    }
+    for name in flat:
+        f = nested[name]
+        namespace[name] = dataclasses.field(default=f.default, default_factory=f.default_factory)
+    params = cls.__dataclass_params__  # type: ignore[attr-defined]
+    return dataclasses.dataclass(frozen=params.frozen)(type(cls.__name__, (cls,), namespace))
 
 
-def add_shared(group: Any, name: str, *, default: Any, help: str, dest: str | None = None) -> None:
-    """Add the shared option of config field ``name`` (:data:`VOCABULARY`) to a parser."""
-    spelling = VOCABULARY[name]
-    dest = dest or name
-    if name == "progress":
-        group.add_argument(
-            spelling.flag,
-            dest=dest,
-            action=argparse.BooleanOptionalAction,
-            default=default,
-            help=f"{help} (default: {default})",
-        )
-        return
-    kind = Path if name.endswith("_dir") else int
-    group.add_argument(
-        spelling.flag,
-        *spelling.aliases,
-        dest=dest,
-        type=kind,
-        default=default,
-        metavar=spelling.metavar,
-        help=f"{help} (default: {default})".replace("%", "%%"),
-    )
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
-def add_config_options(
-    group: Any,
-    cls: type,
-    *,
-    prefix: str = "",
-    skip: Collection[str] = (),
-    flags: Mapping[str, str] | None = None,
-    unset_default: bool = False,
-) -> None:
-    """One option per field of the dataclass ``cls``.
+def one_line(rendered: str) -> str:
+    """tyro's error (a title, the message, a rule, a line pointing at ``--help``, drawn in a box
+    or, where stdout is not UTF-8, under a rule of hyphens) as the message alone on one line."""
+    lines = [_ANSI.sub("", line).strip().strip("│┃").strip() for line in rendered.splitlines()]
+    lines = [line for line in lines if line]
 
-    Args:
-        group: The parser or argument group the options go into.
-        cls: The configuration dataclass.
-        prefix: Prefix of each option's dest and flag (``reward_`` -> ``--reward-miss``); a
-            field of :data:`VOCABULARY` without a prefix takes the shared spelling.
-        skip: Fields that get no option here.
-        flags: Flags for fields whose option is not named after them (``{"duration_s":
-            "--duration"}``).
-        unset_default: Give every option the default None (the field's default is only shown),
-            so that the options the user gave can be told apart.
-    """
-    hints = typing.get_type_hints(cls)
-    docs = field_docs(cls)
-    for f in fields(cls):
-        if f.name in skip:
-            continue
-        default = field_default(f)
-        doc = docs.get(f.name, "")
-        if not prefix and f.name in VOCABULARY:
-            add_shared(group, f.name, default=default, help=doc)
-            continue
-        dest = prefix + f.name
-        flag = (flags or {}).get(f.name, "--" + dest.replace("_", "-"))
-        _add_field(
-            group,
-            flag,
-            dest,
-            hint=hints[f.name],
-            default=default,
-            doc=doc,
-            unset_default=unset_default,
-        )
+    def is_rule(line: str) -> bool:
+        return len(line) >= 3 and set(line) <= set("─━-")
+
+    if lines and (lines[0].startswith(("╭", "┏")) or (len(lines) > 1 and is_rule(lines[1]))):
+        title = lines.pop(0).strip("╭┏╮┓─━ ")
+    else:
+        title = ""
+    while lines and is_rule(lines[0]):
+        lines.pop(0)
+    body: list[str] = []
+    for line in lines:
+        if is_rule(line) or line.startswith(("╰", "┗")):
+            break
+        body.append(line)
+    message = " ".join(" ".join(body or [title]).split()) or "invalid arguments"
+    return re.sub(r"^Error parsing [A-Za-z_]\w*: ", "", message)
 
 
-def _add_field(
-    group: Any,
-    flag: str,
-    dest: str,
-    *,
-    hint: Any,
-    default: Any,
-    doc: str,
-    unset_default: bool,
-) -> None:
-    shown = default
-    if default is None:
-        shown = "see text" if re.search(r"None\s*[=:]", doc) else "none"
-    help_text = f"{doc} (default: {shown})".replace("%", "%%")
-    value = None if unset_default else default
-    origin = typing.get_origin(hint)
-    args = [a for a in typing.get_args(hint) if a is not type(None)]
-    if origin in (typing.Union, types.UnionType) and len(args) == 1:
-        hint, origin = args[0], typing.get_origin(args[0])  # X | None: an X, default None
-    if hint is bool:
-        group.add_argument(
-            flag, dest=dest, action=argparse.BooleanOptionalAction, default=value, help=help_text
-        )
-    elif origin is typing.Literal:
-        group.add_argument(
-            flag, dest=dest, choices=list(typing.get_args(hint)), default=value, help=help_text
-        )
-    elif origin is tuple and typing.get_args(hint)[:1] == (str,):
-        group.add_argument(
-            flag, dest=dest, type=_comma_list, default=value, metavar="A,B,...", help=help_text
-        )
-    elif hint in _METAVARS:
-        group.add_argument(
-            flag, dest=dest, type=hint, default=value, metavar=_METAVARS[hint], help=help_text
-        )
-    else:  # pragma: no cover - a new field type needs a line here
-        raise TypeError(f"{dest}: no command-line conversion for type {hint!r}")
-
-
-def _comma_list(text: str) -> tuple[str, ...]:
-    return tuple(s.strip() for s in text.split(",") if s.strip())
-
-
-def config_values(
-    args: argparse.Namespace, cls: type, *, prefix: str = "", skip: Collection[str] = ()
-) -> dict[str, Any]:
-    """The values of ``cls``'s fields among parsed arguments (as :func:`add_config_options` set)."""
-    values = vars(args)
-    return {f.name: values[prefix + f.name] for f in fields(cls) if f.name not in skip}
-
-
-__all__ = [
-    "VOCABULARY",
-    "OneLineErrorParser",
-    "Spelling",
-    "add_config_options",
-    "add_shared",
-    "config_values",
-    "field_default",
-    "field_docs",
-]
+__all__ = ["UsageError", "one_line", "parse"]

@@ -13,18 +13,20 @@
 
 from __future__ import annotations
 
-import argparse
 import shlex
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Annotated
 
-from nac_robot.cli.options import add_shared
+import tyro
+
+from nac_robot.cli import options
 from nac_robot.errors import InvalidInputError
-
-if TYPE_CHECKING:
-    from nac_robot.swing.replay import ReplayResult
-
-HELP = "open a learn-swing recording, or re-simulate one rollout (--episode/--update/--final)"
+from nac_robot.recording import merge_recordings, open_viewer, serve_web
+from nac_robot.recording.server import resolve_port
+from nac_robot.swing import replay
+from nac_robot.swing.replay import ReplayResult
 
 _SHOWN = (
     "distance_m",
@@ -38,48 +40,47 @@ _SHOWN = (
     "valid",
 )
 
-
-def _port(text: str) -> int:
-    try:
-        port = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid port {text!r}: an integer in 0..65535") from None
-    if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"invalid port {text!r}: an integer in 0..65535")
-    return port
+_WHICH = tyro.conf.create_mutex_group(required=False, title="re-simulate one rollout")
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_shared(
-        parser, "out_dir", default=Path("runs/learn-swing"), help="the learn-swing output folder"
-    )
-    which = parser.add_mutually_exclusive_group()
-    which.add_argument(
-        "--episode", type=int, default=None, metavar="N",
-        help="re-simulate exploration episode N (0-based) and compare with its recorded outcome",
-    )  # fmt: skip
-    which.add_argument(
-        "--update", type=int, default=None, metavar="N",
-        help="re-simulate the mean policy of update N (the policy it explored around)",
-    )  # fmt: skip
-    which.add_argument(
-        "--final", action="store_true", help="re-simulate the final learned policy"
-    )  # fmt: skip
-    parser.add_argument(
-        "--serve", action="store_true",
-        help="serve the recording (or the replay's) to a browser with rerun's web viewer "
-        "on 127.0.0.1",
-    )  # fmt: skip
-    parser.add_argument(
-        "--web-port", type=_port, default=None, metavar="PORT",
-        help="the web viewer's port with --serve (0: a free one; default 9090, or a free one "
-        "if it is taken)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--grpc-port", type=_port, default=None, metavar="PORT",
-        help="the viewer's data port with --serve (0: a free one; default 9876, or a free one "
-        "if it is taken)",
-    )  # fmt: skip
+@dataclass(frozen=True)
+class ReplayArgs:
+    """The options of ``nac-robot replay``."""
+
+    out_dir: Path = Path("runs/learn-swing")
+    """The learn-swing output folder."""
+
+    episode: Annotated[int | None, _WHICH] = None
+    """Re-simulate exploration episode N (0-based) and compare with its recorded outcome."""
+
+    update: Annotated[int | None, _WHICH] = None
+    """Re-simulate the mean policy of update N (the policy it explored around)."""
+
+    final: Annotated[bool, _WHICH, tyro.conf.FlagCreatePairsOff] = False
+    """Re-simulate the final learned policy."""
+
+    serve: bool = False
+    """Serve the recording (or the replay's) to a browser with rerun's web viewer on 127.0.0.1."""
+
+    web_port: int | None = None
+    """The web viewer's port with --serve (0: a free one; None: 9090, or a free one if it is
+    taken)."""
+
+    grpc_port: int | None = None
+    """The viewer's data port with --serve (0: a free one; None: 9876, or a free one if it is
+    taken)."""
+
+    def __post_init__(self) -> None:
+        for name in ("web_port", "grpc_port"):
+            port = getattr(self, name)
+            if port is not None and not 0 <= port <= 65535:
+                flag = "--" + name.replace("_", "-")
+                raise InvalidInputError(f"{flag} must be a port number in 0..65535, got {port}")
+
+
+def parse(argv: Sequence[str], prog: str = "nac-robot replay") -> ReplayArgs:
+    """The validated :class:`ReplayArgs` of the arguments."""
+    return options.parse(ReplayArgs, argv, prog=prog, description=__doc__)
 
 
 def _recording(run_dir: Path) -> Path:
@@ -89,8 +90,6 @@ def _recording(run_dir: Path) -> Path:
     parts = sorted((run_dir / "recording").glob("part_*.rrd"))
     stale = not rrd.is_file() or any(p.stat().st_mtime > rrd.stat().st_mtime for p in parts)
     if parts and stale:
-        from nac_robot.recording import merge_recordings  # noqa: PLC0415 (rerun: only here)
-
         return merge_recordings(parts, rrd)
     if rrd.is_file():
         return rrd
@@ -100,17 +99,13 @@ def _recording(run_dir: Path) -> Path:
     )
 
 
-def _show(path: Path, args: argparse.Namespace) -> int:
-    from nac_robot.recording import open_viewer, serve_web  # noqa: PLC0415 (rerun: only here)
-
+def _show(path: Path, args: ReplayArgs) -> int:
     if args.serve:
         return serve_web(path, web_port=args.web_port, grpc_port=args.grpc_port)
     return open_viewer(path)
 
 
-def _replay(args: argparse.Namespace) -> ReplayResult:
-    from nac_robot.swing import replay  # noqa: PLC0415
-
+def _replay(args: ReplayArgs) -> ReplayResult:
     if args.episode is not None:
         return replay.replay_episode(args.out_dir, args.episode)
     if args.update is not None:
@@ -118,7 +113,7 @@ def _replay(args: argparse.Namespace) -> ReplayResult:
     return replay.replay_final(args.out_dir)
 
 
-def _report(res: ReplayResult, run_dir: Path, args: argparse.Namespace) -> None:
+def _report(res: ReplayResult, run_dir: Path, args: ReplayArgs) -> None:
     print(f"replay of {res.what} from {run_dir}")
     print(f"  {'':28s} {'replayed':>22s} {'recorded':>22s}")
     print(f"  {'return [m]':28s} {res.return_!r:>22} {res.recorded_return!r:>22}")
@@ -145,15 +140,14 @@ def _report(res: ReplayResult, run_dir: Path, args: argparse.Namespace) -> None:
             print(f"  open it: {native}   (in a browser: {again} --serve)")
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: ReplayArgs) -> int:
+    """Open the run's recording, or re-simulate the rollout asked for; returns the exit code."""
     run_dir: Path = args.out_dir
     if not run_dir.is_dir():
         raise InvalidInputError(
             f"run folder {run_dir} does not exist; run `make learn-swing` first"
         )
     if args.serve:  # a port that is taken: say so now, before any work
-        from nac_robot.recording.server import resolve_port  # noqa: PLC0415
-
         resolve_port(args.web_port, 9090, "--web-port")
         resolve_port(args.grpc_port, 9876, "--grpc-port")
     if args.episode is None and args.update is None and not args.final:

@@ -15,29 +15,42 @@ Example (from Python)::
 
 from __future__ import annotations
 
-import argparse
 import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+import tyro
 
-from nac_robot.cli.options import add_shared
+from nac_robot.cli import options
 from nac_robot.errors import InvalidInputError
 from nac_robot.storage import write_json
-
-HELP = (
-    "simulate a joint trajectory (npz with t [s] (T,), q [rad] (T, 7), optional qd [rad/s]) "
-    "in the T-ball world and print the outcome"
-)
+from nac_robot.tball import TBallSimulator
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("traj", type=Path, metavar="TRAJ.npz", help="the trajectory file")
-    parser.add_argument(
-        "--json", type=Path, default=None, metavar="OUT", help="also write the outcome as JSON"
-    )
-    add_shared(parser, "n_threads", default=1, help="rollout threads; 0: every core")
+@dataclass(frozen=True)
+class SwingArgs:
+    """The options of ``nac-robot swing``."""
+
+    traj: Annotated[tyro.conf.Positional[Path], tyro.conf.arg(metavar="TRAJ.npz")]
+    """The trajectory file (.npz with t [s] (T,), q [rad] (T, 7), optional qd [rad/s])."""
+
+    json: Path | None = None
+    """Also write the outcome as JSON to this file."""
+
+    n_threads: int = 1
+    """Rollout threads; 0 uses every core."""
+
+    def __post_init__(self) -> None:
+        if self.n_threads < 0:
+            raise InvalidInputError(f"n_threads must be >= 0 (0: every core), got {self.n_threads}")
+
+
+def parse(argv: Sequence[str], prog: str = "nac-robot swing") -> SwingArgs:
+    """The validated :class:`SwingArgs` of the arguments."""
+    return options.parse(SwingArgs, argv, prog=prog, description=__doc__)
 
 
 def load_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -108,12 +121,9 @@ def format_outcome(outcome: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: SwingArgs) -> int:
+    """Simulate the trajectory of ``args`` and print its outcome; returns the exit code."""
     t, q, qd = load_trajectory(args.traj)
-    if args.n_threads < 0:
-        raise InvalidInputError(f"--threads must be >= 0 (0: every core), got {args.n_threads}")
-    from nac_robot.tball import TBallSimulator  # noqa: PLC0415 (heavy: mujoco)
-
     with TBallSimulator(n_threads=args.n_threads or None) as sim:
         t, q3, qd3 = sim.validate(t, q, qd)  # one-line errors for NaN, time, joint limits
         outcome = sim.simulate(t, q3, qd3).outcomes[0].to_dict()

@@ -127,8 +127,8 @@ class ImitationConfig:
     ik_posture_cost: float = 1e-3
     """Weight of the posture task (per radian) relative to the frame task (per metre / radian)."""
 
-    n_threads: int | None = None
-    """Simulation threads (None: every core)."""
+    n_threads: int = 0
+    """Simulation threads; 0 uses every core."""
 
     record_every: int = 8
     """Keep every n-th physics step of the executed swing (8 x 0.25 ms = 2 ms) for the tracking
@@ -148,8 +148,10 @@ class ImitationConfig:
             )
         if not (math.isfinite(self.ik_posture_cost) and self.ik_posture_cost >= 0):
             raise ConfigError(f"ik_posture_cost must be >= 0, got {self.ik_posture_cost!r}")
-        if self.n_threads is not None and self.n_threads < 1:
-            raise ConfigError(f"n_threads must be >= 1, got {self.n_threads!r}")
+        if int(self.n_threads) != self.n_threads or self.n_threads < 0:
+            raise ConfigError(
+                f"n_threads must be an integer >= 0 (0: every core), got {self.n_threads!r}"
+            )
         if int(self.record_every) != self.record_every or self.record_every < 1:
             raise ConfigError(f"record_every must be an integer >= 1, got {self.record_every!r}")
 
@@ -273,7 +275,7 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
     primitive_path = fit.dmp.save(out / "primitive.npz")
     stages.done(2)
     stages.start(3)
-    with TBallSimulator(model, n_threads=cfg.n_threads) as sim:
+    with TBallSimulator(model, n_threads=cfg.n_threads or None) as sim:
         batch = sim.simulate(
             fit.t_s, fit.q_rad[None], fit.qd_radps[None], record_every=cfg.record_every
         )
