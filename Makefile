@@ -4,6 +4,9 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
+# The scripts below simulate headlessly: dm_control picks no OpenGL backend (nac-robot itself
+# does the same), unless the user chose one.
+export MUJOCO_GL ?= disable
 
 .PHONY: help test test-all check format bench imitate learn-swing replay reproduce compare browser-check clean
 
