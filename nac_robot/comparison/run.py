@@ -74,7 +74,7 @@ class CompareConfig:
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
         if self.n_threads < 0:
-            raise ConfigError(f"--threads must be >= 0 (0: every core), got {self.n_threads}")
+            raise ConfigError(f"--n-threads must be >= 0 (0: every core), got {self.n_threads}")
         for name, values in self.overrides.items():
             if name not in learners:
                 raise ConfigError(f"--set for {name!r}, which is not among --learners {learners}")
