@@ -34,7 +34,7 @@ def test_every_command_has_help(name: str, capsys: pytest.CaptureFixture[str]) -
         (["learn-swing", "--no-such-option", "1"], "--no-such-option"),
         (["swing"], "TRAJ.npz"),
         (["learn-swing", "--batch-size", "not-a-number"], "--batch-size"),
-        (["learn-swing", "--batch-size", "1"], "batch_size must be an integer >= 2"),
+        (["learn-swing", "--batch-size", "1"], "batch_size must be >= 2"),
         (["learn-swing", "--reward.miss", "-1"], "reward weight miss=-1.0"),
         (["replay", "--episode", "1", "--final"], "not allowed together"),
         (["replay", "--web-port", "70000"], "--web-port must be a port number"),
