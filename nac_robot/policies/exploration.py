@@ -87,11 +87,8 @@ ExplorationKind = Literal["per_step", "parameter"]
 
 
 class RolloutStats(NamedTuple):
-    """Sufficient statistics of M rollouts' exploration (see the module docstring).
-
-    Enough to evaluate ``log pi(tau; theta')`` and ``psi(theta')`` of each rollout for any
-    ``theta'`` in closed form, without the noise itself.
-    """
+    """Sufficient statistics of M rollouts' exploration: enough to evaluate ``log pi(tau; theta')``
+    and ``psi(theta')`` of each rollout for any ``theta'`` in closed form, without the noise."""
 
     mean_w: np.ndarray  # (M, n_w) the primitive parameters' mean each rollout was drawn around
     a: np.ndarray  # (M, n_w) sum_k J_k^T eps_k (per step) or eps (parameter) at that mean
@@ -184,8 +181,7 @@ class GaussianExploration:
     """Per-step or parameter Gaussian exploration of a primitive, with fixed or learned sigmas.
 
     Args:
-        kind: ``"per_step"`` (noise on the primitive's acceleration at every step) or
-            ``"parameter"`` (noise on the primitive's parameters, held for the episode).
+        kind: ``"per_step"`` or ``"parameter"`` (module docstring).
         jacobian: ``(N, D, n_w)`` the mean acceleration's Jacobian at the primitive's own duration
             (:meth:`nac_robot.primitives.dmp.DMP.acceleration_jacobian`), for ``per_step``;
             ``None`` for ``parameter``.
@@ -318,11 +314,8 @@ class GaussianExploration:
             )
         if not self.learn_sigma:
             return t.copy()
-        extra = [np.log(self._sigma0)]
-        if self.timed:
-            assert self.duration_sigma0 is not None
-            extra.append(np.array([math.log(self.duration_sigma0)]))
-        return np.concatenate([t, *extra])
+        log_sd = [] if self.duration_sigma0 is None else [math.log(self.duration_sigma0)]
+        return np.concatenate([t, np.log(self._sigma0), log_sd])
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, float]:
         """``(w (n_w,), s, sigma (n_groups,), duration sigma)`` of a full theta (s = 0 and the
@@ -381,24 +374,16 @@ class GaussianExploration:
         _, _, sigma, sd = self.split(theta)
         assert self.n_w is not None
         seeds = np.asarray(noise_seeds)
-        m = seeds.shape[0]
-        if self.mirrored:
-            rngs = [np.random.default_rng(int(seed) >> 1) for seed in seeds]
-            sign = np.where(seeds & 1, -1.0, 1.0)
-        else:
-            rngs = [np.random.default_rng(int(seed)) for seed in seeds]
-            sign = np.ones(m)
+        shift = int(self.mirrored)  # mirrored: the lowest bit is the sign, the rest the seed
+        rngs = [np.random.default_rng(int(seed) >> shift) for seed in seeds]
+        sign = np.where(seeds & 1, -1.0, 1.0) if self.mirrored else np.ones(seeds.shape[0])
         if self.kind == "per_step":
             assert self.jacobian is not None
             n_steps, n_dofs, _ = self.jacobian.shape
             z = np.concatenate([rng.standard_normal((1, n_steps, n_dofs)) for rng in rngs])
             eps = z * sigma * sign[:, None, None]  # (M, N, D): group d is joint d
         else:
-            z = (
-                np.stack([rng.standard_normal(self.n_w) for rng in rngs])
-                if m
-                else np.empty((0, self.n_w))
-            )
+            z = np.array([rng.standard_normal(self.n_w) for rng in rngs]).reshape(-1, self.n_w)
             eps = z * (self._member @ sigma) * sign[:, None]  # (M, n_w)
         eps_s = None
         if self.timed:
@@ -408,14 +393,9 @@ class GaussianExploration:
     def from_noise(
         self, theta: np.ndarray, noise: np.ndarray, duration_noise: np.ndarray | None = None
     ) -> Perturbation:
-        """The rollouts around ``theta`` that explore with the given noise (already scaled).
-
-        Args:
-            theta: ``(n_params,)`` the policy.
-            noise: ``(M, N, D)`` acceleration noise [rad/s^2] (per step) or ``(M, n_w)``
-                parameter noise.
-            duration_noise: ``(M,)`` noise of the log time scale (timed only).
-        """
+        """The rollouts around ``theta`` that explore with the given noise (already scaled):
+        ``(M, N, D)`` acceleration noise [rad/s^2] (per step) or ``(M, n_w)`` parameter noise, and
+        ``(M,)`` noise of the log time scale (timed only)."""
         w, s, _, _ = self.split(theta)
         assert self.n_w is not None
         eps = np.asarray(noise, dtype=float)

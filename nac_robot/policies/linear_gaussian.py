@@ -149,11 +149,8 @@ class LinearGaussianPolicy:
         _, eta = self._split(theta)
         s = float(sigma_of_eta(eta))
         F = np.zeros((self.n_params, self.n_params))
-        F[: self.n_state, : self.n_state] = (
-            x.reshape(-1, self.n_state).T
-            @ x.reshape(-1, self.n_state)
-            / (x.reshape(-1, self.n_state).shape[0] * s**2)
-        )
+        xs = x.reshape(-1, self.n_state)  # (B, n)
+        F[: self.n_state, : self.n_state] = xs.T @ xs / (xs.shape[0] * s**2)
         F[-1, -1] = 2.0 * float(dsigma_deta(eta)) ** 2 / s**2
         return F
 
