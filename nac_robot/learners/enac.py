@@ -10,36 +10,32 @@ critic affordable by **reusing the rollouts of earlier policies** (``reuse="impo
   (:class:`nac_robot.policies.exploration.RolloutStats`); under the current ``theta`` its
   log-likelihood and its ``psi`` are re-evaluated exactly in closed form, and it is weighted with
   the balance-heuristic importance weight of the memory's policy mixture
-  (:func:`nac_robot.estimators.importance.mixture_log_weights`);
+  (:func:`nac_robot.estimators.importance.mixture_log_weights`), times ``forget^age`` (age: actor
+  steps since it was drawn; Table 1's forgetting);
 * the critic is the weighted regression of Eq. 12 with a ridge in the Fisher metric
   (:func:`nac_robot.estimators.fisher_ridge.enac_fisher_ridge`, lambda = ``ridge * n / ESS``;
   with ``ridge = 0`` and fewer rollouts than unknowns, the minimum-Fisher-norm solution): both
   covariant (Theorem 1);
 * the estimate counts as **determined** when the weights' effective sample size (ESS) reaches
-  ``min_ess`` (default ``n + 1``) and as **converged** when its angle in the Fisher metric to the
-  previous estimate at the same ``theta`` is below ``angle_deg``; right after a step the previous
-  estimate is the memory's re-weighted one at the new ``theta``;
-* then the actor steps ``theta += sqrt(2 kl / w^T F w) w`` with the exact Fisher ``F``
-  (``step_size`` = kl [nats]; or Table 2's ``theta += alpha w`` with ``step_rule="fixed"``),
-  shortened (halved, at most :data:`MAX_HALVINGS` times) while the memory's ESS under the new
-  ``theta`` would fall below ``ess_floor``: the step is as long as the data that will estimate the
-  next gradient allows.
+  ``min_ess`` and as **converged** when its angle in the Fisher metric to the previous estimate at
+  the same ``theta`` is below ``angle_deg``; right after a step the previous estimate is the
+  memory's re-weighted one at the new ``theta``; after ``max_critic_batches`` batches the actor
+  steps with what the critic has (the budget is finite);
+* the actor steps ``theta += sqrt(2 kl / w^T F w) w`` with the exact Fisher ``F`` (or Table 2's
+  ``theta += alpha w``), halved (at most :data:`MAX_HALVINGS` times) while the memory's ESS under
+  the new ``theta`` would fall below ``ess_floor``: the step is as long as the data that will
+  estimate the next gradient allows.
 
 **The batch critic** is the no-memory setting: ``reuse="none"`` (the memory is emptied after each
 step: Table 1's forgetting with beta = 0) with ``max_critic_batches=1`` regresses each fresh batch
-alone and steps after it. ``forget`` < 1 discounts the weight of a batch by ``forget^age`` (age:
-actor steps since it was drawn), Table 1's forgetting of old statistics. ``max_critic_batches``
-caps how many batches the critic may gather for one step (the budget is finite): then it steps
-with what it has.
+alone and steps after it.
 
 The exploration (:class:`~nac_robot.policies.exploration.GaussianExploration`) may hold its log
-standard deviations in theta; they are then moved by the same natural gradient. The task only
-sees the first ``n_task`` entries of theta (:meth:`mean`).
-
-Returns can be used as they are (``returns="raw"``, the paper's estimator), standardised (which
-leaves every KL-bounded step unchanged: ``w`` is linear in ``R`` and the step normalises its
-length), or replaced by centred ranks (``returns="rank"``: fitness shaping as in natural
-evolution strategies; *not* the paper's estimator, a clearly separate option).
+standard deviations in theta; the same natural gradient moves them. The task only sees the first
+``n_task`` entries of theta (:meth:`mean`). Standardised returns leave every KL-bounded step
+unchanged (``w`` is linear in ``R`` and the step normalises its length); centred ranks
+(``returns="rank"``) are fitness shaping as in natural evolution strategies, not the paper's
+estimator.
 
 Plain numpy; never imports a simulator.
 """
@@ -63,7 +59,7 @@ from nac_robot.estimators.importance import (
     mixture_log_weights,
     normalised_weights,
 )
-from nac_robot.learners.interface import CriticInfo, MeanLearner, Proposal, UpdateInfo
+from nac_robot.learners.interface import CriticInfo, MeanLearner, Proposal, UpdateInfo, update_info
 from nac_robot.policies.exploration import ExplorationSettings, GaussianExploration, RolloutStats
 
 MAX_HALVINGS = 20
@@ -159,21 +155,12 @@ class ENACSettings(ExplorationSettings):
         )
 
 
-def _centred_ranks(r: np.ndarray) -> np.ndarray:
-    order = np.argsort(np.argsort(r, kind="stable"), kind="stable")
-    return order / max(r.size - 1, 1) - 0.5
-
-
 class EpisodicNAC(MeanLearner):
     """Episodic NAC (Table 2) with critic convergence, rollout reuse and learned exploration.
 
-    Args:
-        task_theta0: ``(n_task,)`` initial parameters of the task (the primitive's, and its log
-            time scale if the exploration is timed).
-        exploration: the exploration; its log sigmas are appended to theta if it learns them
-            (the exploration fields of ``settings`` are the ones it was built from, or unused).
-        settings: :class:`ENACSettings`.
-        seed: seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
+    ``task_theta0`` ``(n_task,)`` and ``seed`` are :class:`MeanLearner`'s; the log sigmas of
+    ``exploration`` are appended to theta if it learns them (the exploration fields of
+    ``settings`` are the ones it was built from, or unused).
     """
 
     NAME = "EpisodicNAC"
@@ -220,8 +207,10 @@ class EpisodicNAC(MeanLearner):
             self._theta = self._theta + dtheta
             self._steps += 1
             self._critic_batches = 0
-            if st.reuse == "none":
-                self._clear()
+            if st.reuse == "none":  # forget the memory (Table 1's beta = 0)
+                self._stats = None
+                self._returns = np.empty(0)
+                self._batch_of = np.empty(0, dtype=np.int64)
                 self._w_prev = None
             else:
                 self._w_prev = self._critic(self._theta)[0].w
@@ -238,18 +227,16 @@ class EpisodicNAC(MeanLearner):
             effective_dof=float(est.effective_dof),
             ridge=float(est.ridge),
         )
-        info = UpdateInfo(
-            update=self._update,
-            mean_return=float(np.mean(returns)),
-            max_return=float(np.max(returns)),
-            J=float(est.J),
-            gradient_norm=float(np.linalg.norm(est.w)),
-            step_norm=float(np.linalg.norm(dtheta)),
-            kl_step=float(0.5 * dtheta @ fisher @ dtheta),
-            condition_number=float(est.condition_number),
-            regularised=bool(est.ridge > 0 or not math.isfinite(est.condition_number)),
-            critic=critic,
-        )
+        info = update_info(
+            self._update,
+            returns,
+            dtheta,
+            J=est.J,
+            gradient=est.w,
+            fisher=fisher,
+            condition_number=est.condition_number,
+            regularised=est.ridge > 0 or not math.isfinite(est.condition_number),
+        )._replace(critic=critic)
         self._update += 1
         return info
 
@@ -269,11 +256,6 @@ class EpisodicNAC(MeanLearner):
             self._stats = self._stats.take(keep)
             self._returns = self._returns[keep]
             self._batch_of = self._batch_of[keep]
-
-    def _clear(self) -> None:
-        self._stats = None
-        self._returns = np.empty(0)
-        self._batch_of = np.empty(0, dtype=np.int64)
 
     def _log_weights(self, theta: np.ndarray) -> np.ndarray:
         """Log mixture importance weights of the memory for the policy ``theta`` (and the
@@ -303,8 +285,8 @@ class EpisodicNAC(MeanLearner):
         v = normalised_weights(lw)
         psi = ex.score(theta, self._stats)
         r = self._returns
-        if self.settings.returns == "rank":
-            r = _centred_ranks(r)
+        if self.settings.returns == "rank":  # centred ranks in [-0.5, 0.5]
+            r = np.argsort(np.argsort(r, kind="stable"), kind="stable") / max(r.size - 1, 1) - 0.5
         elif self.settings.returns == "standardised":
             mu = float(v @ r)
             sd = math.sqrt(float(v @ (r - mu) ** 2))
@@ -368,25 +350,11 @@ class EpisodicNAC(MeanLearner):
         )
         self._batch_step = np.asarray(state["mem_batch_step"], dtype=np.int64).reshape(-1)
         m = self._returns.size
-        ex = self._exploration
-        assert ex.n_w is not None
-        shapes = {
-            "mean_w": (m, ex.n_w),
-            "a": (m, ex.n_w),
-            "sq": (m, ex.n_groups),
-            "c": (m,),
-            "s": (m,),
-        }
-        self._stats = (
-            RolloutStats(
-                *(
-                    np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f])
-                    for f in RolloutStats._fields
-                )
-            )
-            if m
-            else None
-        )
+        n_w, n_g = self._exploration.n_w, self._exploration.n_groups
+        assert n_w is not None
+        shapes = {"mean_w": (m, n_w), "a": (m, n_w), "sq": (m, n_g), "c": (m,), "s": (m,)}
+        columns = (np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f]) for f in shapes)
+        self._stats = RolloutStats(*columns) if m else None
 
 
 __all__ = ["MAX_HALVINGS", "ENACSettings", "EpisodicNAC"]

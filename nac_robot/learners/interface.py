@@ -152,18 +152,11 @@ def update_info(
     condition_number: float = float("nan"),
     regularised: bool = False,
 ) -> UpdateInfo:
-    """The report of one update from the batch's returns and the step ``dtheta`` it took.
-
-    Args:
-        update: Index of the update.
-        returns: The batch's returns. # (M,)
-        dtheta: The change of the mean parameters. # (n,)
-        J: The estimated return before the step (default: the batch's mean return).
-        gradient: The gradient estimate stepped along (None: the learner has none).
-        fisher: The Fisher matrix the step's KL is measured with (None: no KL). # (n, n)
-        condition_number: Of the learner's regression, if any.
-        regularised: A ridge had to be added to that regression.
-    """
+    """The report of update ``update`` from the batch's returns ``(M,)`` and the step ``dtheta``
+    ``(n,)`` it took: ``J`` the estimated return before the step (default: the mean return),
+    ``gradient`` the estimate stepped along and ``fisher`` ``(n, n)`` the matrix the step's KL is
+    measured with (None: the learner has none), ``condition_number`` of the learner's regression
+    and ``regularised`` whether a ridge had to be added to it."""
     return UpdateInfo(
         update=update,
         mean_return=float(np.mean(returns)),
@@ -216,12 +209,11 @@ class MeanLearner:
     must share with it.
 
     Args:
-        task_theta0: Initial parameters of the task (the primitive's, and its log time scale if
-            the exploration is timed). # (n_task,)
-        exploration: How rollouts explore.
-        batch_size: Rollouts per update, at least ``min_batch_size``.
+        task_theta0: ``(n_task,)`` initial parameters of the task (the primitive's, and its log
+            time scale if the exploration is timed).
+        batch_size: Rollouts per update, at least ``min_batch_size`` (the least batch the
+            learner's update can use).
         seed: Seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
-        min_batch_size: The least batch the learner's update can use.
     """
 
     NAME: ClassVar[str] = ""
