@@ -26,34 +26,25 @@ class ActorCriticSettings:
 
     gamma: float
     """Discount in (0, 1]."""
-
     lam: float = 0.0
     """Eligibility-trace decay lambda in [0, 1]."""
-
     beta: float = 0.0
     """Forgetting factor applied to the critic's statistics after an actor update (line 5.2)."""
-
     epsilon: float = np.pi / 180
     """Angle threshold [rad] between successive ``w`` that triggers an update (the paper's
     pi/180)."""
-
     alpha: float = 0.1
     """Fixed learning rate (the whole step when ``kl_bound`` is None)."""
-
     kl_bound: float | None = 0.05
     """Per-step KL cap [nats] of the step (:func:`~nac_robot.estimators.steps.trust_region_step`),
     or None for the plain ``alpha * w``."""
-
     min_samples: int = 0
     """Transitions required before the first angle check after an update."""
-
     check_every: int = 1
     """Solve the critic every this many transitions (1 = every step, as in Table 1)."""
-
     ridge: float = 0.0
     """Tikhonov ridge for singular critic systems
     (:func:`~nac_robot.estimators.estimate.solve_regression`)."""
-
     theta_max: np.ndarray | None = None
     """Upper bounds (``inf`` for none) the parameters are clipped to after each update, (n,). For
     the Section 4.1 policy ``eta -> inf`` is the optimum (``s -> 0.1``); capping ``eta`` at ~20
@@ -85,9 +76,8 @@ class NaturalActorCritic:
     update.
 
     Args:
-        theta0: Initial parameters of the ``P`` learners. # (P, n)
+        theta0: ``(P, n)`` initial parameters of the ``P`` learners.
         n_value: Number of value basis functions.
-        settings: Discount, trace decay, forgetting, thresholds and step (Table 1).
     """
 
     def __init__(self, theta0: np.ndarray, n_value: int, settings: ActorCriticSettings) -> None:

@@ -5,27 +5,24 @@ black-box baseline a practitioner would otherwise pick for DMP parameters (e.g. 
 "Robot skill learning: from reinforcement learning to evolution strategies", Paladyn 2013). It
 samples ``theta_m ~ N(m, sigma^2 C)`` once per episode (parameter exploration), ranks the episodes
 by fitness and moves the mean to a weighted average of the best half, adapting ``sigma`` and ``C``
-as it goes. The implementation is the ``cma`` package (N. Hansen's pycma); this module only adapts
-it:
+as it goes. The implementation is the ``cma`` package (N. Hansen's pycma); this module adapts it:
 
 * :meth:`CMAES.ask` returns the population as ``Proposal.params`` (``psi`` and ``accel_noise`` are
-  ``None``: CMA-ES uses no likelihood gradient), ``tell`` hands ``fitness = -return`` to the
-  strategy (pycma minimises).
-* Determinism: pycma draws its samples through its ``randn`` option; here that is a
-  :class:`_UpdateRandn` whose generator is reset to
-  :func:`~nac_robot.learners.interface.update_rng` ``(seed, u)`` before the ``ask`` of update
-  ``u``, so a population depends on the seed, the update index and
-  the strategy's state only, never on numpy's global random state. ``noise_seeds`` of the proposal
-  are the integers drawn from that same generator (recorded, not needed for a replay: the
-  population's parameters are stored in the proposal).
+  ``None``: CMA-ES uses no likelihood gradient); ``tell`` hands ``fitness = -return`` to pycma,
+  which minimises.
+* pycma draws its samples through its ``randn`` option, here a :class:`_UpdateRandn` whose
+  generator is reset to :func:`~nac_robot.learners.interface.update_rng` ``(seed, u)`` before the
+  ``ask`` of update ``u``: a population depends on the seed, the update index and the strategy's
+  state only, never on numpy's global random state. The proposal's ``noise_seeds`` are drawn from
+  that same generator (recorded, not needed for a replay: the proposal stores the parameters).
 * :meth:`CMAES.state_dict` is data only: the initial mean and every generation told so far (its
-  solutions and fitness values, plain float arrays in a checkpoint's ``npz``). Loading it builds
-  a fresh strategy from the constructor's arguments and replays those generations, each ``ask``
-  from the same generator and each ``tell`` of the stored arrays, which leaves pycma in the state
-  the run had, bit for bit. Nothing is unpickled, so a run folder cannot make the learner run
-  code. The replay is exact under the pycma version that wrote the state and a learner built
-  with the same arguments (version, seed, population, ``sigma0`` and ``theta0`` are checked). A
-  state grows by one population per update (16 x 71 floats for the swing).
+  solutions and fitness values, plain float arrays in a checkpoint's ``npz``; one population per
+  update, 16 x 71 floats for the swing). Loading builds a fresh strategy from the constructor's
+  arguments and replays those generations, each ``ask`` from the same generator and each
+  ``tell`` of the stored arrays, which leaves pycma in the run's state bit for bit, under the
+  pycma version that wrote the state and a learner built with the same arguments (version, seed,
+  population, ``sigma0`` and ``theta0`` are checked). Nothing is unpickled, so a run folder
+  cannot make the learner run code.
 
 Plain numpy + cma; never imports a simulator.
 """
@@ -94,7 +91,6 @@ class CMAES:
         sigma0: initial step size [units of theta], > 0: the population starts as
             ``N(theta0, sigma0^2 I)``.
         batch_size: population size ``lambda >= 2`` (default :func:`default_popsize`).
-        seed: seed of the run.
         options: further pycma options (e.g. ``{"CMA_diagonal": True}``); ``seed``, ``randn``,
             ``popsize`` and ``verbose`` are set here.
     """
@@ -191,11 +187,9 @@ class CMAES:
         )
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
-        """Rank the population by ``-returns`` and update mean, sigma and covariance.
-
-        pycma tells each generation once, after its ``ask``: ``proposal`` is the one this
-        learner's last :meth:`ask` returned (its parameters may have been changed since).
-        """
+        """Rank the population by ``-returns`` and update mean, sigma and covariance; pycma tells
+        each generation once, after its ``ask``: ``proposal`` is the one this learner's last
+        :meth:`ask` returned (its parameters may have been changed since)."""
         returns = checked_returns(
             proposal, returns, update=self._update, batch_size=self.batch_size
         )
@@ -238,12 +232,8 @@ class CMAES:
     def state_dict(self) -> dict[str, Any]:
         """The learner as plain arrays: the initial mean ``theta0`` (n,), every generation told
         (``told_params`` (U, M, n), ``told_fitness`` (U, M)), the update index U and the
-        settings.
-
-        Raises:
-            InvalidInputError: an ``ask`` drew from a caller's generator, which a replay cannot
-                repeat.
-        """
+        settings; InvalidInputError if an ``ask`` drew from a caller's generator, which a replay
+        cannot repeat."""
         if self._own_rng:
             raise InvalidInputError(
                 "this CMA-ES run was asked with a caller's generator; its state cannot be replayed"
@@ -259,12 +249,9 @@ class CMAES:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict` by replaying its generations on a fresh strategy.
-
-        Raises:
-            InvalidInputError: other settings or pycma version, another initial mean, arrays of
-                the wrong shape, or a state that holds a pickle (never loaded).
-        """
+        """Restore :meth:`state_dict` by replaying its generations on a fresh strategy
+        (InvalidInputError: other settings or pycma version, another initial mean, arrays of the
+        wrong shape, or a state that holds a pickle, which is never loaded)."""
         if "es_pickle" in state:
             raise InvalidInputError(
                 "this CMA-ES state holds a pickled strategy, which is never loaded (unpickling "

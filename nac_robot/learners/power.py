@@ -78,13 +78,12 @@ class PoWER(MeanLearner):
     """PoWER with constant Gaussian parameter exploration and importance sampling of the best.
 
     Args:
-        task_theta0: Initial parameters. # (n,)
+        task_theta0: ``(n,)`` initial parameters.
         sigma: Exploration standard deviation [units of theta] (scalar or ``(n,)``); ignored
             when ``exploration`` is given.
         batch_size: New rollouts per update, >= 1 (learn-swing's loop needs >= 2).
         n_best: Size of the importance set (best rollouts kept from all updates so far), >= 1.
         beta: Greediness of the return transformation (module docstring), > 0.
-        seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
         exploration: A parameter exploration with fixed sigmas; default one group per parameter
             with standard deviation ``sigma``.
     """

@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import typing
 from collections.abc import Mapping
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -33,7 +32,12 @@ from nac_robot.learners.cma_es import CMAES, CMAESSettings
 from nac_robot.learners.enac import ENACSettings, EpisodicNAC
 from nac_robot.learners.interface import Learner
 from nac_robot.learners.power import PoWER, PoWERSettings
-from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings, effort_step_rewards
+from nac_robot.learners.vanilla import (
+    StepRewards,
+    VanillaPolicyGradient,
+    VanillaSettings,
+    effort_step_rewards,
+)
 from nac_robot.policies.exploration import GaussianExploration
 from nac_robot.primitives.dmp import DMP
 
@@ -87,29 +91,46 @@ def make_settings(
 def _probe(settings: LearnerSettings) -> None:
     """Build the learner of ``settings`` on two parameters, so that a bad value is reported
     when the settings are made, by the learner's own checks (they are written once, there)."""
-    if isinstance(settings, ENACSettings):
-        return  # checked by ENACSettings itself
+    if not isinstance(settings, ENACSettings):  # ENACSettings checks itself
+        exploration = GaussianExploration(
+            kind="parameter", n_w=2, sigma0=settings.sigma0, learn_sigma=False
+        )
+        _learner(settings, np.zeros(2), exploration)
+
+
+def _learner(
+    settings: LearnerSettings,
+    theta0: np.ndarray,
+    exploration: GaussianExploration | None,
+    *,
+    seed: int = 0,
+    step_rewards: StepRewards | None = None,
+) -> Learner:
+    """The learner of ``settings`` from ``theta0`` (``exploration``: None for CMA-ES)."""
     if isinstance(settings, CMAESSettings):
-        CMAES(np.zeros(2), settings.sigma0, batch_size=settings.batch_size)
-        return
-    exploration = GaussianExploration(kind="parameter", n_w=2, sigma0=settings.sigma0)
+        return CMAES(theta0, settings.sigma0, batch_size=settings.batch_size, seed=seed)
+    assert exploration is not None
+    if isinstance(settings, ENACSettings):
+        return EpisodicNAC(theta0, exploration, settings, seed=seed)
     if isinstance(settings, VanillaSettings):
-        VanillaPolicyGradient(
-            np.zeros(2),
+        return VanillaPolicyGradient(
+            theta0,
             exploration,
             estimator=settings.estimator,
             batch_size=settings.batch_size,
             step_size=settings.step_size,
             step_rule=settings.step_rule,
+            seed=seed,
+            step_rewards=step_rewards,
         )
-    else:
-        PoWER(
-            np.zeros(2),
-            batch_size=settings.batch_size,
-            n_best=settings.n_best,
-            beta=settings.beta,
-            exploration=replace(exploration, learn_sigma=False),
-        )
+    return PoWER(
+        theta0,
+        batch_size=settings.batch_size,
+        n_best=settings.n_best,
+        beta=settings.beta,
+        seed=seed,
+        exploration=exploration,
+    )
 
 
 def _coerce(name: str, hint: Any, value: Any) -> Any:
@@ -143,9 +164,6 @@ def build_learner(
     """The learner that ``settings`` configure, starting from the primitive ``dmp``'s parameters.
 
     Args:
-        settings: One of the :data:`SETTINGS` dataclasses.
-        dmp: The primitive; its flat parameters are the initial theta.
-        seed: Seed of the run.
         duration_sigma0: Learn the primitive's duration (its log time scale, starting at 0, with
             this initial exploration standard deviation); None keeps the duration.
         effort_per_unit: The swing's effort weight, which GPOMDP credits per step
@@ -154,33 +172,15 @@ def build_learner(
     theta0 = dmp.get_params()
     if duration_sigma0 is not None:
         theta0 = np.append(theta0, 0.0)  # log time scale: start at the primitive's duration
+    exploration = None
     if isinstance(settings, CMAESSettings):
         if duration_sigma0 is not None:
             raise ConfigError("cma_es learns the primitive's parameters only (no duration)")
-        return CMAES(theta0, settings.sigma0, batch_size=settings.batch_size, seed=seed)
-    exploration = settings.build(dmp, duration_sigma0)
-    if isinstance(settings, ENACSettings):
-        return EpisodicNAC(theta0, exploration, settings, seed=seed)
-    if isinstance(settings, VanillaSettings):
-        gpomdp = settings.estimator == "gpomdp"
-        return VanillaPolicyGradient(
-            theta0,
-            exploration,
-            estimator=settings.estimator,
-            batch_size=settings.batch_size,
-            step_size=settings.step_size,
-            step_rule=settings.step_rule,
-            seed=seed,
-            step_rewards=effort_step_rewards(dmp, effort_per_unit) if gpomdp else None,
-        )
-    return PoWER(
-        theta0,
-        batch_size=settings.batch_size,
-        n_best=settings.n_best,
-        beta=settings.beta,
-        seed=seed,
-        exploration=exploration,
-    )
+    else:
+        exploration = settings.build(dmp, duration_sigma0)
+    gpomdp = isinstance(settings, VanillaSettings) and settings.estimator == "gpomdp"
+    step_rewards = effort_step_rewards(dmp, effort_per_unit) if gpomdp else None
+    return _learner(settings, theta0, exploration, seed=seed, step_rewards=step_rewards)
 
 
 __all__ = [

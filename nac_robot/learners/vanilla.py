@@ -4,12 +4,11 @@ The learner asks for a batch exactly like :class:`~nac_robot.learners.enac.Episo
 exploration, same noise seeds from :func:`~nac_robot.learners.interface.update_rng`), estimates
 the *ordinary* gradient ``g = dJ/dtheta`` (:func:`~nac_robot.estimators.vanilla.reinforce_gradient`,
 :func:`~nac_robot.estimators.vanilla.gpomdp_gradient`, both with variance-optimal baselines) and
-steps along it.
-It is the baseline the paper compares episodic NAC against (Peters & Schaal 2008, Sec. 4.2, Fig. 5:
-"vanilla policy gradients with optimal baselines").
+steps along it: the baseline the paper compares episodic NAC against (Peters & Schaal 2008, Sec.
+4.2, Fig. 5: "vanilla policy gradients with optimal baselines").
 
-REINFORCE vs GPOMDP on the swing:
-GPOMDP credits the reward ``r_t`` only to the actions up to ``t``::
+REINFORCE vs GPOMDP on the swing: GPOMDP credits the reward ``r_t`` only to the actions up to
+``t``::
 
     g_k = E[ sum_t (sum_{tau<=t} d_k log pi_tau) (r_t - b_{t,k}) ],
     b_{t,k} = E[(sum_{tau<=t} d_k log pi_tau)^2 r_t] / E[(sum_{tau<=t} d_k log pi_tau)^2].
@@ -17,27 +16,24 @@ GPOMDP credits the reward ``r_t`` only to the actions up to ``t``::
 If the reward is *terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
 ``t < T-1`` is exactly 0 and the only remaining term is ``(sum_tau d_k log pi_tau)(R - b_{T-1,k})``
 with ``b_{T-1,k} = E[psi_k^2 R] / E[psi_k^2]``: REINFORCE with its optimal baseline, bit for bit
-in exact arithmetic. The swing's return is terminal except for one term: the effort
-``-w_e sum_t sum_j qdd_planned[t, j]^2 dt`` (:func:`nac_robot.swing.reward.acceleration_effort`)
-is a sum over steps. With ``step_rewards`` (see :func:`effort_step_rewards`) the effort is paid at
-the step it is planned and everything else (distance, miss, penalties) at the last step; GPOMDP then
-differs from REINFORCE *only* in the effort's credit assignment (effort at step t is not blamed on
-the noise of later steps) -- the distance term, which dominates the return, is treated
-identically. With parameter exploration (the whole ``grad log pi`` sits at step 0) GPOMDP equals
-REINFORCE whatever the rewards are.
+in exact arithmetic. The swing's return is terminal except for the effort
+``-w_e sum_t sum_j qdd_planned[t, j]^2 dt`` (:func:`nac_robot.swing.reward.acceleration_effort`).
+With ``step_rewards`` (:func:`effort_step_rewards`) the effort is paid at the step it is planned
+and the rest (distance, miss, penalties) at the last step, so GPOMDP differs from REINFORCE only
+in the effort's credit (effort at step t is not blamed on the noise of later steps). With
+parameter exploration (the whole ``grad log pi`` sits at step 0) GPOMDP equals REINFORCE.
 
 Step rules:
-* ``"kl"`` (default): ``dtheta = sqrt(2 kl / (g^T F g)) g``, a step of fixed length in the Fisher
-  metric *along the vanilla gradient* (:func:`~nac_robot.estimators.steps.fisher_normalised_step`),
-  with the exploration's exact Fisher matrix. eNAC takes the same step along ``F^-1 g``, so
-  on the swing the two learners differ only in the direction of the step.
+* ``"kl"`` (default): ``dtheta = sqrt(2 kl / (g^T F g)) g``, a step of fixed length in the exact
+  Fisher metric of the exploration *along the vanilla gradient*
+  (:func:`~nac_robot.estimators.steps.fisher_normalised_step`); eNAC takes the same step along
+  ``F^-1 g``, so the two learners differ only in the step's direction.
 * ``"fixed"``: ``dtheta = step_size * g`` (the classic learning rate; scale-dependent: the return is
   in metres, so a learning rate that works at the start is too large or too small later).
-* ``"natural"``: the same KL-bounded step along ``F^-1 g`` with the exact Fisher matrix of the
-  exploration: a natural gradient without eNAC's regression. With fewer rollouts than
-  parameters, eNAC's regression (Eq. 12) is under-determined and its minimum-norm solution lies
-  in the span of the batch's ``psi`` -- the same subspace as the vanilla gradient; this rule
-  shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
+* ``"natural"``: the same KL-bounded step along ``F^-1 g``: a natural gradient without eNAC's
+  regression. With fewer rollouts than parameters, eNAC's regression (Eq. 12) is under-determined
+  and its minimum-norm solution lies in the span of the batch's ``psi``, the vanilla gradient's
+  subspace; this rule shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
 
 Plain numpy; never imports a simulator.
 """
@@ -115,17 +111,11 @@ def effort_step_rewards(dmp: DMP, effort_per_unit: float) -> StepRewards:
 class VanillaPolicyGradient(MeanLearner):
     """REINFORCE or GPOMDP with variance-optimal baselines, as an ask/tell learner.
 
-    Args:
-        task_theta0: Initial parameters of the task. # (n_task,)
-        exploration: How rollouts explore (the same objects :class:`EpisodicNAC` takes).
-        estimator: ``"reinforce"`` or ``"gpomdp"``.
-        batch_size: Rollouts per update, ``>= 2`` (the baseline is estimated from the batch).
-        step_size: KL bound [nats] for ``step_rule="kl"``, learning rate for ``"fixed"``; > 0.
-        step_rule: ``"kl"``, ``"fixed"`` or ``"natural"`` (module docstring).
-        seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
-        step_rewards: Per-step decomposition of the returns for GPOMDP (default: terminal).
-            GPOMDP's per-step scores are the exploration's
-            (:meth:`~nac_robot.policies.exploration.GaussianExploration.step_scores`).
+    ``task_theta0``, ``exploration``, ``batch_size`` and ``seed`` are :class:`MeanLearner`'s
+    (the same as :class:`EpisodicNAC` takes); ``estimator``, ``step_size`` (> 0) and
+    ``step_rule`` are :class:`VanillaSettings`'. ``step_rewards`` splits the returns into
+    per-step rewards for GPOMDP (default: terminal), whose per-step scores are the exploration's
+    (:meth:`~nac_robot.policies.exploration.GaussianExploration.step_scores`).
     """
 
     NAME = "VanillaPolicyGradient"
