@@ -91,7 +91,9 @@ def make_settings(
 def _probe(settings: LearnerSettings) -> None:
     """Build the learner of ``settings`` on two parameters, so that a bad value is reported
     when the settings are made, by the learner's own checks (they are written once, there)."""
-    if not isinstance(settings, ENACSettings):  # ENACSettings checks itself
+    if isinstance(settings, CMAESSettings):
+        _learner(settings, np.zeros(2), None)
+    elif not isinstance(settings, ENACSettings):  # ENACSettings checks itself
         exploration = GaussianExploration(
             kind="parameter", n_w=2, sigma0=settings.sigma0, learn_sigma=False
         )
