@@ -64,16 +64,14 @@ class ActorCriticSettings:
 class NaturalActorCritic:
     """The complete NAC of Table 1 for ``P`` independent learners, each fed one transition per call.
 
-    The environment loop is the caller's (draw ``u`` from the policy at ``theta``, step the system,
-    then call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else.
-
-    Every ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an
-    angle below ``epsilon`` with its previous one (and has at least ``min_samples`` transitions)
-    updates its actor, ``theta <- theta + dtheta`` (line 5.1), and forgets its statistics with
-    ``beta`` (line 5.2). ``dtheta`` is ``alpha * w`` (``kl_bound=None``), or that step capped to a
-    KL of ``kl_bound`` (:func:`~nac_robot.estimators.steps.trust_region_step`), with the Fisher
-    estimated as the mean of ``grad log pi grad log pi^T`` over the transitions since the last
-    update.
+    The caller runs the environment loop (draw ``u`` from the policy at ``theta``, step the system,
+    call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else. Every
+    ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an angle below
+    ``epsilon`` with its previous one (after at least ``min_samples`` transitions) steps by
+    ``dtheta`` (line 5.1) and forgets with ``beta`` (line 5.2). ``dtheta`` is ``alpha * w``
+    (``kl_bound=None``), or that step capped to a KL of ``kl_bound``
+    (:func:`~nac_robot.estimators.steps.trust_region_step`) with the Fisher estimated as the mean of
+    ``grad log pi grad log pi^T`` over the transitions since the last update.
 
     Args:
         theta0: ``(P, n)`` initial parameters of the ``P`` learners.
@@ -109,11 +107,9 @@ class NaturalActorCritic:
         episode_end: np.ndarray | None = None,
     ) -> np.ndarray:
         """Feed one transition per learner (see :meth:`LSTDQCritic.observe`); returns the ``(P,)``
-        mask of learners whose actor was updated in this call.
-
-        ``episode_end`` ``(P,)`` marks learners whose next transition starts from a fresh state
-        (a reset): their eligibility traces are cleared after this transition.  ``phi_next`` must
-        still be the features of the state the dynamics actually reached."""
+        mask of learners whose actor was updated in this call. ``episode_end`` ``(P,)`` marks
+        learners whose next transition starts from a fresh state (a reset): their eligibility
+        traces are cleared after this one; ``phi_next`` is still the state the dynamics reached."""
         self.critic.observe(phi, grad_log_pi, reward, phi_next)
         if episode_end is not None:
             self.critic.reset_traces(episode_end)

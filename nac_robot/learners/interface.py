@@ -77,12 +77,10 @@ class UpdateInfo(NamedTuple):
 
 
 class Learner(Protocol):
-    """The ask/tell contract every episodic learner follows (see the module docstring).
-
-    ``ask`` with ``rng=None`` must derive its randomness from the learner's seed and the update
-    index only, so that a learner restored with :meth:`load_state_dict` asks for exactly the batch
-    an uninterrupted learner would have asked for.
-    """
+    """The ask/tell contract every episodic learner follows (see the module docstring): ``ask``
+    with ``rng=None`` derives its randomness from the learner's seed and the update index only, so
+    that a learner restored with :meth:`load_state_dict` asks for exactly the batch an
+    uninterrupted learner would have asked for."""
 
     n_params: int  # length of theta (the task's parameters, and learned log sigmas)
     batch_size: int
@@ -90,36 +88,27 @@ class Learner(Protocol):
 
     @property
     def update(self) -> int: ...
+    def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
+    def state_dict(self) -> dict[str, Any]: ...
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
     @property
     def theta(self) -> np.ndarray:
         """``(n_params,)`` the full policy parameters (``mean()`` and any log sigmas)."""
-        ...
-
-    def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
-
-    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
 
     def mean(self) -> np.ndarray:
         """The policy without exploration, as the task runs it."""
-        ...
 
     def step_metric(self, theta: np.ndarray) -> np.ndarray | None:
         """``(n, n)`` the exact Fisher matrix at the full ``theta``, in which the angle between
         successive steps is measured (None: the learner has no such metric)."""
-        ...
-
-    def state_dict(self) -> dict[str, Any]: ...
-
-    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
 def update_rng(seed: int, update: int) -> np.random.Generator:
-    """The random generator of update ``update`` of a run with seed ``seed``.
-
-    Derived from ``(seed, update)`` alone (``numpy.random.SeedSequence``), never from a generator's
-    running state, so a resumed run draws what the uninterrupted run drew.
-    """
+    """The random generator of update ``update`` of a run with seed ``seed``: derived from
+    ``(seed, update)`` alone (``numpy.random.SeedSequence``), never from a generator's running
+    state, so a resumed run draws what the uninterrupted run drew."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(update)]))
 
 

@@ -163,14 +163,10 @@ def build_learner(
     duration_sigma0: float | None = None,
     effort_per_unit: float = 0.0,
 ) -> Learner:
-    """The learner that ``settings`` configure, starting from the primitive ``dmp``'s parameters.
-
-    Args:
-        duration_sigma0: Learn the primitive's duration (its log time scale, starting at 0, with
-            this initial exploration standard deviation); None keeps the duration.
-        effort_per_unit: The swing's effort weight, which GPOMDP credits per step
-            (:func:`~nac_robot.learners.vanilla.effort_step_rewards`).
-    """
+    """The learner that ``settings`` configure, starting from the primitive ``dmp``'s parameters;
+    with ``duration_sigma0`` it learns the duration too (the log time scale, from 0, with this
+    initial standard deviation). ``effort_per_unit`` is the swing's effort weight, which GPOMDP
+    credits per step (:func:`~nac_robot.learners.vanilla.effort_step_rewards`)."""
     theta0 = dmp.get_params()
     if duration_sigma0 is not None:
         theta0 = np.append(theta0, 0.0)  # log time scale: start at the primitive's duration

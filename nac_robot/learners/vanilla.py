@@ -86,14 +86,12 @@ def terminal_step_rewards(proposal: Proposal, returns: np.ndarray, n_steps: int)
 
 
 def effort_step_rewards(dmp: DMP, effort_per_unit: float) -> StepRewards:
-    """The swing's return split into per-step rewards: effort where it is planned, the rest last.
-
+    """The swing's return split into ``(M, N)`` per-step rewards (N the primitive's steps):
     ``r_t = -effort_per_unit * sum_j qdd_planned[t, j]^2 * dt`` for the planned (noise-free) mean
     acceleration of step ``t`` [rad/s^2] of the primitive ``dmp`` rolled out with the proposal's
     parameters and noise (what :class:`nac_robot.swing.task.TBallSwingTask` charges as effort),
     and ``R - sum_t r_t`` (distance, miss, penalties) added at the last step, so each row sums to
-    its return. Returns ``(M, N)``, N the primitive's number of steps.
-    """
+    its return."""
     dt = float(dmp.dt_s)
 
     def rewards(proposal: Proposal, returns: np.ndarray) -> np.ndarray:
@@ -147,10 +145,8 @@ class VanillaPolicyGradient(MeanLearner):
 
     def gradient(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
         """The vanilla gradient estimate ``(n,)`` of ``proposal``'s batch (no step taken).
-
-        REINFORCE needs only the episode sums: it is :func:`reinforce_gradient` of ``psi`` as a
-        one-step episode with reward ``R``. GPOMDP gets the per-step scores and rewards.
-        """
+        REINFORCE needs only the episode sums: :func:`reinforce_gradient` of ``psi`` as a one-step
+        episode with reward ``R``. GPOMDP gets the per-step scores and rewards."""
         assert proposal.psi is not None
         if self.estimator == "reinforce":
             return reinforce_gradient(proposal.psi[:, None, :], returns[:, None]).w

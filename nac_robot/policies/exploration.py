@@ -365,12 +365,10 @@ class GaussianExploration:
         return rng.integers(0, SEED_HIGH, size=n_rollouts, dtype=np.int64)
 
     def perturb(self, theta: np.ndarray, noise_seeds: np.ndarray) -> Perturbation:
-        """Draw one rollout per noise seed around ``theta``: a pure function of (theta, seeds).
-
-        Rollout ``m`` draws from ``numpy.random.default_rng(noise_seeds[m])`` first the primitive's
+        """Draw one rollout per noise seed around ``theta``, a pure function of (theta, seeds):
+        rollout ``m`` draws from ``numpy.random.default_rng(noise_seeds[m])`` first the primitive's
         standard-normal noise (``(N, D)`` per step, ``(n_w,)`` per parameter), then one standard
-        normal for the log time scale (if timed); each is scaled by its standard deviation.
-        """
+        normal for the log time scale (if timed); each is scaled by its standard deviation."""
         _, _, sigma, sd = self.split(theta)
         assert self.n_w is not None
         seeds = np.asarray(noise_seeds)
@@ -533,11 +531,9 @@ def primitive_exploration(
     learn_sigma: bool = False,
     mirrored: bool = False,
 ) -> GaussianExploration:
-    """The exploration of a :class:`~nac_robot.primitives.dmp.DMP` with one sigma per joint.
-
-    Groups: joint ``d``'s basis weights (and its goal, with ``learn_goal``). Per step, the
-    Jacobian is the DMP's own at its duration.
-    """
+    """The exploration of a :class:`~nac_robot.primitives.dmp.DMP` with one sigma per joint: group
+    ``d`` holds joint ``d``'s basis weights (and its goal, with ``learn_goal``); per step, the
+    Jacobian is the DMP's own at its duration."""
     n_dofs, n_basis = dmp.n_dofs, dmp.n_basis
     groups = tuple(
         tuple(range(d * n_basis, (d + 1) * n_basis))

@@ -58,13 +58,9 @@ def eta_of_sigma(sigma: np.ndarray | float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class LinearGaussianPolicy:
-    """``u ~ N(K x, s(eta)^2)`` with ``theta = [K, eta]`` of length ``n_state + 1``.
+    """``u ~ N(K x, s(eta)^2)`` with ``theta = [K, eta]`` of length ``n_state + 1``."""
 
-    Attributes:
-        n_state: Dimension ``n`` of the state ``x`` (4 for the cart-pole, 1 for the 1-D LQR).
-    """
-
-    n_state: int
+    n_state: int  # dimension n of the state x (4 for the cart-pole, 1 for the 1-D LQR)
 
     def __post_init__(self) -> None:
         if int(self.n_state) != self.n_state or self.n_state < 1:
@@ -137,19 +133,16 @@ class LinearGaussianPolicy:
         return np.concatenate([g_K, g_eta], axis=-1)
 
     def fisher(self, theta: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """All-action matrix ``F(theta, x)`` of Eq. 5 in closed form, averaged over states.
-
+        """All-action matrix ``F(theta, x)`` of Eq. 5 in closed form, averaged over states:
         ``theta`` ``(n+1,)`` (one policy), ``x`` ``(n,)`` or ``(B, n)``; returns ``(n+1, n+1)``
-        ``= mean_b [[x_b x_b^T / s^2, 0], [0, 2 s'^2 / s^2]]`` (Appendix A, Eq. A.4).
-        """
-        x = np.atleast_2d(self._check_x(x))
+        ``= mean_b [[x_b x_b^T / s^2, 0], [0, 2 s'^2 / s^2]]`` (Appendix A, Eq. A.4)."""
+        xs = self._check_x(x).reshape(-1, self.n_state)  # (B, n)
         theta = np.asarray(theta, dtype=float)
         if theta.shape != (self.n_params,):
             raise InvalidInputError(f"fisher takes one theta of shape ({self.n_params},)")
         _, eta = self._split(theta)
         s = float(sigma_of_eta(eta))
         F = np.zeros((self.n_params, self.n_params))
-        xs = x.reshape(-1, self.n_state)  # (B, n)
         F[: self.n_state, : self.n_state] = xs.T @ xs / (xs.shape[0] * s**2)
         F[-1, -1] = 2.0 * float(dsigma_deta(eta)) ** 2 / s**2
         return F
