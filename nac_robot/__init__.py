@@ -23,13 +23,7 @@ from nac_robot.estimators import (
     gpomdp_gradient,
     reinforce_gradient,
 )
-from nac_robot.learners import (
-    EpisodicNAC,
-    Learner,
-    NaturalActorCritic,
-    Proposal,
-    UpdateInfo,
-)
+from nac_robot.learners import EpisodicNAC, Learner, NaturalActorCritic, Proposal, UpdateInfo
 from nac_robot.primitives import DMP, DMPRollout
 
 __version__ = "0.1.0"

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import cma
 import numpy as np
@@ -59,13 +59,6 @@ class _UpdateRandn:
 
     def __call__(self, *shape: int) -> np.ndarray:
         return self.rng.standard_normal(shape)
-
-
-class _Told(NamedTuple):
-    """One generation as it was told to pycma: what a replay needs to repeat it."""
-
-    params: np.ndarray  # (M, n) the solutions told
-    fitness: np.ndarray  # (M,) their fitness, -return
 
 
 def default_popsize(n_params: int) -> int:
@@ -117,25 +110,22 @@ class CMAES:
         self.seed = int(seed)
         self.cma_version = str(cma.__version__)
         self._theta0 = theta0.copy()
-        opts = dict(options or {})
-        opts.update(
-            {
-                "popsize": self.batch_size,
-                "seed": self.seed % (2**32 - 1) + 1,  # unused with a custom randn; set anyway
-                "verbose": -9,
-                "verb_disp": 0,
-                "verb_log": 0,
-                "tolx": 0,  # run the whole budget: never stop on pycma's own criteria
-                "tolfun": 0,
-                "tolfunhist": 0,
-                "tolstagnation": 10**9,
-            }
-        )
-        self.options = opts
+        self.options = {
+            **(options or {}),
+            "popsize": self.batch_size,
+            "seed": self.seed % (2**32 - 1) + 1,  # unused with a custom randn; set anyway
+            "verbose": -9,
+            "verb_disp": 0,
+            "verb_log": 0,
+            "tolx": 0,  # run the whole budget: never stop on pycma's own criteria
+            "tolfun": 0,
+            "tolfunhist": 0,
+            "tolstagnation": 10**9,
+        }
         self._randn, self._es = self._new_strategy()
         self._update = 0
         self._asked: list[np.ndarray] | None = None
-        self._told: list[_Told] = []
+        self._told: list[tuple[np.ndarray, np.ndarray]] = []  # (M, n) solutions, (M,) fitness
         self._own_rng = False  # an ask drew from a caller's generator: not replayable
 
     def _new_strategy(self) -> tuple[_UpdateRandn, Any]:
@@ -218,7 +208,7 @@ class CMAES:
         if solutions is None or not np.array_equal(np.array(solutions), params):
             solutions = [np.array(p, dtype=float) for p in params]
         self._es.tell(solutions, list(fitness))
-        self._told.append(_Told(params.copy(), np.array(fitness, dtype=float)))
+        self._told.append((params.copy(), np.array(fitness, dtype=float)))
         self._asked = None
 
     def _settings(self) -> dict[str, Any]:
@@ -243,8 +233,8 @@ class CMAES:
             "learner": "CMAES",
             "update": self._update,
             "theta0": self._theta0.copy(),
-            "told_params": np.array([t.params for t in self._told]).reshape(-1, m, n),
-            "told_fitness": np.array([t.fitness for t in self._told]).reshape(-1, m),
+            "told_params": np.array([p for p, _ in self._told]).reshape(-1, m, n),
+            "told_fitness": np.array([f for _, f in self._told]).reshape(-1, m),
             **self._settings(),
         }
 

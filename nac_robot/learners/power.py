@@ -42,11 +42,7 @@ from nac_robot.learners.interface import (
     checked_theta0,
     update_info,
 )
-from nac_robot.policies.exploration import (
-    ExplorationKind,
-    ExplorationSettings,
-    GaussianExploration,
-)
+from nac_robot.policies.exploration import ExplorationKind, ExplorationSettings, GaussianExploration
 
 
 def power_weights(returns: np.ndarray, beta: float) -> np.ndarray:
@@ -126,9 +122,8 @@ class PoWER(MeanLearner):
         self._memory_returns = np.empty(0)  # (K,)
 
     def importance_set(self) -> tuple[np.ndarray, np.ndarray]:
-        """The ``n_best`` best rollouts so far: params ``(K, n)`` and returns ``(K,)``, best first.
-
-        Ties are broken by age (the earlier rollout first), so the set is deterministic."""
+        """The ``n_best`` best rollouts so far: params ``(K, n)`` and returns ``(K,)``, best first,
+        ties broken by age (the earlier rollout first), so the set is deterministic."""
         order = np.argsort(-self._memory_returns, kind="stable")[: self.n_best]
         return self._memory_params[order], self._memory_returns[order]
 

@@ -181,10 +181,4 @@ def build_learner(
     return _learner(settings, theta0, exploration, seed=seed, step_rewards=step_rewards)
 
 
-__all__ = [
-    "SETTINGS",
-    "LearnerSettings",
-    "build_learner",
-    "learner_name",
-    "make_settings",
-]
+__all__ = ["SETTINGS", "LearnerSettings", "build_learner", "learner_name", "make_settings"]

@@ -148,10 +148,4 @@ class LinearGaussianPolicy:
         return F
 
 
-__all__ = [
-    "SIGMA_MIN",
-    "LinearGaussianPolicy",
-    "dsigma_deta",
-    "eta_of_sigma",
-    "sigma_of_eta",
-]
+__all__ = ["SIGMA_MIN", "LinearGaussianPolicy", "dsigma_deta", "eta_of_sigma", "sigma_of_eta"]
