@@ -114,18 +114,14 @@ class ENACSettings(ExplorationSettings):
 
         def number(name: str) -> float:
             v = getattr(self, name)
-            need(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v),
-                f"{name} must be a finite number, got {v!r}",
-            )
+            ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            need(ok, f"{name} must be a finite number, got {v!r}")
             return float(v)
 
         def integer(name: str) -> int:
             v = getattr(self, name)
-            need(
-                isinstance(v, int | np.integer) and not isinstance(v, bool),
-                f"{name} must be an integer, got {v!r}",
-            )
+            ok = isinstance(v, int | np.integer) and not isinstance(v, bool)
+            need(ok, f"{name} must be an integer, got {v!r}")
             return int(v)
 
         need(integer("batch_size") >= 2, f"batch_size must be >= 2, got {self.batch_size}")
