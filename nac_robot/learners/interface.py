@@ -202,7 +202,6 @@ class MeanLearner:
             time scale if the exploration is timed).
         batch_size: Rollouts per update, at least ``min_batch_size`` (the least batch the
             learner's update can use).
-        seed: Seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
     """
 
     NAME: ClassVar[str] = ""

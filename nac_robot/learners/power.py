@@ -13,9 +13,8 @@ over an *importance set*: the ``n_best`` best rollouts seen so far, from this an
 rollout's return is still exact). There is no step size: the step is as long as the weighted
 exploration, i.e. the exploration ``sigma`` plays the role of the learning rate.
 
-Positive rewards:
-EM needs each ``q_j >= 0`` to act as an improper probability; the swing's return [m] can be
-negative (a miss, penalties). The returns of the importance set are mapped to
+**Positive rewards.** EM needs each ``q_j >= 0`` to act as an improper probability; the swing's
+return [m] can be negative (a miss, penalties). The returns of the importance set are mapped to
 
     q_j = exp(beta * (R_j - R_max) / (R_max - R_min)),
 

@@ -53,14 +53,12 @@ rollout distribution (Appendix A) is block-diagonal:
     F_{ss} = e^{-2\rho_s},\quad F_{\rho_s\rho_s} = 2,
 
 with :math:`\mathbb E[c^2] = e^{-4s + 8\sigma_s^2}` for per-step exploration with a learned
-duration (the clipping of the time scale to
-:data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`, more than ten standard deviations
-away in practice, is ignored there) and 1 otherwise.
+duration (ignoring the clipping to :data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`,
+more than ten standard deviations away in practice) and 1 otherwise.
 
 **Parameter vector.** ``theta = [w (n_w), s (if timed), rho (n_groups, if learned), rho_s (if
-timed and learned)]``. The first ``n_task = n_w (+1)`` entries are what the task runs (the
-primitive's parameters and the log time scale); the log standard deviations belong to the
-exploration only.
+timed and learned)]``: the task runs the first ``n_task = n_w (+1)`` entries (the primitive's
+parameters and the log time scale); the log standard deviations belong to the exploration only.
 
 **Seeds.** Rollout ``m`` draws its noise from ``numpy.random.default_rng(noise_seeds[m])`` alone,
 so any episode is regenerated from its seed (``nac-robot replay``).
@@ -260,12 +258,9 @@ class GaussianExploration:
         sigma = np.broadcast_to(np.asarray(self.sigma0, dtype=float), (len(groups),)).copy()
         if not np.all(np.isfinite(sigma) & (sigma > 0)):
             raise InvalidInputError(f"sigma0 must be finite and > 0, got {self.sigma0}")
-        if self.duration_sigma0 is not None and not (
-            math.isfinite(self.duration_sigma0) and self.duration_sigma0 > 0
-        ):
-            raise InvalidInputError(
-                f"duration_sigma0 must be > 0 or None, got {self.duration_sigma0}"
-            )
+        sd0 = self.duration_sigma0
+        if sd0 is not None and not (math.isfinite(sd0) and sd0 > 0):
+            raise InvalidInputError(f"duration_sigma0 must be > 0 or None, got {sd0}")
         set_(self, "groups", tuple(tuple(int(i) for i in g) for g in groups))
         set_(self, "n_w", int(n_w))
         set_(self, "_gram", gram)
