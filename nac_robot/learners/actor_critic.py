@@ -26,34 +26,25 @@ class ActorCriticSettings:
 
     gamma: float
     """Discount in (0, 1]."""
-
     lam: float = 0.0
     """Eligibility-trace decay lambda in [0, 1]."""
-
     beta: float = 0.0
     """Forgetting factor applied to the critic's statistics after an actor update (line 5.2)."""
-
     epsilon: float = np.pi / 180
     """Angle threshold [rad] between successive ``w`` that triggers an update (the paper's
     pi/180)."""
-
     alpha: float = 0.1
     """Fixed learning rate (the whole step when ``kl_bound`` is None)."""
-
     kl_bound: float | None = 0.05
     """Per-step KL cap [nats] of the step (:func:`~nac_robot.estimators.steps.trust_region_step`),
     or None for the plain ``alpha * w``."""
-
     min_samples: int = 0
     """Transitions required before the first angle check after an update."""
-
     check_every: int = 1
     """Solve the critic every this many transitions (1 = every step, as in Table 1)."""
-
     ridge: float = 0.0
     """Tikhonov ridge for singular critic systems
     (:func:`~nac_robot.estimators.estimate.solve_regression`)."""
-
     theta_max: np.ndarray | None = None
     """Upper bounds (``inf`` for none) the parameters are clipped to after each update, (n,). For
     the Section 4.1 policy ``eta -> inf`` is the optimum (``s -> 0.1``); capping ``eta`` at ~20
@@ -73,21 +64,18 @@ class ActorCriticSettings:
 class NaturalActorCritic:
     """The complete NAC of Table 1 for ``P`` independent learners, each fed one transition per call.
 
-    The environment loop is the caller's (draw ``u`` from the policy at ``theta``, step the system,
-    then call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else.
-
-    Every ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an
-    angle below ``epsilon`` with its previous one (and has at least ``min_samples`` transitions)
-    updates its actor, ``theta <- theta + dtheta`` (line 5.1), and forgets its statistics with
-    ``beta`` (line 5.2). ``dtheta`` is ``alpha * w`` (``kl_bound=None``), or that step capped to a
-    KL of ``kl_bound`` (:func:`~nac_robot.estimators.steps.trust_region_step`), with the Fisher
-    estimated as the mean of ``grad log pi grad log pi^T`` over the transitions since the last
-    update.
+    The caller runs the environment loop (draw ``u`` from the policy at ``theta``, step the system,
+    call :meth:`observe`), so the same learner runs the cart-pole, the LQR or anything else. Every
+    ``check_every`` transitions the critic is solved; a learner whose new ``w`` makes an angle below
+    ``epsilon`` with its previous one (after at least ``min_samples`` transitions) steps by
+    ``dtheta`` (line 5.1) and forgets with ``beta`` (line 5.2). ``dtheta`` is ``alpha * w``
+    (``kl_bound=None``), or that step capped to a KL of ``kl_bound``
+    (:func:`~nac_robot.estimators.steps.trust_region_step`) with the Fisher estimated as the mean of
+    ``grad log pi grad log pi^T`` over the transitions since the last update.
 
     Args:
-        theta0: Initial parameters of the ``P`` learners. # (P, n)
+        theta0: ``(P, n)`` initial parameters of the ``P`` learners.
         n_value: Number of value basis functions.
-        settings: Discount, trace decay, forgetting, thresholds and step (Table 1).
     """
 
     def __init__(self, theta0: np.ndarray, n_value: int, settings: ActorCriticSettings) -> None:
@@ -119,11 +107,9 @@ class NaturalActorCritic:
         episode_end: np.ndarray | None = None,
     ) -> np.ndarray:
         """Feed one transition per learner (see :meth:`LSTDQCritic.observe`); returns the ``(P,)``
-        mask of learners whose actor was updated in this call.
-
-        ``episode_end`` ``(P,)`` marks learners whose next transition starts from a fresh state
-        (a reset): their eligibility traces are cleared after this transition.  ``phi_next`` must
-        still be the features of the state the dynamics actually reached."""
+        mask of learners whose actor was updated in this call. ``episode_end`` ``(P,)`` marks
+        learners whose next transition starts from a fresh state (a reset): their eligibility
+        traces are cleared after this one; ``phi_next`` is still the state the dynamics reached."""
         self.critic.observe(phi, grad_log_pi, reward, phi_next)
         if episode_end is not None:
             self.critic.reset_traces(episode_end)

@@ -77,12 +77,10 @@ class UpdateInfo(NamedTuple):
 
 
 class Learner(Protocol):
-    """The ask/tell contract every episodic learner follows (see the module docstring).
-
-    ``ask`` with ``rng=None`` must derive its randomness from the learner's seed and the update
-    index only, so that a learner restored with :meth:`load_state_dict` asks for exactly the batch
-    an uninterrupted learner would have asked for.
-    """
+    """The ask/tell contract every episodic learner follows (see the module docstring): ``ask``
+    with ``rng=None`` derives its randomness from the learner's seed and the update index only, so
+    that a learner restored with :meth:`load_state_dict` asks for exactly the batch an
+    uninterrupted learner would have asked for."""
 
     n_params: int  # length of theta (the task's parameters, and learned log sigmas)
     batch_size: int
@@ -90,36 +88,27 @@ class Learner(Protocol):
 
     @property
     def update(self) -> int: ...
+    def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
+    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
+    def state_dict(self) -> dict[str, Any]: ...
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
     @property
     def theta(self) -> np.ndarray:
         """``(n_params,)`` the full policy parameters (``mean()`` and any log sigmas)."""
-        ...
-
-    def ask(self, rng: np.random.Generator | None = None) -> Proposal: ...
-
-    def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo: ...
 
     def mean(self) -> np.ndarray:
         """The policy without exploration, as the task runs it."""
-        ...
 
     def step_metric(self, theta: np.ndarray) -> np.ndarray | None:
         """``(n, n)`` the exact Fisher matrix at the full ``theta``, in which the angle between
         successive steps is measured (None: the learner has no such metric)."""
-        ...
-
-    def state_dict(self) -> dict[str, Any]: ...
-
-    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
 def update_rng(seed: int, update: int) -> np.random.Generator:
-    """The random generator of update ``update`` of a run with seed ``seed``.
-
-    Derived from ``(seed, update)`` alone (``numpy.random.SeedSequence``), never from a generator's
-    running state, so a resumed run draws what the uninterrupted run drew.
-    """
+    """The random generator of update ``update`` of a run with seed ``seed``: derived from
+    ``(seed, update)`` alone (``numpy.random.SeedSequence``), never from a generator's running
+    state, so a resumed run draws what the uninterrupted run drew."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(update)]))
 
 
@@ -152,18 +141,11 @@ def update_info(
     condition_number: float = float("nan"),
     regularised: bool = False,
 ) -> UpdateInfo:
-    """The report of one update from the batch's returns and the step ``dtheta`` it took.
-
-    Args:
-        update: Index of the update.
-        returns: The batch's returns. # (M,)
-        dtheta: The change of the mean parameters. # (n,)
-        J: The estimated return before the step (default: the batch's mean return).
-        gradient: The gradient estimate stepped along (None: the learner has none).
-        fisher: The Fisher matrix the step's KL is measured with (None: no KL). # (n, n)
-        condition_number: Of the learner's regression, if any.
-        regularised: A ridge had to be added to that regression.
-    """
+    """The report of update ``update`` from the batch's returns ``(M,)`` and the step ``dtheta``
+    ``(n,)`` it took: ``J`` the estimated return before the step (default: the mean return),
+    ``gradient`` the estimate stepped along and ``fisher`` ``(n, n)`` the matrix the step's KL is
+    measured with (None: the learner has none), ``condition_number`` of the learner's regression
+    and ``regularised`` whether a ridge had to be added to it."""
     return UpdateInfo(
         update=update,
         mean_return=float(np.mean(returns)),
@@ -216,12 +198,10 @@ class MeanLearner:
     must share with it.
 
     Args:
-        task_theta0: Initial parameters of the task (the primitive's, and its log time scale if
-            the exploration is timed). # (n_task,)
-        exploration: How rollouts explore.
-        batch_size: Rollouts per update, at least ``min_batch_size``.
-        seed: Seed of the run; update ``u`` draws its noise seeds from :func:`update_rng`.
-        min_batch_size: The least batch the learner's update can use.
+        task_theta0: ``(n_task,)`` initial parameters of the task (the primitive's, and its log
+            time scale if the exploration is timed).
+        batch_size: Rollouts per update, at least ``min_batch_size`` (the least batch the
+            learner's update can use).
     """
 
     NAME: ClassVar[str] = ""

@@ -13,9 +13,8 @@ over an *importance set*: the ``n_best`` best rollouts seen so far, from this an
 rollout's return is still exact). There is no step size: the step is as long as the weighted
 exploration, i.e. the exploration ``sigma`` plays the role of the learning rate.
 
-Positive rewards:
-EM needs each ``q_j >= 0`` to act as an improper probability; the swing's return [m] can be
-negative (a miss, penalties). The returns of the importance set are mapped to
+**Positive rewards.** EM needs each ``q_j >= 0`` to act as an improper probability; the swing's
+return [m] can be negative (a miss, penalties). The returns of the importance set are mapped to
 
     q_j = exp(beta * (R_j - R_max) / (R_max - R_min)),
 
@@ -42,11 +41,7 @@ from nac_robot.learners.interface import (
     checked_theta0,
     update_info,
 )
-from nac_robot.policies.exploration import (
-    ExplorationKind,
-    ExplorationSettings,
-    GaussianExploration,
-)
+from nac_robot.policies.exploration import ExplorationKind, ExplorationSettings, GaussianExploration
 
 
 def power_weights(returns: np.ndarray, beta: float) -> np.ndarray:
@@ -78,13 +73,12 @@ class PoWER(MeanLearner):
     """PoWER with constant Gaussian parameter exploration and importance sampling of the best.
 
     Args:
-        task_theta0: Initial parameters. # (n,)
+        task_theta0: ``(n,)`` initial parameters.
         sigma: Exploration standard deviation [units of theta] (scalar or ``(n,)``); ignored
             when ``exploration`` is given.
         batch_size: New rollouts per update, >= 1 (learn-swing's loop needs >= 2).
         n_best: Size of the importance set (best rollouts kept from all updates so far), >= 1.
         beta: Greediness of the return transformation (module docstring), > 0.
-        seed: Seed of the run; update ``u`` draws its noise seeds from ``update_rng(seed, u)``.
         exploration: A parameter exploration with fixed sigmas; default one group per parameter
             with standard deviation ``sigma``.
     """
@@ -127,9 +121,8 @@ class PoWER(MeanLearner):
         self._memory_returns = np.empty(0)  # (K,)
 
     def importance_set(self) -> tuple[np.ndarray, np.ndarray]:
-        """The ``n_best`` best rollouts so far: params ``(K, n)`` and returns ``(K,)``, best first.
-
-        Ties are broken by age (the earlier rollout first), so the set is deterministic."""
+        """The ``n_best`` best rollouts so far: params ``(K, n)`` and returns ``(K,)``, best first,
+        ties broken by age (the earlier rollout first), so the set is deterministic."""
         order = np.argsort(-self._memory_returns, kind="stable")[: self.n_best]
         return self._memory_params[order], self._memory_returns[order]
 

@@ -53,14 +53,12 @@ rollout distribution (Appendix A) is block-diagonal:
     F_{ss} = e^{-2\rho_s},\quad F_{\rho_s\rho_s} = 2,
 
 with :math:`\mathbb E[c^2] = e^{-4s + 8\sigma_s^2}` for per-step exploration with a learned
-duration (the clipping of the time scale to
-:data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`, more than ten standard deviations
-away in practice, is ignored there) and 1 otherwise.
+duration (ignoring the clipping to :data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`,
+more than ten standard deviations away in practice) and 1 otherwise.
 
 **Parameter vector.** ``theta = [w (n_w), s (if timed), rho (n_groups, if learned), rho_s (if
-timed and learned)]``. The first ``n_task = n_w (+1)`` entries are what the task runs (the
-primitive's parameters and the log time scale); the log standard deviations belong to the
-exploration only.
+timed and learned)]``: the task runs the first ``n_task = n_w (+1)`` entries (the primitive's
+parameters and the log time scale); the log standard deviations belong to the exploration only.
 
 **Seeds.** Rollout ``m`` draws its noise from ``numpy.random.default_rng(noise_seeds[m])`` alone,
 so any episode is regenerated from its seed (``nac-robot replay``).
@@ -87,11 +85,8 @@ ExplorationKind = Literal["per_step", "parameter"]
 
 
 class RolloutStats(NamedTuple):
-    """Sufficient statistics of M rollouts' exploration (see the module docstring).
-
-    Enough to evaluate ``log pi(tau; theta')`` and ``psi(theta')`` of each rollout for any
-    ``theta'`` in closed form, without the noise itself.
-    """
+    """Sufficient statistics of M rollouts' exploration: enough to evaluate ``log pi(tau; theta')``
+    and ``psi(theta')`` of each rollout for any ``theta'`` in closed form, without the noise."""
 
     mean_w: np.ndarray  # (M, n_w) the primitive parameters' mean each rollout was drawn around
     a: np.ndarray  # (M, n_w) sum_k J_k^T eps_k (per step) or eps (parameter) at that mean
@@ -184,8 +179,7 @@ class GaussianExploration:
     """Per-step or parameter Gaussian exploration of a primitive, with fixed or learned sigmas.
 
     Args:
-        kind: ``"per_step"`` (noise on the primitive's acceleration at every step) or
-            ``"parameter"`` (noise on the primitive's parameters, held for the episode).
+        kind: ``"per_step"`` or ``"parameter"`` (module docstring).
         jacobian: ``(N, D, n_w)`` the mean acceleration's Jacobian at the primitive's own duration
             (:meth:`nac_robot.primitives.dmp.DMP.acceleration_jacobian`), for ``per_step``;
             ``None`` for ``parameter``.
@@ -264,12 +258,9 @@ class GaussianExploration:
         sigma = np.broadcast_to(np.asarray(self.sigma0, dtype=float), (len(groups),)).copy()
         if not np.all(np.isfinite(sigma) & (sigma > 0)):
             raise InvalidInputError(f"sigma0 must be finite and > 0, got {self.sigma0}")
-        if self.duration_sigma0 is not None and not (
-            math.isfinite(self.duration_sigma0) and self.duration_sigma0 > 0
-        ):
-            raise InvalidInputError(
-                f"duration_sigma0 must be > 0 or None, got {self.duration_sigma0}"
-            )
+        sd0 = self.duration_sigma0
+        if sd0 is not None and not (math.isfinite(sd0) and sd0 > 0):
+            raise InvalidInputError(f"duration_sigma0 must be > 0 or None, got {sd0}")
         set_(self, "groups", tuple(tuple(int(i) for i in g) for g in groups))
         set_(self, "n_w", int(n_w))
         set_(self, "_gram", gram)
@@ -318,11 +309,8 @@ class GaussianExploration:
             )
         if not self.learn_sigma:
             return t.copy()
-        extra = [np.log(self._sigma0)]
-        if self.timed:
-            assert self.duration_sigma0 is not None
-            extra.append(np.array([math.log(self.duration_sigma0)]))
-        return np.concatenate([t, *extra])
+        log_sd = [] if self.duration_sigma0 is None else [math.log(self.duration_sigma0)]
+        return np.concatenate([t, np.log(self._sigma0), log_sd])
 
     def split(self, theta: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, float]:
         """``(w (n_w,), s, sigma (n_groups,), duration sigma)`` of a full theta (s = 0 and the
@@ -372,33 +360,23 @@ class GaussianExploration:
         return rng.integers(0, SEED_HIGH, size=n_rollouts, dtype=np.int64)
 
     def perturb(self, theta: np.ndarray, noise_seeds: np.ndarray) -> Perturbation:
-        """Draw one rollout per noise seed around ``theta``: a pure function of (theta, seeds).
-
-        Rollout ``m`` draws from ``numpy.random.default_rng(noise_seeds[m])`` first the primitive's
+        """Draw one rollout per noise seed around ``theta``, a pure function of (theta, seeds):
+        rollout ``m`` draws from ``numpy.random.default_rng(noise_seeds[m])`` first the primitive's
         standard-normal noise (``(N, D)`` per step, ``(n_w,)`` per parameter), then one standard
-        normal for the log time scale (if timed); each is scaled by its standard deviation.
-        """
+        normal for the log time scale (if timed); each is scaled by its standard deviation."""
         _, _, sigma, sd = self.split(theta)
         assert self.n_w is not None
         seeds = np.asarray(noise_seeds)
-        m = seeds.shape[0]
-        if self.mirrored:
-            rngs = [np.random.default_rng(int(seed) >> 1) for seed in seeds]
-            sign = np.where(seeds & 1, -1.0, 1.0)
-        else:
-            rngs = [np.random.default_rng(int(seed)) for seed in seeds]
-            sign = np.ones(m)
+        shift = int(self.mirrored)  # mirrored: the lowest bit is the sign, the rest the seed
+        rngs = [np.random.default_rng(int(seed) >> shift) for seed in seeds]
+        sign = np.where(seeds & 1, -1.0, 1.0) if self.mirrored else np.ones(seeds.shape[0])
         if self.kind == "per_step":
             assert self.jacobian is not None
             n_steps, n_dofs, _ = self.jacobian.shape
             z = np.concatenate([rng.standard_normal((1, n_steps, n_dofs)) for rng in rngs])
             eps = z * sigma * sign[:, None, None]  # (M, N, D): group d is joint d
         else:
-            z = (
-                np.stack([rng.standard_normal(self.n_w) for rng in rngs])
-                if m
-                else np.empty((0, self.n_w))
-            )
+            z = np.array([rng.standard_normal(self.n_w) for rng in rngs]).reshape(-1, self.n_w)
             eps = z * (self._member @ sigma) * sign[:, None]  # (M, n_w)
         eps_s = None
         if self.timed:
@@ -408,14 +386,9 @@ class GaussianExploration:
     def from_noise(
         self, theta: np.ndarray, noise: np.ndarray, duration_noise: np.ndarray | None = None
     ) -> Perturbation:
-        """The rollouts around ``theta`` that explore with the given noise (already scaled).
-
-        Args:
-            theta: ``(n_params,)`` the policy.
-            noise: ``(M, N, D)`` acceleration noise [rad/s^2] (per step) or ``(M, n_w)``
-                parameter noise.
-            duration_noise: ``(M,)`` noise of the log time scale (timed only).
-        """
+        """The rollouts around ``theta`` that explore with the given noise (already scaled):
+        ``(M, N, D)`` acceleration noise [rad/s^2] (per step) or ``(M, n_w)`` parameter noise, and
+        ``(M,)`` noise of the log time scale (timed only)."""
         w, s, _, _ = self.split(theta)
         assert self.n_w is not None
         eps = np.asarray(noise, dtype=float)
@@ -553,11 +526,9 @@ def primitive_exploration(
     learn_sigma: bool = False,
     mirrored: bool = False,
 ) -> GaussianExploration:
-    """The exploration of a :class:`~nac_robot.primitives.dmp.DMP` with one sigma per joint.
-
-    Groups: joint ``d``'s basis weights (and its goal, with ``learn_goal``). Per step, the
-    Jacobian is the DMP's own at its duration.
-    """
+    """The exploration of a :class:`~nac_robot.primitives.dmp.DMP` with one sigma per joint: group
+    ``d`` holds joint ``d``'s basis weights (and its goal, with ``learn_goal``); per step, the
+    Jacobian is the DMP's own at its duration."""
     n_dofs, n_basis = dmp.n_dofs, dmp.n_basis
     groups = tuple(
         tuple(range(d * n_basis, (d + 1) * n_basis))
