@@ -76,6 +76,13 @@ def test_one_name_and_one_check_per_setting():
         make_settings("enac", {"batch_size": "2.5"})
     with pytest.raises(ConfigError, match="unknown learner"):
         make_settings("sgd")
+    with pytest.raises(ConfigError, match="parameter space.*'per_step'"):
+        make_settings("power", {"exploration": "per_step"})
+    with pytest.raises(ConfigError, match="with learned sigmas"):
+        make_settings("power", {"learn_sigma": "true"})
+    with pytest.raises(ConfigError, match="without the duration"):
+        build_learner(make_settings("vanilla", {"estimator": "gpomdp"}), DMP_2D, seed=0,
+                      duration_sigma0=0.1)  # fmt: skip
     for name, cls in SETTINGS.items():  # every learner's defaults build a learner
         assert build_learner(cls(), DMP_2D, seed=0).n_params >= DMP_2D.n_params, name
 

@@ -106,9 +106,11 @@ class PoWER(MeanLearner):
                 learn_sigma=False,
             )
         if exploration.kind != "parameter" or exploration.learn_sigma or exploration.timed:
+            learned = " with learned sigmas" if exploration.learn_sigma else ""
+            timed = " and a time scale" if exploration.timed else ""
             raise InvalidInputError(
                 "PoWER here explores in parameter space with fixed sigmas and no time scale; got "
-                f"a {exploration.kind!r} exploration"
+                f"a {exploration.kind!r} exploration{learned}{timed}"
             )
         super().__init__(theta, exploration, batch_size=batch_size, seed=seed, min_batch_size=1)
         if int(n_best) != n_best or n_best < 1:

@@ -94,8 +94,13 @@ def _probe(settings: LearnerSettings) -> None:
     if isinstance(settings, CMAESSettings):
         _learner(settings, np.zeros(2), None)
     elif not isinstance(settings, ENACSettings):  # ENACSettings checks itself
+        per_step = settings.exploration == "per_step"  # a 2-step, 1-joint stand-in primitive
         exploration = GaussianExploration(
-            kind="parameter", n_w=2, sigma0=settings.sigma0, learn_sigma=False
+            kind=settings.exploration,
+            jacobian=np.ones((2, 1, 2)) if per_step else None,
+            n_w=2,
+            sigma0=settings.sigma0,
+            learn_sigma=settings.learn_sigma,
         )
         _learner(settings, np.zeros(2), exploration)
 
@@ -177,6 +182,11 @@ def build_learner(
     else:
         exploration = settings.build(dmp, duration_sigma0)
     gpomdp = isinstance(settings, VanillaSettings) and settings.estimator == "gpomdp"
+    if gpomdp and duration_sigma0 is not None:
+        raise ConfigError(
+            "gpomdp credits the effort per step of the primitive at its own duration: learn it "
+            "without the duration"
+        )
     step_rewards = effort_step_rewards(dmp, effort_per_unit) if gpomdp else None
     return _learner(settings, theta0, exploration, seed=seed, step_rewards=step_rewards)
 
