@@ -9,20 +9,15 @@ JSON-able ``config`` (hyperparameters, episode budget, the primitive's digest, t
     cache/<key>/error.txt     why it failed (a traceback, or "the worker process died")
     cache/<key>/work/         the worker's own files (e.g. learn-swing checkpoints)
 
-A job whose ``result.json`` exists is never run again (its result is read back), so re-running a
-sweep recomputes nothing that finished; a job that failed or was killed is reported and is simply
-run again next time -- alone, with ``only={key}``. A job the worker checkpoints (the comparison's
-jobs are learn-swing runs) even resumes from its last completed update.
+A job whose ``result.json`` exists is never run again (its result is read back); a job that
+failed or was killed is reported and runs again next time (alone, with ``only={key}``), resuming
+from its last checkpoint if the worker keeps one.
 
-Where the jobs run:
-
-* default: a local ``concurrent.futures.ProcessPoolExecutor`` (``spawn``) with one worker per core
-  (or ``n_workers``);
-* ``ray_address="local"``: a Ray instance started here, bound to the loopback interface only (its
-  node IP is 127.0.0.1, no dashboard, no usage statistics); any other address: ``ray.init(address=
-  ...)`` on an existing cluster (the workers must have nac_robot installed and, for checkpoints to
-  resume, see the same cache folder). Ray is an optional extra (``pip install -e .[ray]``), imported
-  only here, only when asked for.
+Where the jobs run: by default a local ``ProcessPoolExecutor`` (``spawn``), one worker per core (or
+``n_workers``); with ``ray_address="local"`` a Ray instance started here, bound to the loopback
+interface only (no dashboard, no usage statistics); any other address: ``ray.init(address=...)``
+on an existing cluster (its workers need nac_robot installed and, to resume, the same cache
+folder). Ray is an optional extra (``pip install -e .[ray]``), imported only when asked for.
 
 The worker is named as ``"module:function"`` (importable in a fresh process or a Ray worker); it is
 called as ``function(job: dict, work_dir: str) -> dict`` and must return a JSON-able result that
@@ -54,13 +49,10 @@ Status = Literal["done", "cached", "failed"]
 
 @dataclass(frozen=True)
 class Job:
-    """One run of a sweep.
+    """One run of a sweep: a learner's name (e.g. ``"enac_step"``), a seed, and ``config``.
 
-    Attributes:
-        learner: the learner's name (e.g. ``"enac_step"``).
-        seed: the run's seed.
-        config: every other setting that changes the run's numbers, JSON-able (plain numbers,
-            strings, lists and dicts). Folders, thread counts and progress bars do not belong here.
+    ``config`` holds every other setting that changes the run's numbers, as plain JSON values;
+    folders, thread counts and progress bars do not belong there.
     """
 
     learner: str
@@ -76,17 +68,13 @@ class Job:
         return job_key(self)
 
 
-def _canonical(value: Any) -> str:
-    try:
-        return canonical_json(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"a job's config must be plain JSON values: {exc}") from exc
-
-
 def job_key(job: Job) -> str:
     """``learner-s<seed>-<16 hex digits of SHA-256 of the job's canonical JSON>``."""
-    digest = hashlib.sha256(_canonical(job.to_json()).encode()).hexdigest()[:16]
-    return f"{job.learner}-s{int(job.seed)}-{digest}"
+    try:
+        text = canonical_json(job.to_json())
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"a job's config must be plain JSON values: {exc}") from exc
+    return f"{job.learner}-s{int(job.seed)}-{hashlib.sha256(text.encode()).hexdigest()[:16]}"
 
 
 class JobResult(NamedTuple):
@@ -187,9 +175,8 @@ def run_sweep(
     """Run every job not finished yet; return all jobs' results (cached ones read back).
 
     Args:
-        jobs: the grid (keys must be unique: the same job twice is an InvalidInputError).
+        jobs: the grid (the same job twice is an InvalidInputError).
         worker: ``"module:function"`` that runs one job (module docstring).
-        cache_dir: the folder of the cache (created).
         n_workers: processes (or Ray CPUs for ``"local"``); default ``os.cpu_count()``.
         ray_address: None (process pool), ``"local"`` or a Ray cluster address.
         only: run only the jobs with these keys (the others are reported from the cache, or as
@@ -237,33 +224,30 @@ def run_sweep(
         if on_result is not None:
             on_result(jr)
 
+    tasks = []
     for key, job in todo:
         (cache_dir / key).mkdir(parents=True, exist_ok=True)
         write_json(cache_dir / key / "job.json", job.to_json())
+        tasks.append((key, job, str(cache_dir / key / "work")))
 
     backend = "process" if ray_address is None else "ray"
-    if todo and ray_address is None:
-        _run_pool(todo, worker, cache_dir, n_workers, finish)
-    elif todo:
-        _run_ray(todo, worker, cache_dir, n_workers, address=str(ray_address), finish=finish)
+    if tasks and ray_address is None:
+        _run_pool(tasks, worker, n_workers, finish)
+    elif tasks:
+        _run_ray(tasks, worker, n_workers, str(ray_address), finish)
     return SweepReport([results[k] for k in keys], time.perf_counter() - t0, backend)
 
 
-def _run_pool(
-    todo: list[tuple[str, Job]],
-    worker: str,
-    cache_dir: Path,
-    n_workers: int,
-    finish: Callable[[str, Job, dict[str, JSON] | None, str | None], None],
-) -> None:
+_Task = tuple[str, Job, str]  # key, job, work folder
+_Finish = Callable[[str, Job, dict[str, JSON] | None, str | None], None]
+
+
+def _run_pool(tasks: list[_Task], worker: str, n_workers: int, finish: _Finish) -> None:
     ctx = multiprocessing.get_context("spawn")  # no forked copies of threads or simulator state
-    with cf.ProcessPoolExecutor(max_workers=min(n_workers, len(todo)), mp_context=ctx) as pool:
+    with cf.ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)), mp_context=ctx) as pool:
         futures = {
-            pool.submit(execute_job, worker, job.to_json(), str(cache_dir / key / "work")): (
-                key,
-                job,
-            )
-            for key, job in todo
+            pool.submit(execute_job, worker, job.to_json(), work): (key, job)
+            for key, job, work in tasks
         }
         for fut in cf.as_completed(futures):
             key, job = futures[fut]
@@ -276,22 +260,13 @@ def _run_pool(
 
 
 def _run_ray(
-    todo: list[tuple[str, Job]],
-    worker: str,
-    cache_dir: Path,
-    n_workers: int,
-    *,
-    address: str,
-    finish: Callable[[str, Job, dict[str, JSON] | None, str | None], None],
+    tasks: list[_Task], worker: str, n_workers: int, address: str, finish: _Finish
 ) -> None:
     ray = _import_ray(address)
     started = _ray_init(ray, address, n_workers)
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(execute_job)
-        pending = {
-            task.remote(worker, job.to_json(), str(cache_dir / key / "work")): (key, job)
-            for key, job in todo
-        }
+        pending = {task.remote(worker, job.to_json(), work): (key, job) for key, job, work in tasks}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:

@@ -23,11 +23,6 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.estimators.estimate import GradientEstimate, masked_steps, solve_regression
 
 
-def _check_gamma(gamma: float) -> None:
-    if not np.isfinite(gamma) or not 0.0 < gamma <= 1.0:
-        raise InvalidInputError(f"discount gamma must be in (0, 1], got {gamma}")
-
-
 def episode_sums(
     grad_log_pi: np.ndarray,
     rewards: np.ndarray,
@@ -36,22 +31,16 @@ def episode_sums(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-rollout basis and target of Eq. 12 from per-step data.
 
-    Args:
-        grad_log_pi: Per-step ``grad_theta log pi(u_t | x_t)``. # (M, T, n)
-        rewards: Per-step rewards ``r_t`` (the paper maximises return). # (M, T)
-        gamma: Discount factor in (0, 1].
-        mask: ``True`` for steps that happened; default all ``True``. # (M, T)
-
-    Returns:
-        ``psi``, ``sum_t gamma^t grad log pi_t`` over valid steps, ``(M, n)``, and the returns
-        ``sum_t gamma^t r_t`` over valid steps, ``(M,)``.
+    ``grad_log_pi``: (M, T, n) per-step ``grad_theta log pi(u_t | x_t)``; ``rewards``: (M, T)
+    per-step rewards (the paper maximises return); ``gamma`` in (0, 1]; ``mask``: (M, T) ``True``
+    for steps that happened (default all). Returns ``psi = sum_t gamma^t grad log pi_t`` (M, n) and
+    the returns ``sum_t gamma^t r_t`` (M,), both over the valid steps.
     """
-    _check_gamma(gamma)
+    if not np.isfinite(gamma) or not 0.0 < gamma <= 1.0:
+        raise InvalidInputError(f"discount gamma must be in (0, 1], got {gamma}")
     g, r = masked_steps(grad_log_pi, rewards, mask)
     disc = gamma ** np.arange(g.shape[1])  # (T,)
-    psi = np.einsum("t,mtn->mn", disc, g)
-    returns = r @ disc
-    return psi, returns
+    return np.einsum("t,mtn->mn", disc, g), r @ disc
 
 
 def enac_gradient(
@@ -63,28 +52,22 @@ def enac_gradient(
     """Natural gradient ``w`` and return ``J`` by the episodic regression of Eq. 12 (Table 2).
 
     Solves ``min_{w,J} sum_e (psi_e^T w + J - R_e)^2`` through its normal equations
-    ``Phi^T Phi [w; J] = Phi^T R`` with ``Phi = [psi, 1]``.  If ``Phi^T Phi`` is singular (e.g.
-    ``M < n + 1``) or ill-conditioned, it is regularised (ridge on ``w``, truncated SVD) and
+    ``Phi^T Phi [w; J] = Phi^T R`` with ``Phi = [psi, 1]``, ``psi`` (M, n) and ``returns`` R (M,)
+    from :func:`episode_sums`. If ``Phi^T Phi`` is singular (e.g. ``M < n + 1``) or
+    ill-conditioned, it is regularised (relative ridge ``ridge`` on ``w``, truncated SVD) and
     ``regularised=True``.
 
     With a start-state *distribution*, Eq. 11 keeps the term ``V(x_0)``; the constant of Eq. 12 is
-    then only its mean and the spread of ``V(x_0)`` is left as regression noise.  Passing
-    ``start_features`` ``phi(x_0)`` ``(M, k)`` (e.g.
-    :func:`~nac_robot.estimators.lstdq.quadratic_features`, which contains the constant)
-    regresses on ``[psi, phi(x_0)]`` instead, i.e. ``V(x_0) = phi(x_0)^T v``; ``J`` is then the
-    batch mean of ``phi(x_0)^T v``.  The constant column is always included.
+    then only its mean and the spread of ``V(x_0)`` is left as regression noise. Passing
+    ``start_features`` ``phi(x_0)`` (M, k) (e.g. :func:`~nac_robot.estimators.lstdq.
+    quadratic_features`, which contains the constant) regresses on ``[psi, phi(x_0)]`` instead,
+    i.e. ``V(x_0) = phi(x_0)^T v``; ``J`` is then the batch mean of ``phi(x_0)^T v``. The
+    constant column is always included.
 
     The returned ``fisher`` is the sample covariance of ``psi`` (the Fisher information of the
-    rollout distribution when ``gamma = 1``, Appendix A); it is the Schur complement of the constant
-    column, so ``fisher @ w`` equals the sample covariance of ``psi`` with ``R`` (for the
+    rollout distribution when ``gamma = 1``, Appendix A); it is the Schur complement of the
+    constant column, so ``fisher @ w`` equals the sample covariance of ``psi`` with ``R`` (for the
     unregularised solution).
-
-    Args:
-        psi: Per-rollout ``sum_t gamma^t grad_theta log pi(u_t | x_t)`` (see
-            :func:`episode_sums`). # (M, n)
-        returns: Per-rollout discounted returns ``sum_t gamma^t r_t``. # (M,)
-        ridge: Relative ridge used only when the regression is singular or ill-conditioned.
-        start_features: Start-state features ``phi(x_0)`` the constant is regressed on. # (M, k)
     """
     psi = np.asarray(psi, dtype=float)
     R = np.asarray(returns, dtype=float)

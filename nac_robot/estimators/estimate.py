@@ -56,15 +56,10 @@ class RegressionSolution(NamedTuple):
 def masked_steps(
     grad_log_pi: np.ndarray, rewards: np.ndarray, mask: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-step data of a batch as float arrays, steps outside ``mask`` set to zero.
+    """Per-step ``grad_log_pi`` (M, T, n) and ``rewards`` (M, T), zero outside ``mask`` (M, T).
 
     Zero-padding is how episodes of different lengths share one array: a step that did not
-    happen contributes nothing to any sum over steps.
-
-    Args:
-        grad_log_pi: Per-step ``grad_theta log pi(u_t | x_t)``. # (M, T, n)
-        rewards: Per-step rewards. # (M, T)
-        mask: ``True`` for steps that happened; None: all. # (M, T)
+    happen (``mask`` False; None: all happened) contributes nothing to any sum over steps.
     """
     g = np.asarray(grad_log_pi, dtype=float)
     r = np.asarray(rewards, dtype=float)
@@ -90,20 +85,18 @@ def solve_regression(
 ) -> RegressionSolution:
     """Solve ``A x = b`` for a (near) positive semi-definite regression matrix, never giving NaN.
 
-    The system is first equilibrated (columns, then rows, scaled to unit norm).  If the scaled
+    The system is first equilibrated (columns, then rows, scaled to unit norm). If the scaled
     matrix is singular or its condition number exceeds ``max_condition``, the ridge
-    ``ridge * sigma_max`` is added to the (scaled) diagonal entries selected by ``penalised`` and
-    the system is solved by truncated SVD (singular values below ``sigma_max / max_condition``
-    dropped): an exactly unidentifiable unknown (an all-zero column) comes out 0 and the others
-    are not biased by it.  ``regularised=True`` is reported.
+    ``ridge * sigma_max`` (``ridge >= 0``) is added to the (scaled) diagonal entries selected by
+    ``penalised`` and the system is solved by truncated SVD (singular values below
+    ``sigma_max / max_condition`` dropped): an exactly unidentifiable unknown (an all-zero column)
+    comes out 0 and the others are not biased by it; ``regularised=True`` is reported.
 
     Args:
-        A: Regression matrix (``Phi^T Phi``, or the LSTD matrix, which is not symmetric). # (d, d)
-        b: Right-hand side. # (d,)
-        ridge: Relative ridge strength, ``>= 0``.
-        penalised: Mask of the unknowns the ridge acts on (default: all). The estimators leave
-            the constant / value-function unknowns unpenalised: only the gradient is shrunk. # (d,)
-        max_condition: Condition number above which the ridge is applied.
+        A: (d, d) regression matrix (``Phi^T Phi``, or the LSTD matrix, which is not symmetric).
+        b: (d,) right-hand side.
+        penalised: (d,) mask of the unknowns the ridge acts on (default: all). The estimators
+            leave the constant / value-function unknowns unpenalised: only the gradient shrinks.
     """
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -119,8 +112,7 @@ def solve_regression(
     mask = np.ones(d, dtype=bool) if penalised is None else np.asarray(penalised, dtype=bool)
     # Equilibrate: scale columns, then rows, to unit 2-norm, so that unknowns of very different
     # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a
-    # well-posed
-    # system look singular.  We solve (Dr A Dc) y = Dr b and return x = Dc y.
+    # well-posed system look singular. We solve (Dr A Dc) y = Dr b and return x = Dc y.
     col = np.linalg.norm(A, axis=0)
     col = np.where(col > 0, col, 1.0)
     As = A / col
@@ -134,9 +126,8 @@ def solve_regression(
         return RegressionSolution(np.linalg.solve(As, bs) / col, cond, False)
     if sv[0] == 0:
         return RegressionSolution(np.zeros(d), cond, True)
-    # Truncated-SVD (pseudo-inverse) solution of the equilibrated system: directions with singular
-    # value below rcond * sigma_max are left at zero, the well-determined ones stay unbiased.
-    # A ridge lam * I on the penalised unknowns is added first (lam = ridge * sigma_max).
+    # Truncated SVD of the equilibrated system after the ridge ridge * sigma_max on the penalised
+    # unknowns: directions below rcond * sigma_max stay zero, the well-determined ones unbiased.
     A_reg = As + ridge * float(sv[0]) * np.diag(mask.astype(float))
     y, *_ = np.linalg.lstsq(A_reg, bs, rcond=max(1.0 / max_condition, 1e-15))
     return RegressionSolution(y / col, cond, True)

@@ -79,14 +79,6 @@ def fisher_angle_deg(a: np.ndarray, b: np.ndarray, fisher: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def _whitener(fisher: np.ndarray) -> np.ndarray:
-    """Lower-triangular ``L`` with ``F = L L^T`` (F symmetric positive definite)."""
-    try:
-        return np.linalg.cholesky(fisher)
-    except np.linalg.LinAlgError as exc:
-        raise InvalidInputError("the Fisher matrix must be symmetric positive definite") from exc
-
-
 def enac_fisher_ridge(
     psi: np.ndarray,
     returns: np.ndarray,
@@ -103,9 +95,6 @@ def enac_fisher_ridge(
         fisher: ``(n, n)`` the exact Fisher information at the current theta (positive definite).
         ridge: lambda >= 0 (dimensionless; see the module docstring).
         weights: ``(M,)`` non-negative weights (normalised here); default all equal.
-
-    Returns:
-        :class:`RegressionEstimate`.
     """
     psi = np.asarray(psi, dtype=float)
     R = np.asarray(returns, dtype=float)
@@ -131,7 +120,10 @@ def enac_fisher_ridge(
     psi_bar = v @ psi
     r_bar = float(v @ R)
     dpsi = psi - psi_bar
-    L = _whitener(0.5 * (F + F.T))
+    try:
+        L = np.linalg.cholesky(0.5 * (F + F.T))  # F = L L^T
+    except np.linalg.LinAlgError as exc:
+        raise InvalidInputError("the Fisher matrix must be symmetric positive definite") from exc
     # whitened regressors y-space: psi~ = L^-1 psi, so that psi^T w = psi~^T (L^T w)
     pt = np.linalg.solve(L, dpsi.T).T  # (M, n)
     sv = np.sqrt(v)[:, None]
@@ -155,9 +147,7 @@ def enac_fisher_ridge(
     full_rank = bool(np.all(eig > PINV_RCOND * max(top, 1e-300)))
     cond = float(top / eig.min()) if full_rank else float("inf")
     J = r_bar - float(psi_bar @ w)
-    return RegressionEstimate(
-        w=w, J=J, fisher=F, condition_number=cond, effective_dof=dof, ridge=float(ridge)
-    )
+    return RegressionEstimate(w, J, F, cond, dof, float(ridge))
 
 
 __all__ = ["PINV_RCOND", "RegressionEstimate", "enac_fisher_ridge", "fisher_angle_deg"]

@@ -49,14 +49,10 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class LSTDQCritic:
-    """Sufficient statistics of LSTD-Q(lambda) for ``P`` parallel learners (Table 1, line 4).
+    """Sufficient statistics of LSTD-Q(lambda) for ``batch`` = P learners (Table 1, line 4).
 
-    Args:
-        n_value: Number of value basis functions ``phi(x)``.
-        n_params: Number of policy parameters (length of ``grad log pi``).
-        gamma: Discount in (0, 1].
-        lam: Eligibility-trace decay lambda in [0, 1].
-        batch: Number ``P`` of independent learners.
+    ``n_value`` value basis functions ``phi(x)``, ``n_params`` policy parameters (the length of
+    ``grad log pi``), discount ``gamma`` in (0, 1], eligibility-trace decay ``lam`` in [0, 1].
     """
 
     def __init__(self, n_value: int, n_params: int, gamma: float, lam: float, batch: int = 1):
@@ -82,11 +78,8 @@ class LSTDQCritic:
     ) -> None:
         """Add one transition per learner (lines 4.1-4.2).
 
-        Args:
-            phi: Value features of the states. # (P, n_value)
-            grad_log_pi: Compatible features of the actions. # (P, n_params)
-            reward: Rewards. # (P,)
-            phi_next: Value features of the next states. # (P, n_value)
+        ``phi``, ``phi_next``: (P, n_value) value features of the states and next states;
+        ``grad_log_pi``: (P, n_params) compatible features of the actions; ``reward``: (P,).
         """
         P = self.batch
         if (
@@ -135,11 +128,7 @@ class LSTDQCritic:
         return x[:, : self.n_value], x[:, self.n_value :], cond, ~good
 
     def reset_traces(self, which: np.ndarray) -> None:
-        """Zero the eligibility traces of the selected learners (start of a new episode).
-
-        Args:
-            which: Mask of the learners. # (P,)
-        """
+        """Zero the eligibility traces of the learners in the mask ``which`` (P,) (new episode)."""
         self.z[np.asarray(which, dtype=bool)] = 0.0
 
     def forget(self, beta: float, which: np.ndarray | None = None) -> None:
@@ -165,9 +154,9 @@ def lstdq_gradient(
 ) -> GradientEstimate:
     """LSTD-Q(lambda) natural-gradient estimate from one stream of ``T`` transitions.
 
-    ``phi`` ``(T, n_value)``, ``grad_log_pi`` ``(T, n)``, ``rewards`` ``(T,)``, ``phi_next``
-    ``(T, n_value)``.  Returns ``w`` ``(n,)``; ``J`` is the mean of ``phi(x_t)^T v`` over the stream
-    (the critic's value estimate); ``fisher`` the sample all-action matrix ``mean_t g_t g_t^T``.
+    ``phi``, ``phi_next`` (T, n_value), ``grad_log_pi`` (T, n), ``rewards`` (T,). Returns ``w``
+    (n,); ``J`` is the mean of ``phi(x_t)^T v`` over the stream (the critic's value estimate);
+    ``fisher`` the sample all-action matrix ``mean_t g_t g_t^T``.
     """
     phi = np.asarray(phi, dtype=float)
     g = np.asarray(grad_log_pi, dtype=float)
@@ -196,9 +185,8 @@ def lstdq_gradient(
     sol = solve_regression(A / T, b / T, ridge=ridge, penalised=penalised)
     v, w = sol.x[: phi.shape[1]], sol.x[phi.shape[1] :]
     fisher = g.T @ g / T
-    return GradientEstimate(
-        w, float(np.mean(phi @ v)), fisher, sol.condition_number, sol.regularised
-    )
+    J = float(np.mean(phi @ v))
+    return GradientEstimate(w, J, fisher, sol.condition_number, sol.regularised)
 
 
 __all__ = ["LSTDQCritic", "angle_between", "lstdq_gradient", "quadratic_features"]

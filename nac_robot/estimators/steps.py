@@ -18,16 +18,10 @@ from nac_robot.errors import InvalidInputError
 
 
 def fixed_step(w: np.ndarray, alpha: float) -> np.ndarray:
-    """Parameter change of a fixed learning rate: ``dtheta = alpha * w`` (Table 1 line 5.1).
-
-    Args:
-        w: Gradient estimate. # (n,)
-        alpha: Learning rate, ``> 0``.
-    """
+    """Fixed learning rate ``alpha > 0``: ``dtheta = alpha * w`` (n,) (Table 1, line 5.1)."""
     if not np.isfinite(alpha) or alpha <= 0:
         raise InvalidInputError(f"learning rate alpha must be a finite number > 0, got {alpha}")
-    w = np.asarray(w, dtype=float)
-    return alpha * w
+    return alpha * np.asarray(w, dtype=float)
 
 
 def fisher_normalised_step(w: np.ndarray, fisher: np.ndarray, kl_bound: float) -> np.ndarray:
@@ -38,10 +32,8 @@ def fisher_normalised_step(w: np.ndarray, fisher: np.ndarray, kl_bound: float) -
     natural gradient ``F^-1 g`` this is the steepest-ascent direction under that KL constraint, and
     ``w^T F w = g^T F^-1 g``.  A zero (or, in the metric, degenerate) ``w`` gives a zero step.
 
-    Args:
-        w: Gradient estimate (the natural gradient for NAC). # (n,)
-        fisher: Symmetric positive semi-definite Fisher information estimate. # (n, n)
-        kl_bound: Desired KL divergence per update, ``> 0`` [nats].
+    ``w`` (n,): the gradient estimate (the natural gradient for NAC); ``fisher`` (n, n): a
+    symmetric positive semi-definite Fisher information estimate; ``kl_bound`` > 0 [nats].
     """
     if not np.isfinite(kl_bound) or kl_bound <= 0:
         raise InvalidInputError(f"kl_bound must be a finite number > 0, got {kl_bound}")

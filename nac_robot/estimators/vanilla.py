@@ -59,15 +59,9 @@ def reinforce_gradient(
 ) -> GradientEstimate:
     """REINFORCE with the per-component variance-optimal baseline.
 
-    Args:
-        grad_log_pi: Per-step ``grad_theta log pi(u_t | x_t)``. # (M, T, n)
-        rewards: Per-step rewards. # (M, T)
-        gamma: Discount in (0, 1].
-        mask: Valid steps (default all). # (M, T)
-
-    Returns:
-        The estimate: ``w`` the vanilla gradient ``(n,)``, ``J`` the mean discounted return,
-        ``fisher=None``.
+    ``grad_log_pi``: (M, T, n) per-step ``grad_theta log pi(u_t | x_t)``; ``rewards``: (M, T);
+    ``mask``: (M, T) valid steps (default all). ``w`` is the vanilla gradient (n,), ``J`` the mean
+    discounted return, ``fisher=None``.
     """
     g, dr = _prepare(grad_log_pi, rewards, gamma, mask)
     score = g.sum(axis=1)  # (M, n) grad log p(trajectory)

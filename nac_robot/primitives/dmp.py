@@ -19,13 +19,13 @@ Equations (per degree of freedom, all DOFs share the phase :math:`x`):
 with position :math:`y` [rad], scaled velocity :math:`z = \tau\dot y` [rad], start :math:`y_0`,
 goal :math:`g` [rad], duration :math:`\tau` [s] and weights :math:`w_i` [rad].
 
-Why this goal-term variant (Pastor, Hoffmann, Asfour & Schaal, ICRA 2009; Hoffmann, Pastor, Park &
-Schaal, ICRA 2009) rather than the Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal (Neural Comput.
-25, 2013) form :math:`\tau\dot z = \alpha_z(\beta_z(g-y)-z) + f(x)(g-y_0)`:
+Why this goal-term variant (Pastor et al. 2009; Hoffmann, Pastor, Park & Schaal, ICRA 2009)
+rather than the form of Ijspeert et al. 2013, :math:`\tau\dot z = \alpha_z(\beta_z(g-y)-z) +
+f(x)(g-y_0)`:
 
-* **start equal to goal.** The 2013 form multiplies the forcing term by :math:`g - y_0`; a
-  movement that returns to where it began (a swing that ends at its start) has no shape at all, and
-  fitting it divides by zero. Here the forcing term is not scaled, so such movements fit and run.
+* **start equal to goal.** The 2013 form multiplies the forcing term by :math:`g - y_0`: a
+  movement that ends where it began has no shape, and fitting it divides by zero. Here the forcing
+  term is not scaled, so such movements fit and run.
 * **goal moved towards (or past) the start.** In the 2013 form the whole shape shrinks with
   :math:`g - y_0` and is mirrored when the sign flips. Here a new goal changes the trajectory by
   exactly :math:`(g' - g)\,s(t)`, with :math:`s(t)` the monotone unit-step response of the
@@ -49,11 +49,9 @@ exact discrete solution :math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`. With accel
 
     \dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k,\qquad y_{k+1} = y_k + \Delta t\,\dot y_{k+1}.
 
-Basis functions: :mod:`nac_robot.primitives.basis`; fitting to a demonstration:
-:mod:`nac_robot.primitives.fitting`.
-
 Parameter vector (what a learner sees): ``theta = [w.ravel(), g]`` with ``w`` of shape
 ``(n_dofs, n_basis)`` in DOF-major order, the goals appended only when ``learn_goal`` is true.
+Basis functions: :mod:`nac_robot.primitives.basis`; fitting: :mod:`nac_robot.primitives.fitting`.
 
 References:
     A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal. Dynamical movement
@@ -119,11 +117,9 @@ class DMP:
     Values are immutable: :meth:`with_params` returns a new primitive.
 
     Args:
-        n_dofs: number of degrees of freedom D.
-        n_basis: Gaussian basis functions per DOF.
-        duration_s: movement duration :math:`\\tau` [s] (the demonstration's, after :meth:`fit`).
-        dt_s: integration step [s].
-        alpha_z: spring damping gain [1] (default 25).
+        n_dofs: number of degrees of freedom D; n_basis: Gaussian basis functions per DOF.
+        duration_s: movement duration :math:`\\tau` [s]; dt_s: integration step [s].
+        alpha_z: spring damping gain [1].
         beta_z: spring stiffness ratio [1]; default ``alpha_z / 4`` (critically damped).
         alpha_x: phase decay [1]; default ``ln 100`` so that :math:`x(\\tau) = 0.01`.
         start: (D,) start position :math:`y_0` [rad]; default zeros.
@@ -154,11 +150,10 @@ class DMP:
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be a positive finite number, got {value}")
         set_ = object.__setattr__
-        set_(self, "n_dofs", int(self.n_dofs))
-        set_(self, "n_basis", int(self.n_basis))
-        set_(self, "duration_s", float(self.duration_s))
-        set_(self, "dt_s", float(self.dt_s))
-        set_(self, "alpha_z", float(self.alpha_z))
+        for name in ("n_dofs", "n_basis"):
+            set_(self, name, int(getattr(self, name)))
+        for name in ("duration_s", "dt_s", "alpha_z"):
+            set_(self, name, float(getattr(self, name)))
         set_(self, "beta_z", float(self.alpha_z / 4.0 if self.beta_z is None else self.beta_z))
         set_(self, "alpha_x", float(DEFAULT_ALPHA_X if self.alpha_x is None else self.alpha_x))
         set_(self, "learn_goal", bool(self.learn_goal))
@@ -208,8 +203,7 @@ class DMP:
     def replace(self, **changes: object) -> DMP:
         """A copy with some constructor arguments changed (e.g. ``goal=``, ``duration_s=``)."""
         kwargs = self.arguments()
-        unknown = set(changes) - set(kwargs)
-        if unknown:
+        if unknown := set(changes) - set(kwargs):
             raise InvalidInputError(
                 f"unknown DMP fields {sorted(unknown)}; allowed: {sorted(kwargs)}"
             )
@@ -244,8 +238,7 @@ class DMP:
     def n_steps(self, duration_s: float | None = None, horizon_s: float | None = None) -> int:
         """Number of integration steps N for a horizon (default the duration); K = N + 1 samples."""
         horizon = self.duration_s if duration_s is None else duration_s
-        if horizon_s is not None:
-            horizon = horizon_s
+        horizon = horizon if horizon_s is None else horizon_s
         n = int(round(horizon / self.dt_s))
         if n < 1:
             raise ConfigError(
@@ -315,20 +308,16 @@ class DMP:
         w, g = self.unpack_params(params)
         assert self.start is not None
         y0 = self._as_rows(self.start if start is None else start, "start")
-        g_arg = None
+        sizes = {"params": w.shape[0], "start": y0.shape[0], "noise": other_batch}
         if goal is not None:
             if self.learn_goal:
                 raise InvalidInputError(
                     "goal is part of the learned parameters (learn_goal=True); set it in params"
                 )
-            g_arg = self._as_rows(goal, "goal")
-        sizes = {"params": w.shape[0], "start": y0.shape[0], "noise": other_batch}
-        if g_arg is not None:
-            sizes["goal"] = g_arg.shape[0]
-            g = g_arg
+            g = self._as_rows(goal, "goal")
+            sizes["goal"] = g.shape[0]
         batch = max(sizes.values())
-        bad = {k: v for k, v in sizes.items() if v not in (1, batch)}
-        if bad:
+        if any(v not in (1, batch) for v in sizes.values()):
             raise InvalidInputError(
                 f"batch sizes must be equal or 1, got {sizes} (leading dimension of each)"
             )
@@ -362,23 +351,18 @@ class DMP:
         duration_s: float | None = None,
         horizon_s: float | None = None,
     ) -> DMPRollout:
-        """Integrate a batch of primitives from rest at ``start``.
+        """Integrate a batch of primitives from rest at ``start``; (B, K, D) arrays, K = N + 1.
 
         Args:
             params: (n_params,) or (B, n_params) flat parameters; None uses this DMP's own.
             accel_noise: (B, N, D) or (N, D) acceleration noise [rad/s^2] added to the mean at
                 steps 0..N-1 (N = :meth:`n_steps`); the batch is broadcast against ``params``.
-            start: (D,) or (B, D) start [rad]; default ``self.start``.
-            goal: (D,) or (B, D) goal [rad]; default ``self.goal`` (not allowed with
-                ``learn_goal``, where the goal is in ``params``).
-            duration_s: movement duration :math:`\\tau` [s] (temporal scaling); default
-                ``self.duration_s``.
-            horizon_s: how long to integrate [s]; default the duration (use a longer horizon
-                to watch the convergence to the goal).
+            start, goal: (D,) or (B, D) [rad]; default this DMP's (a goal is not allowed with
+                ``learn_goal``, where it is in ``params``).
+            duration_s: movement duration :math:`\\tau` [s] (temporal scaling).
+            horizon_s: how long to integrate [s]; default the duration.
 
-        Returns:
-            :class:`DMPRollout` with ``q``, ``qd``, ``qdd`` of shape (B, K, D), K = N + 1. Rows of
-            a batch are integrated independently: the batch equals one-by-one integration.
+        Rows of a batch are integrated independently: the batch equals one-by-one integration.
         """
         tau = self.duration_s if duration_s is None else float(duration_s)
         if not (np.isfinite(tau) and tau > 0):

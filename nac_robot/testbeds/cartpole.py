@@ -5,32 +5,30 @@ Equations of motion as printed in the paper, with ``phi`` the pole angle from up
     m l xdd cos(phi) + m l^2 phidd - m g l sin(phi) = 0
     (m + mc) xdd + m l phidd cos(phi) - m l phid^2 sin(phi) = F
 
-``l = 0.75 m``, ``m = 0.15 kg``, ``mc = 1.0 kg``, ``g = 9.81 m/s^2``.  Sampled at ``h = 1/60 s``:
-the
+``l = 0.75 m``, ``m = 0.15 kg``, ``mc = 1.0 kg``, ``g = 9.81 m/s^2``. Sampled at ``h = 1/60 s``: the
 force ``u = F`` [N] is held constant over each sample (zero-order hold) and the equations are
 integrated with classical Runge-Kutta (RK4, :data:`SUBSTEPS` sub-steps per sample).
 
-**Sign convention.**  With the equations exactly as printed and the policy mean ``u = K x``, the
+**Sign convention.** With the equations exactly as printed and the policy mean ``u = K x``, the
 Riccati gain of the linearised system is ``[5.77, 11.22, +82.24, +21.34]``; the paper reports
-``K ~ [5.71, 11.3, -82.1, -21.6]``.  The magnitudes agree (within 1.2 %, see
-:mod:`nac_robot.testbeds.linear_quadratic` for the discretisation and discount) and the theta-gains
-have
-the opposite sign, so the paper's state measures the angle the other way.  We adopt the paper's
-convention: the state is ``x = [x, xdot, theta, thetadot]`` with ``theta = -phi`` (positive when the
-pole leans towards -x), i.e. the integrated equations are::
+``K ~ [5.71, 11.3, -82.1, -21.6]``. The magnitudes agree (within 1.2 %, see
+:mod:`nac_robot.testbeds.linear_quadratic` for the discretisation and discount) and the
+theta-gains have the opposite sign, so the paper's state measures the angle the other way. We
+adopt the paper's convention: the state is ``x = [x, xdot, theta, thetadot]`` with ``theta = -phi``
+(positive when the pole leans towards -x), i.e. the integrated equations are::
 
     xdd    = (F + m g sin(theta) cos(theta) - m l thetad^2 sin(theta)) / (mc + m sin(theta)^2)
     thetadd = (g sin(theta) + xdd cos(theta)) / l
 
-Reward ``r = -(x^T Q x + R u^2)``, ``Q = diag(1.25, 1, 12, 0.25)``, ``R = 0.01``.  If the pole
+Reward ``r = -(x^T Q x + R u^2)``, ``Q = diag(1.25, 1, 12, 0.25)``, ``R = 0.01``. If the pole
 leaves ``|theta| <= pi/6 rad`` or the cart ``|x| <= 1.5 m``, the state is reset to a fresh draw from
-the start-state distribution (:meth:`CartPole.step_with_reset`).  We read the reset as a restart of
+the start-state distribution (:meth:`CartPole.step_with_reset`). We read the reset as a restart of
 data collection: the objective is the discounted return of the dynamics from the start-state
 distribution, and the transition that left the region is kept with the state it actually reached
 (otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state).
-The paper does not give the
-start-state distribution; ours is Gaussian with std ``[0.2 m, 0.2 m/s, 0.1 rad, 0.1 rad/s]``
-(:data:`START_STD`), redrawn until inside the admissible region.
+The paper does not give the start-state distribution; ours is Gaussian with std
+``[0.02 m, 0.02 m/s, 0.01 rad, 0.01 rad/s]`` (:data:`START_STD`), redrawn until inside the
+admissible region.
 """
 
 from __future__ import annotations
@@ -60,8 +58,7 @@ PAPER_K = (5.71, 11.3, -82.1, -21.6)
 
 @dataclass(frozen=True)
 class CartPole:
-    """Cart-pole dynamics, reward and reset rule (batched over leading axes of the state ``(...,
-    4)``)."""
+    """Cart-pole dynamics, reward and reset rule, batched over the leading axes of (..., 4)."""
 
     l: float = POLE_LENGTH
     m: float = POLE_MASS
@@ -91,7 +88,7 @@ class CartPole:
 
     # ------------------------------------------------------------------ physics
     def derivatives(self, state: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """``d/dt [x, xd, theta, thetad]`` ``(..., 4)`` for force ``(...)`` [N]."""
+        """``d/dt [x, xd, theta, thetad]`` (..., 4) for force (...) [N]."""
         x_d, th, th_d = state[..., 1], state[..., 2], state[..., 3]
         s, c = np.sin(th), np.cos(th)
         x_dd = (force + self.m * self.g * s * c - self.m * self.l * th_d**2 * s) / (
@@ -119,7 +116,7 @@ class CartPole:
         return y
 
     def energy(self, state: np.ndarray) -> np.ndarray:
-        """Total mechanical energy [J] (kinetic + potential, pole as point mass), ``(...)``."""
+        """Total mechanical energy [J] (kinetic + potential, pole as point mass), (...)."""
         x_d, th, th_d = state[..., 1], state[..., 2], state[..., 3]
         # pole tip: p = (x - l sin(theta), l cos(theta)) in the paper's sign convention
         vx = x_d - self.l * np.cos(th) * th_d
@@ -132,16 +129,16 @@ class CartPole:
 
     # ------------------------------------------------------------------ task
     def reward(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``r = -(x^T Q x + R u^2)`` ``(...)``."""
+        """``r = -(x^T Q x + R u^2)``, (...)."""
         q = np.asarray(Q_DIAG)
         return -(np.sum(q * state**2, axis=-1) + R_COST * np.asarray(u) ** 2)
 
     def out_of_bounds(self, state: np.ndarray) -> np.ndarray:
-        """``True`` where ``|theta| > pi/6`` or ``|x| > 1.5 m``, ``(...)``."""
+        """``True`` where ``|theta| > pi/6`` or ``|x| > 1.5 m``, (...)."""
         return (np.abs(state[..., 2]) > self.theta_limit) | (np.abs(state[..., 0]) > self.x_limit)
 
     def sample_start(self, rng: np.random.Generator, shape: tuple[int, ...] | int) -> np.ndarray:
-        """Start states ``(*shape, 4)``: Gaussian with std :data:`START_STD`, inside the region."""
+        """Start states (*shape, 4): Gaussian with std :data:`START_STD`, inside the region."""
         shape = (shape,) if isinstance(shape, int) else tuple(shape)
         std = np.asarray(self.start_std)
         x = rng.standard_normal((*shape, 4)) * std
@@ -179,7 +176,7 @@ class CartPole:
 
     # ------------------------------------------------------------------ linearisation
     def linear_continuous(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(Ac (4, 4), Bc (4,))`` of the dynamics linearised about upright rest."""
+        """``Ac`` (4, 4), ``Bc`` (4,) of the dynamics linearised about upright rest."""
         m, mc, g, l = self.m, self.mc, self.g, self.l
         Ac = np.array(
             [[0, 1, 0, 0], [0, 0, m * g / mc, 0], [0, 0, 0, 1], [0, 0, g * (1 + m / mc) / l, 0]],
@@ -191,19 +188,11 @@ class CartPole:
     def linearised(self) -> LinearQuadraticTask:
         """The linearised, ZOH-discretised, discounted LQ task (same Q, R, gamma, start moments)."""
         A, B = zoh_discretise(*self.linear_continuous(), self.dt)
-        return LinearQuadraticTask(
-            A=A,
-            B=B,
-            Q=self.Q,
-            R=self.R,
-            gamma=self.gamma,
-            x0_mean=np.zeros(4),
-            x0_cov=np.diag(np.asarray(self.start_std) ** 2),
-        )
+        x0_cov = np.diag(np.asarray(self.start_std) ** 2)
+        return LinearQuadraticTask(A, B, self.Q, self.R, self.gamma, np.zeros(4), x0_cov)
 
     def riccati_gain(self) -> np.ndarray:
-        """Optimal gain ``K*`` ``(4,)`` of the linearised task, state order [x, xd, theta,
-        thetad]."""
+        """Optimal gain ``K*`` (4,) of the linearised task, state order [x, xd, theta, thetad]."""
         return self.linearised().riccati_gain()
 
 

@@ -64,9 +64,7 @@ from nac_robot.policies.linear_gaussian import dsigma_deta, sigma_of_eta
 def zoh_discretise(Ac: np.ndarray, Bc: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation of ``xdot = Ac x + Bc u`` for ``u`` held constant over ``dt`` [s].
 
-    Returns ``(A, B)`` with ``A = expm(Ac dt)``, ``B = int_0^dt expm(Ac s) ds Bc``.  ``Ac`` ``(n,
-    n)``,
-    ``Bc`` ``(n,)``.
+    ``Ac`` (n, n), ``Bc`` (n,); returns ``A = expm(Ac dt)``, ``B = int_0^dt expm(Ac s) ds Bc``.
     """
     Ac = np.asarray(Ac, dtype=float)
     Bc = np.asarray(Bc, dtype=float).reshape(-1)
@@ -92,14 +90,10 @@ class LinearQuadraticTask:
     """A discounted LQ task with scalar action (see module docstring for the closed forms).
 
     Attributes:
-        A: State transition. # (n, n)
-        B: Input vector. # (n,)
-        Q: State cost (positive semi-definite). # (n, n)
-        R: Scalar action cost, ``> 0``.
-        gamma: Discount in (0, 1).
-        x0_mean: Mean start state. # (n,)
-        x0_cov: Start-state covariance. # (n, n)
-        process_cov: Transition-noise covariance ``W`` (default zero). # (n, n)
+        A: (n, n) state transition; B: (n,) input vector; Q: (n, n) state cost (PSD).
+        R: scalar action cost, ``> 0``; gamma: discount in (0, 1).
+        x0_mean: (n,) and x0_cov: (n, n) start-state moments.
+        process_cov: (n, n) transition-noise covariance ``W`` (default zero).
     """
 
     A: np.ndarray
@@ -144,11 +138,11 @@ class LinearQuadraticTask:
 
     @property
     def X0(self) -> np.ndarray:
-        """Start-state second moment ``E[x0 x0^T]`` ``(n, n)``."""
+        """Start-state second moment ``E[x0 x0^T]`` (n, n)."""
         return self.x0_cov + np.outer(self.x0_mean, self.x0_mean)
 
     def closed_loop(self, K: np.ndarray) -> np.ndarray:
-        """``A + B K`` ``(n, n)`` for the mean policy ``u = K x``."""
+        """``A + B K`` (n, n) for the mean policy ``u = K x``."""
         return self.A + np.outer(self.B, self._gain(K))
 
     def _gain(self, K: np.ndarray) -> np.ndarray:
@@ -162,83 +156,85 @@ class LinearQuadraticTask:
         eig = np.linalg.eigvals(np.sqrt(self.gamma) * self.closed_loop(K))
         return bool(np.max(np.abs(eig)) < 1.0)
 
-    def _require_stable(self, K: np.ndarray) -> None:
+    def _stable_gain(self, K: np.ndarray) -> np.ndarray:
+        K = self._gain(K)
         if not self.is_stabilising(K):
             raise InvalidInputError(
                 f"gain K = {np.asarray(K).ravel()} does not stabilise the discounted system; "
                 "the expected return is -inf and has no gradient"
             )
+        return K
 
-    def value_matrix(self, K: np.ndarray) -> np.ndarray:
-        """``P`` of ``V(x) = -(x^T P x + c)``: ``P = Q + R K^T K + gamma A_K^T P A_K``."""
-        K = self._gain(K)
-        self._require_stable(K)
-        Acl = self.closed_loop(K)
+    def _P(self, K: np.ndarray) -> np.ndarray:
+        """``P`` for a checked gain ``K`` (one discrete Lyapunov solve, symmetrised)."""
         P = sla.solve_discrete_lyapunov(
-            np.sqrt(self.gamma) * Acl.T, self.Q + self.R * np.outer(K, K)
+            np.sqrt(self.gamma) * self.closed_loop(K).T, self.Q + self.R * np.outer(K, K)
         )
         return 0.5 * (P + P.T)
 
-    def value_offset(self, K: np.ndarray, sigma: float) -> float:
-        """``c = (s^2 (R + gamma B^T P B) + gamma tr(P W)) / (1 - gamma)``."""
-        P = self.value_matrix(K)
+    def _S(self, K: np.ndarray, sigma: float) -> np.ndarray:
+        """``S`` for a checked gain ``K`` (one discrete Lyapunov solve, symmetrised)."""
+        W = self.process_cov
+        assert W is not None
+        g = self.gamma
+        rhs = self.X0 + g * (sigma**2 * np.outer(self.B, self.B) + W) / (1.0 - g)
+        S = sla.solve_discrete_lyapunov(np.sqrt(g) * self.closed_loop(K), rhs)
+        return 0.5 * (S + S.T)
+
+    def _offset(self, P: np.ndarray, sigma: float) -> float:
         h = self.R + self.gamma * self.B @ P @ self.B
         W = self.process_cov
         assert W is not None
         return float((sigma**2 * h + self.gamma * np.trace(P @ W)) / (1.0 - self.gamma))
 
+    def _h_and_G(self, K: np.ndarray, P: np.ndarray) -> tuple[float, np.ndarray]:
+        h = float(self.R + self.gamma * self.B @ P @ self.B)
+        return h, h * K + self.gamma * self.B @ P @ self.A  # G (n,)
+
+    def value_matrix(self, K: np.ndarray) -> np.ndarray:
+        """``P`` of ``V(x) = -(x^T P x + c)``: ``P = Q + R K^T K + gamma A_K^T P A_K``."""
+        return self._P(self._stable_gain(K))
+
+    def value_offset(self, K: np.ndarray, sigma: float) -> float:
+        """``c = (s^2 (R + gamma B^T P B) + gamma tr(P W)) / (1 - gamma)``."""
+        return self._offset(self.value_matrix(K), sigma)
+
     def state_moment(self, K: np.ndarray, sigma: float) -> np.ndarray:
-        """Discounted state moment ``S = sum_t gamma^t E[x_t x_t^T]`` ``(n, n)``."""
-        K = self._gain(K)
-        self._require_stable(K)
-        W = self.process_cov
-        assert W is not None
-        Acl = self.closed_loop(K)
-        g = self.gamma
-        rhs = self.X0 + g * (sigma**2 * np.outer(self.B, self.B) + W) / (1.0 - g)
-        S = sla.solve_discrete_lyapunov(np.sqrt(g) * Acl, rhs)
-        return 0.5 * (S + S.T)
+        """Discounted state moment ``S = sum_t gamma^t E[x_t x_t^T]`` (n, n)."""
+        return self._S(self._stable_gain(K), sigma)
 
     def expected_return(self, K: np.ndarray, sigma: float) -> float:
-        """``J(K, s) = E[sum_t gamma^t r_t] = -(tr(P X0) + c)``; ``-inf`` if K does not
-        stabilise."""
+        """``J(K, s) = -(tr(P X0) + c)``; ``-inf`` if K does not stabilise."""
         if not self.is_stabilising(K):
             return -np.inf
         P = self.value_matrix(K)
-        return -float(np.trace(P @ self.X0)) - self.value_offset(K, sigma)
+        return -float(np.trace(P @ self.X0)) - self._offset(P, sigma)
 
     # ------------------------------------------------------------------ gradients in (K, sigma)
-    def _h_and_G(self, K: np.ndarray) -> tuple[float, np.ndarray]:
-        P = self.value_matrix(K)
-        h = float(self.R + self.gamma * self.B @ P @ self.B)
-        G = h * self._gain(K) + self.gamma * self.B @ P @ self.A  # (n,)
-        return h, G
-
     def vanilla_gradient_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
-        """``[dJ/dK, dJ/ds]`` ``(n+1,)`` = ``[-2 (h K + gamma B^T P A) S, -2 s h / (1 -
-        gamma)]``."""
-        h, G = self._h_and_G(K)
-        S = self.state_moment(K, sigma)
-        return np.r_[-2.0 * G @ S, -2.0 * sigma * h / (1.0 - self.gamma)]
+        """``[dJ/dK, dJ/ds]`` (n+1,) = ``[-2 (h K + gamma B^T P A) S, -2 s h / (1 - gamma)]``."""
+        return self.exact_sigma(K, sigma).vanilla
 
     def fisher_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
-        """Fisher information in ``(K, s)``: ``blockdiag(S / s^2, 2 / (s^2 (1 - gamma)))`` (Eq.
-        4)."""
+        """Fisher in ``(K, s)``: ``blockdiag(S / s^2, 2 / (s^2 (1 - gamma)))`` (Eq. 4)."""
+        return self._fisher(self.state_moment(K, sigma), sigma)
+
+    def _fisher(self, S: np.ndarray, sigma: float) -> np.ndarray:
         n = self.n_state
         F = np.zeros((n + 1, n + 1))
-        F[:n, :n] = self.state_moment(K, sigma) / sigma**2
+        F[:n, :n] = S / sigma**2
         F[n, n] = 2.0 / (sigma**2 * (1.0 - self.gamma))
         return F
 
     def natural_gradient_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
         """``F^-1 grad J`` in ``(K, s)``: ``[-2 s^2 (h K + gamma B^T P A), -s^3 h]`` (Eq. 6)."""
-        h, G = self._h_and_G(K)
+        K = self._stable_gain(K)
+        h, G = self._h_and_G(K, self._P(K))
         return np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
 
     # ------------------------------------------------------------------ theta = [K, eta]
     def exact(self, theta: np.ndarray) -> ExactGradients:
-        """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1
-        policy)."""
+        """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1)."""
         theta = np.asarray(theta, dtype=float)
         if theta.shape != (self.n_state + 1,):
             raise InvalidInputError(f"theta must be [K ({self.n_state}), eta], got {theta.shape}")
@@ -253,33 +249,18 @@ class LinearQuadraticTask:
 
     def exact_sigma(self, K: np.ndarray, sigma: float) -> ExactGradients:
         """As :meth:`exact`, in the coordinates ``(K, s)`` of Fig. 1 (one P and one S solve)."""
-        K = self._gain(K)
-        self._require_stable(K)
-        g_ = self.gamma
-        Acl = self.closed_loop(K)
-        P = sla.solve_discrete_lyapunov(np.sqrt(g_) * Acl.T, self.Q + self.R * np.outer(K, K))
-        P = 0.5 * (P + P.T)
-        W = self.process_cov
-        assert W is not None
-        rhs = self.X0 + g_ * (sigma**2 * np.outer(self.B, self.B) + W) / (1.0 - g_)
-        S = sla.solve_discrete_lyapunov(np.sqrt(g_) * Acl, rhs)
-        S = 0.5 * (S + S.T)
-        h = float(self.R + g_ * self.B @ P @ self.B)
-        G = h * K + g_ * self.B @ P @ self.A
-        c = (sigma**2 * h + g_ * np.trace(P @ W)) / (1.0 - g_)
-        J = -float(np.trace(P @ self.X0)) - float(c)
-        n = self.n_state
-        F = np.zeros((n + 1, n + 1))
-        F[:n, :n] = S / sigma**2
-        F[n, n] = 2.0 / (sigma**2 * (1.0 - g_))
-        vanilla = np.r_[-2.0 * G @ S, -2.0 * sigma * h / (1.0 - g_)]
+        K = self._stable_gain(K)
+        P = self._P(K)
+        S = self._S(K, sigma)
+        h, G = self._h_and_G(K, P)
+        J = -float(np.trace(P @ self.X0)) - self._offset(P, sigma)
+        vanilla = np.r_[-2.0 * G @ S, -2.0 * sigma * h / (1.0 - self.gamma)]
         natural = np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
-        return ExactGradients(J, vanilla, natural, F)
+        return ExactGradients(J, vanilla, natural, self._fisher(S, sigma))
 
     # ------------------------------------------------------------------ optimum
     def riccati(self) -> tuple[np.ndarray, np.ndarray]:
-        """Optimal gain and value matrix ``(K* (n,), P* (n, n))`` of the discounted Riccati
-        equation."""
+        """Optimal gain ``K*`` (n,) and value matrix ``P*`` (n, n) of the discounted Riccati eq."""
         g = self.gamma
         Bm = self.B.reshape(-1, 1)
         P = sla.solve_discrete_are(
@@ -289,12 +270,12 @@ class LinearQuadraticTask:
         return K, 0.5 * (P + P.T)
 
     def riccati_gain(self) -> np.ndarray:
-        """Optimal feedback gain ``K*`` ``(n,)`` for the policy mean ``u = K x``."""
+        """Optimal feedback gain ``K*`` (n,) for the policy mean ``u = K x``."""
         return self.riccati()[0]
 
     # ------------------------------------------------------------------ sampling
     def sample_start(self, rng: np.random.Generator, size: int) -> np.ndarray:
-        """``size`` start states ``(size, n)`` from ``N(mu0, Sigma0)``."""
+        """``size`` start states (size, n) from ``N(mu0, Sigma0)``."""
         return rng.multivariate_normal(self.x0_mean, self.x0_cov, size=size, method="cholesky")
 
     def step(self, x: np.ndarray, u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -312,10 +293,6 @@ class LinearQuadraticTask:
         """``r = -(x^T Q x + R u^2)`` for a batch ``x`` ``(..., n)``, ``u`` ``(...)``."""
         return -(np.einsum("...i,ij,...j->...", x, self.Q, x) + self.R * np.asarray(u) ** 2)
 
-
-# ------------------------------------------------------------------------------------------------
-# The 1-D LQR of Fig. 1
-# ------------------------------------------------------------------------------------------------
 
 #: Constants of our 1-D LQR (see module docstring).
 A_1D = 1.0

@@ -94,13 +94,7 @@ class MotorToyTask:
     # ------------------------------------------------------------------ pieces
     def dmp(self) -> DMP:
         """The primitive with zero parameters: start 0, goal 0 (learned), weights 0."""
-        return DMP(
-            n_dofs=1,
-            n_basis=self.n_basis,
-            duration_s=self.duration_s,
-            dt_s=self.dt_s,
-            learn_goal=True,
-        )
+        return DMP(1, self.n_basis, self.duration_s, self.dt_s, learn_goal=True)
 
     def exploration(self, sigma: float) -> GaussianExploration:
         """Per-step exploration with std ``sigma`` [rad/s^2] on the acceleration."""
@@ -118,12 +112,11 @@ class MotorToyTask:
 
     # ------------------------------------------------------------------ costs
     def step_costs(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Per-action costs (M, N) that sum to the rollout cost C.
+        """Per-action costs (M, N) that sum to the rollout cost C; ``q``, ``qd``: (M, K[, 1]).
 
         The action at step k (acceleration on [t_k, t_k+1)) is charged the velocity it produces,
-        ``c1 * qd[k+1]**2``; the last one also gets ``c2 * (q_N - g)**2``. ``qd[0]`` is zero (the
-        primitive starts at rest) and adds ``c1 * qd[0]**2`` to the first action. ``q``, ``qd``:
-        (M, K, 1) or (M, K).
+        ``c1 * qd[k+1]**2``; the last one also gets ``c2 * (q_N - g)**2``, the first
+        ``c1 * qd[0]**2`` (zero: the primitive starts at rest).
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
@@ -154,10 +147,7 @@ class MotorToyTask:
         unit = dmp.rollout(np.eye(n))  # (n, K, 1)
         noise = dmp.rollout(np.zeros(n), np.eye(big_n)[:, :, None])  # (N, K, 1)
         return LinearMap(
-            velocity=unit.qd[:, :, 0].T,
-            final_position=unit.q[:, -1, 0],
-            noise_velocity=noise.qd[:, :, 0].T,
-            noise_final=noise.q[:, -1, 0],
+            unit.qd[:, :, 0].T, unit.q[:, -1, 0], noise.qd[:, :, 0].T, noise.q[:, -1, 0]
         )
 
     def noise_cost(self, sigma: float) -> float:
@@ -171,9 +161,8 @@ class MotorToyTask:
     def deterministic_cost(self, theta: np.ndarray) -> np.ndarray:
         """Noise-free cost C(theta) for theta (n,) or (B, n), exact; scalar or (B,)."""
         th = np.asarray(theta, dtype=float)
-        lm = self.linear_map
-        qd = th @ lm.velocity.T
-        qn = th @ lm.final_position
+        qd = th @ self.linear_map.velocity.T
+        qn = th @ self.linear_map.final_position
         return self.c1 * np.sum(qd**2, axis=-1) + self.c2 * (qn - self.goal_rad) ** 2
 
     def expected_cost(self, theta: np.ndarray, sigma: float) -> np.ndarray:
@@ -191,14 +180,8 @@ class MotorToyTask:
         rows, rhs = self._lstsq()
         theta, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
         r = self.dmp().rollout(theta)
-        return ToyOptimum(
-            theta=theta,
-            cost=float(self.deterministic_cost(theta)),
-            t_s=r.t_s,
-            q=r.q[0, :, 0],
-            qd=r.qd[0, :, 0],
-            qdd=r.qdd[0, :, 0],
-        )
+        cost = float(self.deterministic_cost(theta))
+        return ToyOptimum(theta, cost, r.t_s, r.q[0, :, 0], r.qd[0, :, 0], r.qdd[0, :, 0])
 
     def hessian(self) -> np.ndarray:
         """Hessian of J(theta), (n, n): 2 (c1 A^T A + c2 a a^T); it does not depend on sigma."""
