@@ -3,31 +3,9 @@
 Every learner starts from the imitated primitive and learns its 70 DMP weights (7 joints x 10
 basis functions; goal and duration fixed) on the same swing with the same reward
 (:class:`nac_robot.swing.task.TBallSwingTask`) for the same number of exploration episodes.
-learn-swing's default also learns the swing's duration (one more, parameter-explored, parameter);
-the comparison leaves it out so that every learner faces the same 70-dimensional problem, and
-every job states ``learn_duration: false``.
-
-The rows (:data:`~nac_robot.comparison.hyperparameters.ROWS`):
-
-=====================  =========================================================================
-``enac_step``          episodic NAC's batch critic (each fresh batch regressed alone, then a
-                       step), per-step Gaussian noise on the primitive's acceleration (the paper's
-                       setting)
-``enac_param``         the same, Gaussian noise on the parameters held for the episode
-``reinforce``          vanilla gradient, REINFORCE with the optimal baseline, per-step exploration
-``gpomdp``             vanilla gradient, GPOMDP with the time-dependent optimal baseline, per-step
-                       exploration, effort credited per step (:mod:`nac_robot.learners.vanilla`)
-``cma_es``             CMA-ES on the parameters (:mod:`nac_robot.learners.cma_es`, ``cma``)
-``power``              PoWER, parameter exploration, importance sampling of the best rollouts
-                       (:mod:`nac_robot.learners.power`)
-``enac_table2``        episodic NAC as Table 2 writes it (:mod:`nac_robot.learners.enac`): the
-                       critic reuses earlier rollouts with exact importance weights and the actor
-                       steps once its estimate is determined and has converged; learned
-                       exploration
-``enac_table2_reuse``  the same critic, one step per batch on the whole reweighted memory
-``enac_table2_ess``    one step per batch, each shortened to keep the reweighted memory's
-                       effective sample size at ``ess_floor``
-=====================  =========================================================================
+learn-swing's default also learns the swing's duration; the comparison leaves it out so that every
+learner faces the same 70-dimensional problem, and every job states ``learn_duration: false``.
+The rows and their settings: :data:`~nac_robot.comparison.hyperparameters.ROWS`.
 
 Each job is a learn-swing run (:func:`nac_robot.swing.loop.run_learning`, without recording) in
 the job's cache folder, so a killed job resumes from its last update and a finished one is never
@@ -94,27 +72,20 @@ def compare_jobs(
             raise ConfigError(
                 f"episodes ({episodes}) must be at least {row}'s batch size ({settings.batch_size})"
             )
-        for seed in seeds:
-            jobs.append(
-                Job(
-                    learner=row,
-                    seed=int(seed),
-                    config={
-                        "episodes": int(episodes),
-                        "learn_duration": False,
-                        "hyperparameters": settings_json(settings),
-                        "reward": asdict(weights),
-                        "primitive": dmp.to_json(),
-                        "world": digest,
-                    },
-                )
-            )
+        config: dict[str, JSON] = {
+            "episodes": int(episodes),
+            "learn_duration": False,
+            "hyperparameters": settings_json(settings),
+            "reward": asdict(weights),
+            "primitive": dmp.to_json(),
+            "world": digest,
+        }
+        jobs += [Job(learner=row, seed=int(seed), config=config) for seed in seeds]
     return jobs
 
 
 def job_config(job: Mapping[str, JSON], work_dir: Path | None = None) -> LearnSwingConfig:
-    """The learn-swing run of a job: its learner's settings on the DMP weights alone (the
-    duration fixed), without recording."""
+    """The learn-swing run of a job: its learner on the DMP weights alone, without recording."""
     cfg = job["config"]
     if cfg.get("learn_duration", False):
         raise ConfigError("the comparison learns the DMP weights only (learn_duration=False)")
@@ -140,8 +111,7 @@ def build_compare_learner(job: Mapping[str, JSON]) -> Learner:
 def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
     """Sweep worker: one learner, one seed on the swing; returns its learning curve and figures.
 
-    Runs :func:`nac_robot.swing.loop.run_learning` in ``work_dir/run`` (resumed if a killed run
-    left a checkpoint there), without a recording.
+    The run lives in ``work_dir/run`` and resumes from a checkpoint a killed run left there.
     """
     config = job_config(job, Path(work_dir))
     dmp = DMP.from_json(job["config"]["primitive"])

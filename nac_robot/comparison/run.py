@@ -28,36 +28,26 @@ class CompareConfig:
 
     learners: tuple[str, ...] = LEARNERS
     """The learners compared, in table order."""
-
     seeds: int = 5
     """Seeds per learner."""
-
     seed: int = 0
     """The first seed: the seeds are seed..seed+seeds-1 (the hyperparameters were tuned on seed
     100)."""
-
     episodes: int = 300
     """Exploration episodes per run, the same for every learner."""
-
     out_dir: Path = Path("runs/compare")
     """Output folder (the table, the curves, and the cache of finished jobs)."""
-
     imitation_dir: Path = Path("runs/imitation")
     """Folder of the imitation (its primitive.npz is the start; imitated first if missing)."""
-
     n_threads: int = 0
     """Parallel jobs (processes, or Ray CPUs with --ray local); 0: every core."""
-
     ray: str | None = None
     """Run the jobs as Ray tasks: 'local' starts Ray here (loopback only), anything else is a
     cluster address for ray.init (needs the extra: pip install -e '.[ray]')."""
-
     overrides: Mapping[str, Mapping[str, JSON]] = field(default_factory=dict)
     """Per learner, hyperparameters to change (``{"enac_step": {"step_size": 0.3}}``)."""
-
     only: tuple[str, ...] | None = None
     """Run only the jobs with these keys (as printed for a failed job)."""
-
     progress: bool = True
     """Report every finished job."""
 
@@ -101,8 +91,7 @@ def run_compare(
 ) -> CompareResult:
     """Run (or complete) the comparison sweep and write its outputs; returns table and report."""
     out_dir = config.out_dir
-    primitive = ensure_imitation(config.imitation_dir, progress=config.progress)
-    dmp = DMP.load(primitive)
+    dmp = DMP.load(ensure_imitation(config.imitation_dir, progress=config.progress))
     jobs = compare_jobs(
         dmp,
         learners=config.learners,
@@ -140,12 +129,8 @@ def run_compare(
     write_json(out_dir / "table.json", table, indent=1)
     atomic_write_text(out_dir / "table.md", table_markdown(table))
     plot_curves(out_dir / "learning_curves.png", curves, reference)
-    paths = {
-        "table_json": str(out_dir / "table.json"),
-        "table_md": str(out_dir / "table.md"),
-        "plot": str(out_dir / "learning_curves.png"),
-    }
-    return CompareResult(table, report, paths)
+    paths = {"table_json": "table.json", "table_md": "table.md", "plot": "learning_curves.png"}
+    return CompareResult(table, report, {k: str(out_dir / v) for k, v in paths.items()})
 
 
 __all__ = ["CompareConfig", "CompareResult", "run_compare"]

@@ -179,8 +179,7 @@ def run_sweep(
         worker: ``"module:function"`` that runs one job (module docstring).
         n_workers: processes (or Ray CPUs for ``"local"``); default ``os.cpu_count()``.
         ray_address: None (process pool), ``"local"`` or a Ray cluster address.
-        only: run only the jobs with these keys (the others are reported from the cache, or as
-            failed with "not run" if they have no result).
+        only: run only the jobs with these keys (the others come from the cache, or fail "not run").
         on_result: called in the driver as each job finishes (progress).
     """
     cache_dir = Path(cache_dir)
@@ -200,7 +199,7 @@ def run_sweep(
     t0 = time.perf_counter()
 
     results: dict[str, JobResult] = {}
-    todo: list[tuple[str, Job]] = []
+    tasks: list[_Task] = []
     for key, job in zip(keys, jobs, strict=True):
         cached = _read_cached(cache_dir / key, job)
         if cached is not None:
@@ -208,7 +207,9 @@ def run_sweep(
         elif wanted is not None and key not in wanted:
             results[key] = JobResult(key, job, "failed", None, "not run (not in --only)")
         else:
-            todo.append((key, job))
+            (cache_dir / key).mkdir(parents=True, exist_ok=True)
+            write_json(cache_dir / key / "job.json", job.to_json())
+            tasks.append((key, job, str(cache_dir / key / "work")))
 
     def finish(key: str, job: Job, result: dict[str, JSON] | None, error: str | None) -> None:
         job_dir = cache_dir / key
@@ -223,12 +224,6 @@ def run_sweep(
         results[key] = jr
         if on_result is not None:
             on_result(jr)
-
-    tasks = []
-    for key, job in todo:
-        (cache_dir / key).mkdir(parents=True, exist_ok=True)
-        write_json(cache_dir / key / "job.json", job.to_json())
-        tasks.append((key, job, str(cache_dir / key / "work")))
 
     backend = "process" if ray_address is None else "ray"
     if tasks and ray_address is None:

@@ -1,14 +1,14 @@
 """The comparison's table and learning curves: every job's result grouped by learner.
 
-Measured per job: after every update, the distance [m] of the *mean* policy (no exploration) --
-the policy one would deploy -- against the exploration episodes used so far, plus the final mean
-policy after the whole budget. :func:`summarise` makes the table (``table.json``,
-:func:`table_markdown` for ``table.md``): per learner, episodes until the seed-mean curve first
-reaches 90 % of the best distance any method's mean policy reached (any learner, seed, update),
-the number of seeds whose own curve reaches it, final distance mean +- std over seeds, best
-distance, wall time per run. :func:`plot_curves` draws ``learning_curves.png``: distance vs
-episodes, the mean over seeds and a 95 % confidence band of that mean (Student t), one line per
-learner, the imitation's distance as a reference.
+Measured per job: after every update, the distance [m] of the *mean* policy (no exploration) -- the
+policy one would deploy -- against the exploration episodes used so far, plus the final mean policy
+after the whole budget. :func:`summarise` makes the table (``table.json``, :func:`table_markdown`
+for ``table.md``): per learner, episodes until the seed-mean curve first reaches 90 % of the best
+distance any method's mean policy reached (any learner, seed, update), the number of seeds whose own
+curve reaches it, final distance mean +- std over seeds, best distance, wall time per run.
+:func:`plot_curves` draws ``learning_curves.png``: distance vs episodes, the mean over seeds and a
+95 % confidence band of that mean (Student t), one line per learner, the imitation's distance as a
+reference.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def _nanmean(results: Sequence[Mapping[str, JSON]], key: str) -> float | None:
 
 
 def _first_reach(x: np.ndarray, y: np.ndarray, level: float) -> float | None:
-    idx = np.nonzero(y >= level)[0]
+    idx = np.flatnonzero(y >= level)
     return float(x[idx[0]]) if idx.size else None
 
 
@@ -191,16 +191,11 @@ def plot_curves(
     fig = Figure(figsize=(8, 5))
     ax = fig.subplots()
     for i, c in enumerate(curves):
-        color = f"C{i}"
-        ax.plot(
-            c.episodes,
-            c.mean,
-            "-",
-            color=color,
-            lw=1.8,
-            label=f"{c.learner} ({len(c.seeds)} seeds)",
+        label = f"{c.learner} ({len(c.seeds)} seeds)"
+        ax.plot(c.episodes, c.mean, "-", color=f"C{i}", lw=1.8, label=label)
+        ax.fill_between(
+            c.episodes, c.mean - c.ci95, c.mean + c.ci95, color=f"C{i}", alpha=0.18, lw=0
         )
-        ax.fill_between(c.episodes, c.mean - c.ci95, c.mean + c.ci95, color=color, alpha=0.18, lw=0)
     if reference_distance_m is not None:
         ax.axhline(reference_distance_m, ls="--", color="0.4", lw=1, label="imitation")
     ax.set_xlabel("exploration episodes")

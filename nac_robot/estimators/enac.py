@@ -8,11 +8,8 @@ along a rollout of length N makes the value function telescope (Eq. 11).  For ep
       \\_____________ psi (n,) ________________/                \\___ R ___/
 
 and ``M >= n + 1`` rollouts determine the natural gradient ``w`` and the constant ``J`` (the
-value of the start state, or its mean over a start-state distribution) by least squares.
-
-Episodes of different lengths: pass a ``mask`` to :func:`episode_sums`; steps where the mask is
-``False`` contribute nothing to ``psi`` nor to ``R`` (equivalent to zero-padding ``grad_log_pi`` and
-``rewards``).
+value of the start state, or its mean over a start-state distribution) by least squares. Episodes
+of different lengths: steps outside the ``mask`` of :func:`episode_sums` contribute nothing.
 """
 
 from __future__ import annotations

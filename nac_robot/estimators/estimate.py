@@ -5,8 +5,7 @@ Every estimator (:mod:`~nac_robot.estimators.enac`, :mod:`~nac_robot.estimators.
 :mod:`~nac_robot.estimators.steps` turn it into an update. :func:`solve_regression` regularises
 and reports an ill-conditioned or singular regression instead of returning NaN.
 
-References:
-    J. Peters, S. Schaal, "Natural Actor-Critic", Neurocomputing 71 (2008) 1180-1190.
+Reference: J. Peters, S. Schaal, "Natural Actor-Critic", Neurocomputing 71 (2008) 1180-1190.
 """
 
 from __future__ import annotations
@@ -25,24 +24,17 @@ MAX_CONDITION = 1e12
 class GradientEstimate(NamedTuple):
     """One gradient estimate of the expected return J(theta).
 
-    Attributes:
-        w: The estimate: the natural gradient ``F^-1 dJ/dtheta`` for the NAC estimators (Eq. 6),
-            the vanilla gradient ``dJ/dtheta`` for REINFORCE / GPOMDP. # (n,)
-        J: Estimated expected return: the regression constant of Eq. 12 (eNAC), the value of the
-            start states (LSTD-Q), or the mean return of the batch (vanilla).
-        fisher: The Fisher-information estimate implied by the data, or ``None`` if the estimator
-            does not form one. # (n, n)
-        condition_number: 2-norm condition number of the regression (normal-equation) matrix
-            before regularisation; ``inf`` if it is singular, ``1.0`` without a regression.
-        regularised: ``True`` if a ridge had to be added because the regression was singular or
-            its condition number exceeded :data:`MAX_CONDITION`.
+    ``w`` (n,) is the natural gradient ``F^-1 dJ/dtheta`` for the NAC estimators (Eq. 6), the
+    vanilla gradient ``dJ/dtheta`` for REINFORCE / GPOMDP. ``J`` is the regression constant of
+    Eq. 12 (eNAC), the value of the start states (LSTD-Q), or the mean return of the batch
+    (vanilla).
     """
 
     w: np.ndarray
     J: float
-    fisher: np.ndarray | None
-    condition_number: float
-    regularised: bool
+    fisher: np.ndarray | None  # (n, n) the Fisher information the data imply; None: not formed
+    condition_number: float  # 2-norm, of the normal equations before any ridge (inf: singular)
+    regularised: bool  # a ridge was added: singular, or condition above MAX_CONDITION
 
 
 class RegressionSolution(NamedTuple):

@@ -1,14 +1,11 @@
 r"""The eNAC regression of Eq. 12 with importance weights and a ridge in the Fisher metric.
 
-Episodic NAC (Table 2) regresses each rollout's return on ``[psi, 1]`` (Eq. 12). Two things are
-added here, both keeping Theorem 1's covariance:
-
-* **weights** ``v_m`` per rollout (self-normalised importance weights of rollouts reused from
-  earlier policies, :mod:`nac_robot.estimators.importance`): the weighted least-squares problem
-  ``min sum_m v_m (psi_m^T w + J - R_m)^2``;
-* a **ridge in the Fisher metric**, ``+ lambda w^T F w`` with the exact Fisher information ``F``.
-
-With the weighted means :math:`\bar\psi, \bar R` the normal equations are
+Episodic NAC (Table 2) regresses each rollout's return on ``[psi, 1]`` (Eq. 12). Added here, both
+keeping Theorem 1's covariance: **weights** ``v_m`` per rollout (self-normalised importance weights
+of rollouts reused from earlier policies, :mod:`nac_robot.estimators.importance`), so the problem
+is ``min sum_m v_m (psi_m^T w + J - R_m)^2``, and a **ridge in the Fisher metric**,
+``+ lambda w^T F w`` with the exact Fisher information ``F``. With the weighted means
+:math:`\bar\psi, \bar R` the normal equations are
 
 .. math::
 
@@ -31,8 +28,6 @@ prior that is isotropic in the KL geometry) when :math:`\lambda = s^2/(\tau^2 M_
 :math:`\lambda\to\infty`, :math:`w \to F^{-1}b/\lambda`: the exact inverse Fisher times the
 vanilla (likelihood-ratio) gradient estimate, i.e. the natural-evolution-strategies estimate;
 as :math:`\lambda\to 0`, the eNAC regression.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
@@ -135,17 +130,17 @@ def enac_fisher_ridge(
     b_t = X.T @ y
     eig, vec = np.linalg.eigh(0.5 * (a_t + a_t.T))
     top = float(eig.max()) if eig.size else 0.0
+    tol = PINV_RCOND * max(top, 1e-300)
     if ridge > 0:
         coef = 1.0 / (np.maximum(eig, 0.0) + ridge)
         dof = float(np.sum(np.maximum(eig, 0.0) / (np.maximum(eig, 0.0) + ridge)))
     else:
-        keep = eig > PINV_RCOND * max(top, 1e-300)
+        keep = eig > tol
         coef = np.where(keep, 1.0 / np.where(keep, eig, 1.0), 0.0)
         dof = float(np.sum(keep))
     y_w = vec @ (coef * (vec.T @ b_t))  # (n,) whitened solution
     w = np.linalg.solve(L.T, y_w)
-    full_rank = bool(np.all(eig > PINV_RCOND * max(top, 1e-300)))
-    cond = float(top / eig.min()) if full_rank else float("inf")
+    cond = float(top / eig.min()) if np.all(eig > tol) else float("inf")
     J = r_bar - float(psi_bar @ w)
     return RegressionEstimate(w, J, F, cond, dof, float(ridge))
 

@@ -3,23 +3,15 @@ r"""Importance weights for reusing rollouts of earlier policies, and their effec
 A rollout :math:`\tau_m` drawn under policy :math:`\pi_{k(m)}` is an exact sample of the current
 policy :math:`\pi` after weighting with :math:`\pi(\tau_m)/\pi_{k(m)}(\tau_m)`. When the memory
 holds rollouts of K policies (``n_k`` of each), the *mixture* (balance-heuristic, Veach & Guibas
-1995) weight treats the whole memory as one sample of the mixture
-:math:`q = \sum_k (n_k/N)\,\pi_k`:
-
-.. math::
-
-    w_m = \frac{\pi(\tau_m)}{\sum_k (n_k/N)\,\pi_k(\tau_m)},
-
-which is never larger than ``N / n_{k(m)}`` times the plain weight's bound and removes most of
-its variance when neighbouring policies overlap. The self-normalised weights
-:math:`\bar w_m = w_m / \sum_j w_j` give consistent weighted averages (and a consistent weighted
-regression, Eq. 12).
+1995) weight :math:`w_m = \pi(\tau_m)/\sum_k (n_k/N)\,\pi_k(\tau_m)` treats the whole memory as one
+sample of the mixture :math:`q = \sum_k (n_k/N)\,\pi_k`; it is never larger than ``N / n_{k(m)}``
+times the plain weight's bound and removes most of its variance when neighbouring policies overlap.
+The self-normalised weights :math:`\bar w_m = w_m / \sum_j w_j` give consistent weighted averages
+(and a consistent weighted regression, Eq. 12).
 
 Effective sample size (Kong 1992): :math:`\mathrm{ESS} = (\sum_m w_m)^2/\sum_m w_m^2`. For a
 Gaussian policy moved by a KL divergence :math:`\delta`, the log weight of a single old sample has
 variance :math:`2\delta` (to second order) and :math:`\mathrm{ESS}/N \approx e^{-2\delta}`.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
@@ -74,8 +66,7 @@ def normalised_weights(log_weights: np.ndarray) -> np.ndarray:
 
 def effective_sample_size(log_weights: np.ndarray) -> float:
     """Kong's ESS ``(sum w)^2 / sum w^2`` of the weights ``exp(log_weights)``, in ``[1, M]``."""
-    w = normalised_weights(log_weights)
-    return float(1.0 / np.sum(w**2))
+    return float(1.0 / np.sum(normalised_weights(log_weights) ** 2))
 
 
 def truncated_log_weights(log_weights: np.ndarray, max_ratio: float) -> np.ndarray:
@@ -84,9 +75,7 @@ def truncated_log_weights(log_weights: np.ndarray, max_ratio: float) -> np.ndarr
     if not (np.isfinite(max_ratio) and max_ratio >= 1.0):
         raise InvalidInputError(f"max_ratio must be >= 1, got {max_ratio}")
     lw = np.asarray(log_weights, dtype=float)
-    w = normalised_weights(lw)
-    cap = max_ratio / lw.size
-    return np.log(np.minimum(w, cap))
+    return np.log(np.minimum(normalised_weights(lw), max_ratio / lw.size))
 
 
 __all__ = [

@@ -13,11 +13,10 @@ is solved by LSTD(lambda) with the basis functions of Eq. 10,
     [v; w]  = A^-1 b                                              (Table 1, lines 4.1-4.3)
 
 The actor that uses this critic is :class:`nac_robot.learners.actor_critic.NaturalActorCritic`.
-
 :class:`LSTDQCritic` keeps the statistics for a *batch* of ``P`` independent learners (one stream
 each), so one numpy call advances e.g. the 100 initial policies of Fig. 3 at once.
-:func:`quadratic_features` is the value basis that makes the critic exact on linear-quadratic tasks
-(``V(x) = -(x^T P x + c)``).
+:func:`quadratic_features` is the value basis that makes the critic exact on linear-quadratic
+tasks (``V(x) = -(x^T P x + c)``).
 """
 
 from __future__ import annotations
@@ -136,10 +135,8 @@ class LSTDQCritic:
         if not 0.0 <= beta <= 1.0:
             raise InvalidInputError(f"forgetting factor beta must be in [0, 1], got {beta}")
         sel = np.ones(self.batch, dtype=bool) if which is None else np.asarray(which, dtype=bool)
-        self.A[sel] *= beta
-        self.b[sel] *= beta
-        self.z[sel] *= beta
-        self.count[sel] *= beta
+        for stat in (self.A, self.b, self.z, self.count):
+            stat[sel] *= beta
 
 
 def lstdq_gradient(

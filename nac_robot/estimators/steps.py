@@ -1,13 +1,9 @@
 """Step rules: how a gradient estimate becomes a parameter update.
 
-The actor update is either
-
-* a fixed learning rate, ``theta <- theta + alpha * w`` (Table 1 line 5.1; Table 2), or
-* a step of fixed length in the Fisher metric, i.e. a bound on the (second-order) KL divergence
-  between the old and new policy, :func:`fisher_normalised_step`, or the fixed rate capped by
-  that bound, :func:`trust_region_step`.
-
-The paper maximises the expected return, so every step here is an *ascent* step.
+The actor update is a fixed learning rate, ``theta <- theta + alpha * w`` (Table 1 line 5.1;
+Table 2), a step of fixed length in the Fisher metric (a bound on the second-order KL divergence
+between the old and new policy, :func:`fisher_normalised_step`), or the fixed rate capped by that
+bound (:func:`trust_region_step`). Every step is an *ascent* step: the paper maximises the return.
 """
 
 from __future__ import annotations

@@ -1,8 +1,7 @@
 """'Vanilla' likelihood-ratio policy gradients: REINFORCE and GPOMDP, variance-optimal baselines.
 
-These are the baselines the paper compares episodic NAC against (Sections 4.1-4.2).  Both estimate
-the ordinary gradient ``dJ/dtheta`` of the expected discounted return of a rollout of T steps,
-``J(theta) = E[ sum_t gamma^t r_t ]``.
+The baselines the paper compares episodic NAC against (Sections 4.1-4.2); both estimate the
+ordinary gradient of ``J(theta) = E[ sum_t gamma^t r_t ]`` over rollouts of T steps.
 
 * REINFORCE (Williams 1992): ``g_k = E[ (sum_t d_k log pi_t) (R - b_k) ]`` with the
   per-component variance-optimal constant baseline
@@ -15,11 +14,10 @@ the ordinary gradient ``dJ/dtheta`` of the expected discounted return of a rollo
 
 Baselines are estimated from the same batch (the usual practice; the resulting bias is O(1/M)).
 
-Episodes of different lengths: pass ``mask`` ``(M, T)``.  Invalid steps are zero-padded (their
-``grad log pi`` and reward set to 0).  The GPOMDP baseline is applied at *every* time index, padded
-or not, because whether step t exists depends on the earlier actions; subtracting the baseline only
-on valid steps would bias the estimate, whereas ``E[sum_{tau<=t} grad log pi_tau] = 0`` with
-zero-padding holds for every t.
+Episodes of different lengths: pass ``mask`` (M, T); invalid steps are zero-padded. The GPOMDP
+baseline is applied at *every* time index, padded or not, because whether step t exists depends on
+the earlier actions: subtracting it only on valid steps would bias the estimate, whereas
+``E[sum_{tau<=t} grad log pi_tau] = 0`` with zero-padding holds for every t.
 """
 
 from __future__ import annotations

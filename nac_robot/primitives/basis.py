@@ -19,9 +19,9 @@ DEFAULT_ALPHA_X = math.log(100.0)
 
 
 def phase_closed_form(t_s: np.ndarray, duration_s: float, alpha_x: float) -> np.ndarray:
-    """Phase :math:`x(t) = \\exp(-\\alpha_x t/\\tau)`, the solution of the canonical system.
+    """Phase :math:`x(t) = \\exp(-\\alpha_x t/\\tau)` (K,) at times ``t_s`` (K,) [s].
 
-    :math:`\\tau\\dot x = -\\alpha_x x`, :math:`x(0) = 1`. ``t_s``: (K,) time [s]; returns (K,).
+    The solution of the canonical system :math:`\\tau\\dot x = -\\alpha_x x`, :math:`x(0) = 1`.
     """
     return np.exp(-alpha_x * np.asarray(t_s, dtype=float) / duration_s)
 
@@ -42,12 +42,10 @@ def derivatives(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Velocity and acceleration of a uniformly sampled trajectory (Savitzky-Golay derivatives).
 
-    A cubic polynomial is fitted by least squares in a sliding window of ``window`` samples (odd,
-    default about 2% of the samples, at least 7) and differentiated: exact for cubics, robust to
-    measurement noise, and well defined at the ends (the end windows are fitted, not padded).
-
-    ``t_s``: (T,) uniform time [s]; ``q``: (T, D) [rad]. Returns ``qd`` (T, D) [rad/s] and
-    ``qdd`` (T, D) [rad/s^2].
+    ``t_s``: (T,) uniform time [s]; ``q``: (T, D) [rad]. Returns ``qd`` (T, D) [rad/s] and ``qdd``
+    (T, D) [rad/s^2]. A cubic is fitted by least squares in a sliding window of ``window`` samples
+    (odd, default about 2% of the samples, at least 7) and differentiated: exact for cubics, robust
+    to measurement noise, and well defined at the ends (the end windows are fitted, not padded).
     """
     n = q.shape[0]
     dt = float(t_s[1] - t_s[0])

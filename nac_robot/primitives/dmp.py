@@ -1,8 +1,8 @@
 r"""Discrete dynamic movement primitives (DMPs) with one shared phase, in plain numpy.
 
 A DMP turns a small parameter vector theta (basis weights, optionally goals) into a smooth
-point-to-point joint trajectory; the learners only ever see theta (Section 4.2 of Peters & Schaal,
-Neurocomputing 71, 2008, Eq. 13: :math:`\dot q_{d} = h(q_d, z, g, \tau, \theta)`).
+point-to-point joint trajectory; the learners only ever see theta (Peters & Schaal 2008, Section
+4.2, Eq. 13: :math:`\dot q_{d} = h(q_d, z, g, \tau, \theta)`).
 
 Equations (per degree of freedom, all DOFs share the phase :math:`x`):
 
@@ -40,14 +40,11 @@ f(x)(g-y_0)`:
 The price: a new goal does not rescale the demonstrated shape (it is added to it), which is what a
 joint-space swing wants.
 
-Integration is semi-implicit (symplectic) Euler at a fixed step :math:`\Delta t`; the phase uses its
-exact discrete solution :math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`. With acceleration
-:math:`\ddot y_k = \mu_k + \epsilon_k` (mean from the equations above, optional exploration noise
-:math:`\epsilon_k` [rad/s^2]):
-
-.. math::
-
-    \dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k,\qquad y_{k+1} = y_k + \Delta t\,\dot y_{k+1}.
+Integration is semi-implicit (symplectic) Euler at a fixed step :math:`\Delta t`,
+:math:`\dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k`, :math:`y_{k+1} = y_k + \Delta t\,\dot
+y_{k+1}`, with :math:`\ddot y_k = \mu_k + \epsilon_k` (the mean from the equations above, optional
+exploration noise :math:`\epsilon_k` [rad/s^2]); the phase uses its exact discrete solution
+:math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`.
 
 Parameter vector (what a learner sees): ``theta = [w.ravel(), g]`` with ``w`` of shape
 ``(n_dofs, n_basis)`` in DOF-major order, the goals appended only when ``learn_goal`` is true.
@@ -122,8 +119,7 @@ class DMP:
         alpha_z: spring damping gain [1].
         beta_z: spring stiffness ratio [1]; default ``alpha_z / 4`` (critically damped).
         alpha_x: phase decay [1]; default ``ln 100`` so that :math:`x(\\tau) = 0.01`.
-        start: (D,) start position :math:`y_0` [rad]; default zeros.
-        goal: (D,) goal :math:`g` [rad]; default zeros.
+        start, goal: (D,) start :math:`y_0` and goal :math:`g` [rad]; default zeros.
         weights: (D, n_basis) forcing weights [rad]; default zeros.
         learn_goal: whether the goals are part of the flat parameter vector.
     """
@@ -141,19 +137,17 @@ class DMP:
     learn_goal: bool = False
 
     def __post_init__(self) -> None:
-        if int(self.n_dofs) != self.n_dofs or self.n_dofs < 1:
-            raise ConfigError(f"n_dofs must be a positive integer, got {self.n_dofs}")
-        if int(self.n_basis) != self.n_basis or self.n_basis < 1:
-            raise ConfigError(f"n_basis must be a positive integer, got {self.n_basis}")
+        set_ = object.__setattr__
+        for name in ("n_dofs", "n_basis"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ConfigError(f"{name} must be a positive integer, got {value}")
+            set_(self, name, int(value))
         for name in ("duration_s", "dt_s", "alpha_z"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be a positive finite number, got {value}")
-        set_ = object.__setattr__
-        for name in ("n_dofs", "n_basis"):
-            set_(self, name, int(getattr(self, name)))
-        for name in ("duration_s", "dt_s", "alpha_z"):
-            set_(self, name, float(getattr(self, name)))
+            set_(self, name, float(value))
         set_(self, "beta_z", float(self.alpha_z / 4.0 if self.beta_z is None else self.beta_z))
         set_(self, "alpha_x", float(DEFAULT_ALPHA_X if self.alpha_x is None else self.alpha_x))
         set_(self, "learn_goal", bool(self.learn_goal))
@@ -175,7 +169,6 @@ class DMP:
         for name in ("start", "goal", "weights"):
             getattr(self, name).setflags(write=False)
 
-    # ------------------------------------------------------------------ parameters
     @property
     def n_params(self) -> int:
         """Length of the flat parameter vector: ``D * n_basis`` (+ ``D`` with ``learn_goal``)."""
@@ -224,7 +217,6 @@ class DMP:
             g = np.broadcast_to(self.goal, (p.shape[0], self.n_dofs)).copy()
         return w, g
 
-    # ------------------------------------------------------------------ time and basis
     def _check_step(self, duration_s: float) -> None:
         assert self.alpha_z is not None
         ratio = self.alpha_z * self.dt_s / duration_s
@@ -265,7 +257,6 @@ class DMP:
         assert self.beta_z is not None
         return self.alpha_z * self.beta_z / duration_s**2, self.alpha_z / duration_s
 
-    # ------------------------------------------------------------------ dynamics
     def mean_acceleration(
         self,
         params: np.ndarray | None,
@@ -434,7 +425,6 @@ class DMP:
                 jac[:, d, self.n_dofs * nb + d] = kp * (1.0 - phase)
         return jac
 
-    # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write the primitive to an ``.npz`` file (config and arrays); returns the path."""
         return save_arguments(path, self.arguments())

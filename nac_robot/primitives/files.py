@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable, Mapping
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -21,9 +22,7 @@ FILE_FORMAT = "nac_robot.dmp/1"
 """The ``format`` entry of a primitive's ``.npz`` file."""
 
 
-def _floats(value: object) -> np.ndarray:
-    return np.asarray(value, dtype=float)
-
+_floats = partial(np.asarray, dtype=float)
 
 FIELDS: dict[str, Callable[[Any], Any]] = {
     "n_dofs": int,

@@ -32,22 +32,16 @@ class FitSettings:
 
     dt_s: float | None = None
     """Integration step of the fitted DMP [s]; None: the demonstration's sample spacing."""
-
     regularisation: float = 1e-6
     """Relative ridge :math:`\\lambda >= 0` of the least-squares fit of the weights."""
-
     alpha_z: float = 25.0
     """Spring damping gain [1]."""
-
     beta_z: float | None = None
     """Spring stiffness ratio [1]; None: ``alpha_z / 4`` (critically damped)."""
-
     alpha_x: float | None = None
     """Phase decay [1]; None: ``ln 100``."""
-
     learn_goal: bool = False
     """Whether the goals are part of the fitted primitive's flat parameter vector."""
-
     derivative_window: int | None = None
     """Samples per Savitzky-Golay window (odd) for estimated derivatives; None: about 2 %."""
 
@@ -85,25 +79,22 @@ def fit_dmp(
 ) -> DMP:
     """Fit a DMP to a demonstration by regularised least squares on the forcing term.
 
-    Args:
-        t_s: Strictly increasing time [s]; resampled (cubic spline) to a uniform grid if its
-            spacing varies by more than 0.1 %. # (T,)
-        q: Positions [rad]. # (T, D) or (T,)
-        n_basis: Basis functions per DOF.
-        qd: Velocities [rad/s] if known; otherwise Savitzky-Golay derivatives of ``q``
-            (:func:`~nac_robot.primitives.basis.derivatives`). # (T, D)
-        qdd: Accelerations [rad/s^2] if known, likewise. # (T, D)
-        settings: Step, ridge, gains and derivative window (defaults: :class:`FitSettings`).
+    Start and goal of the fitted primitive are the path's ends, its duration the path's.
 
-    Returns:
-        The fitted primitive: start and goal the path's ends, duration the path's.
+    Args:
+        t_s: (T,) strictly increasing time [s]; resampled (cubic spline) to a uniform grid if its
+            spacing varies by more than 0.1 %.
+        q: (T, D) or (T,) positions [rad].
+        qd: (T, D) velocities [rad/s] if known; otherwise Savitzky-Golay derivatives of ``q``
+            (:func:`~nac_robot.primitives.basis.derivatives`).
+        qdd: (T, D) accelerations [rad/s^2] if known, likewise.
+        settings: step, ridge, gains and derivative window (defaults: :class:`FitSettings`).
     """
     s = settings if settings is not None else FitSettings()
     t, y = _checked_path(t_s, q)
     steps = np.diff(t)
     if s.regularisation < 0 or not np.isfinite(s.regularisation):
         raise ConfigError(f"regularisation must be >= 0, got {s.regularisation}")
-    given = [a is not None for a in (qd, qdd)]
     t = t - t[0]
     tau = float(t[-1])
     mean_step = tau / (t.shape[0] - 1)
@@ -116,7 +107,7 @@ def fit_dmp(
         yd = None if yd is None else CubicSpline(t, yd, axis=0)(t_u)
         ydd = None if ydd is None else CubicSpline(t, ydd, axis=0)(t_u)
         t = t_u
-    if not all(given):
+    if yd is None or ydd is None:
         sg_qd, sg_qdd = derivatives(t, y, s.derivative_window)
         yd = sg_qd if yd is None else yd
         ydd = sg_qdd if ydd is None else ydd
@@ -137,9 +128,8 @@ def fit_dmp(
     kp = dmp.alpha_z * dmp.beta_z
     x = phase_closed_form(t, tau, dmp.alpha_x)
     g, y0 = y[-1], y[0]
-    f_target = (tau**2 * ydd - dmp.alpha_z * (dmp.beta_z * (g - y) - tau * yd)) / kp + (g - y0) * x[
-        :, None
-    ]  # (T, D)
+    f_target = (tau**2 * ydd - dmp.alpha_z * (dmp.beta_z * (g - y) - tau * yd)) / kp
+    f_target = f_target + (g - y0) * x[:, None]  # (T, D)
     phi = dmp.basis(x)  # (T, nb)
     gram = phi.T @ phi / t.shape[0]
     lam = s.regularisation * max(float(np.trace(gram)) / n_basis, 1e-300)
@@ -148,23 +138,14 @@ def fit_dmp(
 
 
 class PrimitiveFit(NamedTuple):
-    """A DMP fitted to joint paths (the swing's: its IK paths), its rollout and the fit error.
+    """A DMP fitted to joint paths (the swing's: its IK paths), its rollout and the fit error."""
 
-    Attributes:
-        dmp: The fitted primitive (D DOFs, one shared phase).
-        t_s: Rollout times [s], from 0 in steps of ``dmp.dt_s``. # (K,)
-        q_rad: Rollout joint angles [rad]. # (K, D)
-        qd_radps: Rollout joint velocities [rad/s]. # (K, D)
-        rmse_rad: RMS of (rollout - path) per joint, over the rollout times [rad]. # (D,)
-        motion_range_rad: Range (max - min) of each joint along the path [rad]. # (D,)
-    """
-
-    dmp: DMP
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    qd_radps: np.ndarray
-    rmse_rad: np.ndarray
-    motion_range_rad: np.ndarray
+    dmp: DMP  # the fitted primitive (D DOFs, one shared phase)
+    t_s: np.ndarray  # (K,) rollout times [s], from 0 in steps of dmp.dt_s
+    q_rad: np.ndarray  # (K, D) rollout joint angles [rad]
+    qd_radps: np.ndarray  # (K, D) rollout joint velocities [rad/s]
+    rmse_rad: np.ndarray  # (D,) RMS of (rollout - path) per joint over the rollout times [rad]
+    motion_range_rad: np.ndarray  # (D,) range (max - min) of each joint along the path [rad]
 
 
 def fit_primitive(
@@ -175,28 +156,19 @@ def fit_primitive(
     dt_s: float = 0.002,
     regularisation: float = 1e-6,
 ) -> PrimitiveFit:
-    """Fit the joint paths into one multi-DOF DMP with a shared phase (paper Eq. 13).
+    """Fit joint paths ``q_rad`` (T, D) [rad] at times ``t_s`` (T,) [s] into one DMP (Eq. 13).
 
-    The supervised first step of imitation learning (Sec. 4.2): the weights of each joint's forcing
-    term are found by regularised least squares (:func:`fit_dmp`); start, goal
-    and duration are the path's. The rollout is compared with the path linearly interpolated to the
-    rollout's times.
-
-    Args:
-        t_s: Path times [s]. # (T,)
-        q_rad: Joint paths [rad]. # (T, D)
-        n_basis: Gaussian basis functions per joint.
-        dt_s: Integration step of the primitive [s].
+    The supervised first step of imitation learning (Sec. 4.2), by :func:`fit_dmp` with
+    integration step ``dt_s`` [s]; the rollout is compared with the path linearly interpolated to
+    the rollout's times.
     """
     t = np.asarray(t_s, dtype=float) - float(t_s[0])
     q = np.asarray(q_rad, dtype=float)
     dmp = fit_dmp(t, q, n_basis, settings=FitSettings(dt_s=dt_s, regularisation=regularisation))
-    rollout = dmp.rollout()
-    q_fit, qd_fit = rollout.q[0], rollout.qd[0]  # (K, D)
-    t_fit = rollout.t_s
-    q_ref = np.stack([np.interp(t_fit, t, q[:, j]) for j in range(q.shape[1])], axis=1)
-    rmse = np.sqrt(np.mean((q_fit - q_ref) ** 2, axis=0))
-    return PrimitiveFit(dmp, t_fit, q_fit, qd_fit, rmse, np.ptp(q, axis=0))
+    r = dmp.rollout()
+    q_ref = np.stack([np.interp(r.t_s, t, q[:, j]) for j in range(q.shape[1])], axis=1)
+    rmse = np.sqrt(np.mean((r.q[0] - q_ref) ** 2, axis=0))
+    return PrimitiveFit(dmp, r.t_s, r.q[0], r.qd[0], rmse, np.ptp(q, axis=0))
 
 
 __all__ = ["FitSettings", "PrimitiveFit", "fit_dmp", "fit_primitive"]

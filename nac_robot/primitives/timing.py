@@ -20,15 +20,10 @@ itself is not clipped)."""
 
 
 def timed_primitive(dmp: DMP, theta: np.ndarray) -> DMP:
-    """The primitive ``dmp`` with parameters ``theta[:-1]`` and log time scale ``s = theta[-1]``.
+    """``dmp`` with parameters ``theta[:-1]`` and log time scale ``s = theta[-1]`` (n_params + 1,).
 
-    Args:
-        dmp: The primitive at its own duration ``tau_0``.
-        theta: Its flat parameters followed by ``s``; ``s`` is clipped to
-            :data:`LOG_TIME_SCALE_BOUNDS`. # (n_params + 1,)
-
-    Returns:
-        The primitive with duration ``tau_0 exp(s)`` and step ``dt exp(s)``.
+    The result has duration ``tau_0 exp(s)`` and step ``dt exp(s)``, ``tau_0`` the duration of
+    ``dmp``, with ``s`` clipped to :data:`LOG_TIME_SCALE_BOUNDS`.
     """
     k = math.exp(float(np.clip(theta[-1], *LOG_TIME_SCALE_BOUNDS)))
     return dmp.replace(duration_s=dmp.duration_s * k, dt_s=dmp.dt_s * k).with_params(theta[:-1])

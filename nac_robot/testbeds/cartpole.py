@@ -10,25 +10,24 @@ force ``u = F`` [N] is held constant over each sample (zero-order hold) and the 
 integrated with classical Runge-Kutta (RK4, :data:`SUBSTEPS` sub-steps per sample).
 
 **Sign convention.** With the equations exactly as printed and the policy mean ``u = K x``, the
-Riccati gain of the linearised system is ``[5.77, 11.22, +82.24, +21.34]``; the paper reports
-``K ~ [5.71, 11.3, -82.1, -21.6]``. The magnitudes agree (within 1.2 %, see
-:mod:`nac_robot.testbeds.linear_quadratic` for the discretisation and discount) and the
-theta-gains have the opposite sign, so the paper's state measures the angle the other way. We
-adopt the paper's convention: the state is ``x = [x, xdot, theta, thetadot]`` with ``theta = -phi``
-(positive when the pole leans towards -x), i.e. the integrated equations are::
+Riccati gain of the linearised system is ``[5.77, 11.22, +82.24, +21.34]``; the paper reports ``K ~
+[5.71, 11.3, -82.1, -21.6]``. The magnitudes agree (within 1.2 %, see
+:mod:`nac_robot.testbeds.linear_quadratic` for the discretisation and discount) and the theta-gains
+have the opposite sign, so the paper's state measures the angle the other way. We adopt the paper's
+convention: the state is ``x = [x, xdot, theta, thetadot]`` with ``theta = -phi`` (positive when the
+pole leans towards -x), i.e. the integrated equations are::
 
     xdd    = (F + m g sin(theta) cos(theta) - m l thetad^2 sin(theta)) / (mc + m sin(theta)^2)
     thetadd = (g sin(theta) + xdd cos(theta)) / l
 
-Reward ``r = -(x^T Q x + R u^2)``, ``Q = diag(1.25, 1, 12, 0.25)``, ``R = 0.01``. If the pole
-leaves ``|theta| <= pi/6 rad`` or the cart ``|x| <= 1.5 m``, the state is reset to a fresh draw from
-the start-state distribution (:meth:`CartPole.step_with_reset`). We read the reset as a restart of
-data collection: the objective is the discounted return of the dynamics from the start-state
+Reward ``r = -(x^T Q x + R u^2)``, ``Q = diag(1.25, 1, 12, 0.25)``, ``R = 0.01``. If the pole leaves
+``|theta| <= pi/6 rad`` or the cart ``|x| <= 1.5 m``, the state is reset to a fresh draw from the
+start-state distribution (:meth:`CartPole.step_with_reset`). We read the reset as a restart of data
+collection: the objective is the discounted return of the dynamics from the start-state
 distribution, and the transition that left the region is kept with the state it actually reached
-(otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state).
-The paper does not give the start-state distribution; ours is Gaussian with std
-``[0.02 m, 0.02 m/s, 0.01 rad, 0.01 rad/s]`` (:data:`START_STD`), redrawn until inside the
-admissible region.
+(otherwise, with negative rewards, failing would be rewarded by the teleport to a calm state). The
+paper does not give the start-state distribution; ours is Gaussian with std ``[0.02 m, 0.02 m/s,
+0.01 rad, 0.01 rad/s]`` (:data:`START_STD`), redrawn until inside the admissible region.
 """
 
 from __future__ import annotations
@@ -86,7 +85,6 @@ class CartPole:
     def R(self) -> float:
         return R_COST
 
-    # ------------------------------------------------------------------ physics
     def derivatives(self, state: np.ndarray, force: np.ndarray) -> np.ndarray:
         """``d/dt [x, xd, theta, thetad]`` (..., 4) for force (...) [N]."""
         x_d, th, th_d = state[..., 1], state[..., 2], state[..., 3]
@@ -127,7 +125,6 @@ class CartPole:
             + self.m * self.g * self.l * np.cos(th)
         )
 
-    # ------------------------------------------------------------------ task
     def reward(self, state: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``r = -(x^T Q x + R u^2)``, (...)."""
         q = np.asarray(Q_DIAG)
@@ -174,7 +171,6 @@ class CartPole:
             nxt[reset] = self.sample_start(rng, int(reset.sum()))
         return r, reached, nxt, reset
 
-    # ------------------------------------------------------------------ linearisation
     def linear_continuous(self) -> tuple[np.ndarray, np.ndarray]:
         """``Ac`` (4, 4), ``Bc`` (4,) of the dynamics linearised about upright rest."""
         m, mc, g, l = self.m, self.mc, self.g, self.l

@@ -23,23 +23,19 @@ Closed forms, with ``A_K = A + B K`` (must satisfy ``rho(sqrt(gamma) A_K) < 1``)
 The advantage function of this task lies exactly in the span of the compatible features
 ``grad log pi`` (Fig. 2), so eNAC and LSTD-Q with a quadratic value basis estimate exactly this
 ``w``. In ``theta = [K, eta]`` coordinates the chain rule with ``s' = ds/deta`` gives
-``dJ/deta = s' dJ/ds``, ``F_eta = s'^2 F_s`` and ``w_eta = w_s / s'``.
+``dJ/deta = s' dJ/ds``, ``F_eta = s'^2 F_s`` and ``w_eta = w_s / s'``. The Riccati gain
+``K* = -gamma (R + gamma B^T P* B)^-1 B^T P* A`` maximises J for every ``s`` (the exploration
+enters additively; certainty equivalence).
 
-The Riccati gain ``K* = -gamma (R + gamma B^T P* B)^-1 B^T P* A`` maximises J for every ``s`` (the
-exploration enters additively; certainty equivalence).
+Cart-pole (Section 4.1, :mod:`nac_robot.testbeds.cartpole`): the paper's ``K* ~ [5.71, 11.3,
+-82.1, -21.6]`` is reproduced by the zero-order-hold discretisation (:func:`zoh_discretise`) at
+``h = 1/60 s`` with discount gamma = 0.99, cost on ``(x_t, u_t)``, policy mean ``u = +K x``
+(``tests/test_cartpole.py`` holds it to 1.2 %; the README compares Euler and gamma = 1).
 
-Cart-pole (Section 4.1): the paper's ``K* ~ [5.71, 11.3, -82.1, -21.6]`` is reproduced by the
-**zero-order-hold** (exact for a force held constant over each sample, :func:`zoh_discretise`)
-discretisation at ``h = 1/60 s`` with discount **gamma = 0.99**, cost on ``(x_t, u_t)``, policy
-mean ``u = +K x`` (``tests/test_cartpole.py`` holds it to 1.2 %; the README compares the Euler
-discretisation and gamma = 1). Sign convention: the signs of the x- and theta-gains are opposite,
-which with the equations as printed in the paper requires theta to be positive when the pole
-leans towards -x; see :mod:`nac_robot.testbeds.cartpole`.
-
-The 1-D LQR of Fig. 1 (:func:`lqr_task`, vanilla vs natural gradient landscape): the paper shows
-the return landscape of "a simple problem as 1d linear-quadratic regulation" over the controller
-gain ``k`` and the exploration ``s`` of ``u ~ N(k x, s^2)`` but gives no constants (they come
-from its reference [21]). We use the textbook integrator::
+The 1-D LQR of Fig. 1 (:func:`lqr_task`): the paper shows the return landscape of "a simple
+problem as 1d linear-quadratic regulation" over the gain ``k`` and the exploration ``s`` of
+``u ~ N(k x, s^2)`` but gives no constants (they come from its reference [21]). We use the
+textbook integrator::
 
     x_{t+1} = x_t + u_t,      r_t = -(x_t^2 + 0.1 u_t^2),      gamma = 0.9,      x_0 ~ N(0, 1),
 
@@ -87,23 +83,16 @@ class ExactGradients(NamedTuple):
 
 @dataclass(frozen=True, eq=False)  # eq=False: array fields, identity semantics
 class LinearQuadraticTask:
-    """A discounted LQ task with scalar action (see module docstring for the closed forms).
+    """A discounted LQ task with scalar action (see module docstring for the closed forms)."""
 
-    Attributes:
-        A: (n, n) state transition; B: (n,) input vector; Q: (n, n) state cost (PSD).
-        R: scalar action cost, ``> 0``; gamma: discount in (0, 1).
-        x0_mean: (n,) and x0_cov: (n, n) start-state moments.
-        process_cov: (n, n) transition-noise covariance ``W`` (default zero).
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    Q: np.ndarray
-    R: float
-    gamma: float
-    x0_mean: np.ndarray
-    x0_cov: np.ndarray
-    process_cov: np.ndarray | None = field(default=None)
+    A: np.ndarray  # (n, n) state transition
+    B: np.ndarray  # (n,) input vector
+    Q: np.ndarray  # (n, n) state cost, positive semi-definite
+    R: float  # action cost, > 0
+    gamma: float  # discount in (0, 1)
+    x0_mean: np.ndarray  # (n,) start-state mean
+    x0_cov: np.ndarray  # (n, n) start-state covariance
+    process_cov: np.ndarray | None = field(default=None)  # (n, n) transition noise W; None: 0
 
     def __post_init__(self) -> None:
         A = np.atleast_2d(np.asarray(self.A, dtype=float))
@@ -131,7 +120,6 @@ class LinearQuadraticTask:
             if not np.all(np.isfinite(v)):
                 raise InvalidInputError(f"{name} contains NaN or inf")
 
-    # ------------------------------------------------------------------ basic quantities
     @property
     def n_state(self) -> int:
         return int(self.A.shape[0])
@@ -210,7 +198,6 @@ class LinearQuadraticTask:
         P = self.value_matrix(K)
         return -float(np.trace(P @ self.X0)) - self._offset(P, sigma)
 
-    # ------------------------------------------------------------------ gradients in (K, sigma)
     def vanilla_gradient_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
         """``[dJ/dK, dJ/ds]`` (n+1,) = ``[-2 (h K + gamma B^T P A) S, -2 s h / (1 - gamma)]``."""
         return self.exact_sigma(K, sigma).vanilla
@@ -232,7 +219,6 @@ class LinearQuadraticTask:
         h, G = self._h_and_G(K, self._P(K))
         return np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
 
-    # ------------------------------------------------------------------ theta = [K, eta]
     def exact(self, theta: np.ndarray) -> ExactGradients:
         """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1)."""
         theta = np.asarray(theta, dtype=float)
@@ -258,7 +244,6 @@ class LinearQuadraticTask:
         natural = np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
         return ExactGradients(J, vanilla, natural, self._fisher(S, sigma))
 
-    # ------------------------------------------------------------------ optimum
     def riccati(self) -> tuple[np.ndarray, np.ndarray]:
         """Optimal gain ``K*`` (n,) and value matrix ``P*`` (n, n) of the discounted Riccati eq."""
         g = self.gamma
@@ -273,7 +258,6 @@ class LinearQuadraticTask:
         """Optimal feedback gain ``K*`` (n,) for the policy mean ``u = K x``."""
         return self.riccati()[0]
 
-    # ------------------------------------------------------------------ sampling
     def sample_start(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """``size`` start states (size, n) from ``N(mu0, Sigma0)``."""
         return rng.multivariate_normal(self.x0_mean, self.x0_cov, size=size, method="cholesky")
@@ -313,15 +297,8 @@ def lqr_task(
     x0_std: float = X0_STD_1D,
 ) -> LinearQuadraticTask:
     """The 1-D LQR ``x' = a x + b u``, ``r = -(q x^2 + r u^2)``, ``x0 ~ N(0, x0_std^2)``."""
-    return LinearQuadraticTask(
-        A=np.array([[a]]),
-        B=np.array([b]),
-        Q=np.array([[q]]),
-        R=r,
-        gamma=gamma,
-        x0_mean=np.zeros(1),
-        x0_cov=np.array([[x0_std**2]]),
-    )
+    A, B, Q, x0_cov = np.array([[a]]), np.array([b]), np.array([[q]]), np.array([[x0_std**2]])
+    return LinearQuadraticTask(A, B, Q, r, gamma, np.zeros(1), x0_cov)
 
 
 __all__ = [

@@ -7,17 +7,15 @@ of one rollout (the paper's reward, negated) is
 
     C = \sum_{i=0}^{N} c_1\,\dot q_i^2 + c_2\,(q_N - g)^2,\qquad c_1 = 1,\ c_2 = 1000 .
 
-Choices the paper leaves open (documented here, read off Fig. 4): time axis 0..1 s, so the
-duration is :math:`\tau = 1` s; position axis 0..1 rad, so :math:`g = 1` rad; the expected cost
-starts at 1000 = :math:`c_2 g^2`, which is what *zero parameters* give when the goal is one of the
-parameters (the primitive then does not move). So theta = [10 basis weights, goal] of a
-:class:`~nac_robot.primitives.DMP` with ``learn_goal=True``, integrated at :math:`\Delta t` = 0.01 s
-(N = 100 steps). The sum is over samples, not scaled by :math:`\Delta t`, as in the paper.
+Choices the paper leaves open, read off Fig. 4: time axis 0..1 s, so :math:`\tau = 1` s; position
+axis 0..1 rad, so :math:`g = 1` rad; the expected cost starts at 1000 = :math:`c_2 g^2`, what
+*zero parameters* give when the goal is a parameter (the primitive does not move). So theta = [10
+basis weights, goal] of a :class:`~nac_robot.primitives.DMP` with ``learn_goal=True`` at
+:math:`\Delta t` = 0.01 s (N = 100 steps). The sum is over samples, unscaled, as in the paper.
 
-Because the DMP is affine in theta (and in the exploration noise), the trajectory is
-:math:`\dot q = A\theta + B\epsilon`, :math:`q_N = a^\top\theta + b^\top\epsilon`, and the
-expected cost under per-step acceleration noise :math:`\epsilon\sim\mathcal N(0,\sigma^2 I)` is
-an exact quadratic
+Because the DMP is affine in theta (and in the exploration noise), the trajectory is :math:`\dot q =
+A\theta + B\epsilon`, :math:`q_N = a^\top\theta + b^\top\epsilon`, and the expected cost under
+per-step acceleration noise :math:`\epsilon\sim\mathcal N(0,\sigma^2 I)` is an exact quadratic
 
 .. math::
 
@@ -27,8 +25,7 @@ an exact quadratic
 whose minimiser, the best the primitive can do, is a least-squares problem
 (:meth:`MotorToyTask.primitive_optimum`). The paper's "analytically optimal solution, which is
 unachievable for the motor primitives" is the best trajectory of any shape
-(:meth:`MotorToyTask.unconstrained_optimum`): constant velocity, which needs an infinite
-acceleration at the start.
+(:meth:`MotorToyTask.unconstrained_optimum`).
 """
 
 from __future__ import annotations
@@ -91,7 +88,6 @@ class MotorToyTask:
         if int(self.n_basis) != self.n_basis or self.n_basis < 1:
             raise ConfigError(f"n_basis must be a positive integer, got {self.n_basis}")
 
-    # ------------------------------------------------------------------ pieces
     def dmp(self) -> DMP:
         """The primitive with zero parameters: start 0, goal 0 (learned), weights 0."""
         return DMP(1, self.n_basis, self.duration_s, self.dt_s, learn_goal=True)
@@ -110,7 +106,6 @@ class MotorToyTask:
         """Number of actions N."""
         return self.dmp().n_steps()
 
-    # ------------------------------------------------------------------ costs
     def step_costs(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Per-action costs (M, N) that sum to the rollout cost C; ``q``, ``qd``: (M, K[, 1]).
 
@@ -135,7 +130,6 @@ class MotorToyTask:
         """Rollout cost C (M,) = sum_i c1 qd_i^2 + c2 (q_N - g)^2."""
         return self.step_costs(q, qd).sum(axis=1)
 
-    # ------------------------------------------------------------------ closed forms
     @cached_property
     def linear_map(self) -> LinearMap:
         """Columns of the affine map from theta and noise to (qd, q_N), by unit rollouts."""
