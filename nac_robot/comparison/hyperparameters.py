@@ -64,8 +64,7 @@ LEARNERS: tuple[str, ...] = tuple(ROWS)
 
 
 def hyperparameters(row: str, overrides: Mapping[str, Any] | None = None) -> LearnerSettings:
-    """The settings of ``row`` with ``overrides`` applied (unknown names or bad values are a
-    ConfigError)."""
+    """The settings of ``row`` with ``overrides`` applied (bad names or values: ConfigError)."""
     if row not in ROWS:
         raise ConfigError(f"unknown learner {row!r}; known: {', '.join(LEARNERS)}")
     learner, values = ROWS[row]

@@ -1,14 +1,10 @@
 """The comparison's table and learning curves: every job's result grouped by learner.
 
-Measured per job: after every update, the distance [m] of the *mean* policy (no exploration) -- the
-policy one would deploy -- against the exploration episodes used so far, plus the final mean policy
-after the whole budget. :func:`summarise` makes the table (``table.json``, :func:`table_markdown`
-for ``table.md``): per learner, episodes until the seed-mean curve first reaches 90 % of the best
-distance any method's mean policy reached (any learner, seed, update), the number of seeds whose own
-curve reaches it, final distance mean +- std over seeds, best distance, wall time per run.
-:func:`plot_curves` draws ``learning_curves.png``: distance vs episodes, the mean over seeds and a
-95 % confidence band of that mean (Student t), one line per learner, the imitation's distance as a
-reference.
+Measured per job: after every update, the distance [m] of the *mean* policy (no exploration, the
+policy one would deploy) against the exploration episodes used so far, plus the final mean policy
+after the whole budget. :func:`summarise` makes the table (``table.json``; :func:`table_markdown`
+writes ``table.md``), :func:`plot_curves` draws ``learning_curves.png``: per learner the mean over
+seeds and a 95 % confidence band of that mean (Student t), the imitation's distance as a reference.
 """
 
 from __future__ import annotations
@@ -25,11 +21,6 @@ from scipy.stats import t as student_t
 from nac_robot.errors import ConfigError
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.plots import save_figure
-
-
-def _t975(n: int) -> float:
-    """Two-sided 95 % Student-t quantile for ``n`` samples (``n - 1`` degrees of freedom)."""
-    return float(student_t.ppf(0.975, n - 1)) if n > 1 else math.nan
 
 
 @dataclass(frozen=True)
@@ -53,7 +44,8 @@ class LearnerCurves:
         s = self.distance_m.shape[0]
         if s < 2:
             return np.zeros(self.distance_m.shape[1])
-        return _t975(s) * self.distance_m.std(axis=0, ddof=1) / math.sqrt(s)
+        t975 = float(student_t.ppf(0.975, s - 1))  # two-sided 95 % Student-t quantile
+        return t975 * self.distance_m.std(axis=0, ddof=1) / math.sqrt(s)
 
 
 def collect_curves(results: Sequence[Mapping[str, JSON]]) -> list[LearnerCurves]:
@@ -65,9 +57,8 @@ def collect_curves(results: Sequence[Mapping[str, JSON]]) -> list[LearnerCurves]
     for learner, unsorted in by.items():
         rs = sorted(unsorted, key=lambda r: int(r["seed"]))
         grid = np.array(rs[0]["curve_episodes"], dtype=float)
-        for r in rs:
-            if list(r["curve_episodes"]) != list(rs[0]["curve_episodes"]):
-                raise ConfigError(f"{learner}: seeds ran different episode grids")
+        if any(list(r["curve_episodes"]) != list(rs[0]["curve_episodes"]) for r in rs):
+            raise ConfigError(f"{learner}: seeds ran different episode grids")
         out.append(
             LearnerCurves(
                 learner=learner,
