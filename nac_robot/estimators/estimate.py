@@ -5,8 +5,7 @@ Every estimator (:mod:`~nac_robot.estimators.enac`, :mod:`~nac_robot.estimators.
 :mod:`~nac_robot.estimators.steps` turn it into an update. :func:`solve_regression` regularises
 and reports an ill-conditioned or singular regression instead of returning NaN.
 
-References:
-    J. Peters, S. Schaal, "Natural Actor-Critic", Neurocomputing 71 (2008) 1180-1190.
+Reference: J. Peters, S. Schaal, "Natural Actor-Critic", Neurocomputing 71 (2008) 1180-1190.
 """
 
 from __future__ import annotations
@@ -25,24 +24,17 @@ MAX_CONDITION = 1e12
 class GradientEstimate(NamedTuple):
     """One gradient estimate of the expected return J(theta).
 
-    Attributes:
-        w: The estimate: the natural gradient ``F^-1 dJ/dtheta`` for the NAC estimators (Eq. 6),
-            the vanilla gradient ``dJ/dtheta`` for REINFORCE / GPOMDP. # (n,)
-        J: Estimated expected return: the regression constant of Eq. 12 (eNAC), the value of the
-            start states (LSTD-Q), or the mean return of the batch (vanilla).
-        fisher: The Fisher-information estimate implied by the data, or ``None`` if the estimator
-            does not form one. # (n, n)
-        condition_number: 2-norm condition number of the regression (normal-equation) matrix
-            before regularisation; ``inf`` if it is singular, ``1.0`` without a regression.
-        regularised: ``True`` if a ridge had to be added because the regression was singular or
-            its condition number exceeded :data:`MAX_CONDITION`.
+    ``w`` (n,) is the natural gradient ``F^-1 dJ/dtheta`` for the NAC estimators (Eq. 6), the
+    vanilla gradient ``dJ/dtheta`` for REINFORCE / GPOMDP. ``J`` is the regression constant of
+    Eq. 12 (eNAC), the value of the start states (LSTD-Q), or the mean return of the batch
+    (vanilla).
     """
 
     w: np.ndarray
     J: float
-    fisher: np.ndarray | None
-    condition_number: float
-    regularised: bool
+    fisher: np.ndarray | None  # (n, n) the Fisher information the data imply; None: not formed
+    condition_number: float  # 2-norm, of the normal equations before any ridge (inf: singular)
+    regularised: bool  # a ridge was added: singular, or condition above MAX_CONDITION
 
 
 class RegressionSolution(NamedTuple):
@@ -56,15 +48,10 @@ class RegressionSolution(NamedTuple):
 def masked_steps(
     grad_log_pi: np.ndarray, rewards: np.ndarray, mask: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-step data of a batch as float arrays, steps outside ``mask`` set to zero.
+    """Per-step ``grad_log_pi`` (M, T, n) and ``rewards`` (M, T), zero outside ``mask`` (M, T).
 
     Zero-padding is how episodes of different lengths share one array: a step that did not
-    happen contributes nothing to any sum over steps.
-
-    Args:
-        grad_log_pi: Per-step ``grad_theta log pi(u_t | x_t)``. # (M, T, n)
-        rewards: Per-step rewards. # (M, T)
-        mask: ``True`` for steps that happened; None: all. # (M, T)
+    happen (``mask`` False; None: all happened) contributes nothing to any sum over steps.
     """
     g = np.asarray(grad_log_pi, dtype=float)
     r = np.asarray(rewards, dtype=float)
@@ -90,20 +77,18 @@ def solve_regression(
 ) -> RegressionSolution:
     """Solve ``A x = b`` for a (near) positive semi-definite regression matrix, never giving NaN.
 
-    The system is first equilibrated (columns, then rows, scaled to unit norm).  If the scaled
+    The system is first equilibrated (columns, then rows, scaled to unit norm). If the scaled
     matrix is singular or its condition number exceeds ``max_condition``, the ridge
-    ``ridge * sigma_max`` is added to the (scaled) diagonal entries selected by ``penalised`` and
-    the system is solved by truncated SVD (singular values below ``sigma_max / max_condition``
-    dropped): an exactly unidentifiable unknown (an all-zero column) comes out 0 and the others
-    are not biased by it.  ``regularised=True`` is reported.
+    ``ridge * sigma_max`` (``ridge >= 0``) is added to the (scaled) diagonal entries selected by
+    ``penalised`` and the system is solved by truncated SVD (singular values below
+    ``sigma_max / max_condition`` dropped): an exactly unidentifiable unknown (an all-zero column)
+    comes out 0 and the others are not biased by it; ``regularised=True`` is reported.
 
     Args:
-        A: Regression matrix (``Phi^T Phi``, or the LSTD matrix, which is not symmetric). # (d, d)
-        b: Right-hand side. # (d,)
-        ridge: Relative ridge strength, ``>= 0``.
-        penalised: Mask of the unknowns the ridge acts on (default: all). The estimators leave
-            the constant / value-function unknowns unpenalised: only the gradient is shrunk. # (d,)
-        max_condition: Condition number above which the ridge is applied.
+        A: (d, d) regression matrix (``Phi^T Phi``, or the LSTD matrix, which is not symmetric).
+        b: (d,) right-hand side.
+        penalised: (d,) mask of the unknowns the ridge acts on (default: all). The estimators
+            leave the constant / value-function unknowns unpenalised: only the gradient shrinks.
     """
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -119,8 +104,7 @@ def solve_regression(
     mask = np.ones(d, dtype=bool) if penalised is None else np.asarray(penalised, dtype=bool)
     # Equilibrate: scale columns, then rows, to unit 2-norm, so that unknowns of very different
     # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a
-    # well-posed
-    # system look singular.  We solve (Dr A Dc) y = Dr b and return x = Dc y.
+    # well-posed system look singular. We solve (Dr A Dc) y = Dr b and return x = Dc y.
     col = np.linalg.norm(A, axis=0)
     col = np.where(col > 0, col, 1.0)
     As = A / col
@@ -134,9 +118,8 @@ def solve_regression(
         return RegressionSolution(np.linalg.solve(As, bs) / col, cond, False)
     if sv[0] == 0:
         return RegressionSolution(np.zeros(d), cond, True)
-    # Truncated-SVD (pseudo-inverse) solution of the equilibrated system: directions with singular
-    # value below rcond * sigma_max are left at zero, the well-determined ones stay unbiased.
-    # A ridge lam * I on the penalised unknowns is added first (lam = ridge * sigma_max).
+    # Truncated SVD of the equilibrated system after the ridge ridge * sigma_max on the penalised
+    # unknowns: directions below rcond * sigma_max stay zero, the well-determined ones unbiased.
     A_reg = As + ridge * float(sv[0]) * np.diag(mask.astype(float))
     y, *_ = np.linalg.lstsq(A_reg, bs, rcond=max(1.0 / max_condition, 1e-15))
     return RegressionSolution(y / col, cond, True)

@@ -1,8 +1,8 @@
 r"""Discrete dynamic movement primitives (DMPs) with one shared phase, in plain numpy.
 
 A DMP turns a small parameter vector theta (basis weights, optionally goals) into a smooth
-point-to-point joint trajectory; the learners only ever see theta (Section 4.2 of Peters & Schaal,
-Neurocomputing 71, 2008, Eq. 13: :math:`\dot q_{d} = h(q_d, z, g, \tau, \theta)`).
+point-to-point joint trajectory; the learners only ever see theta (Peters & Schaal 2008, Section
+4.2, Eq. 13: :math:`\dot q_{d} = h(q_d, z, g, \tau, \theta)`).
 
 Equations (per degree of freedom, all DOFs share the phase :math:`x`):
 
@@ -19,13 +19,13 @@ Equations (per degree of freedom, all DOFs share the phase :math:`x`):
 with position :math:`y` [rad], scaled velocity :math:`z = \tau\dot y` [rad], start :math:`y_0`,
 goal :math:`g` [rad], duration :math:`\tau` [s] and weights :math:`w_i` [rad].
 
-Why this goal-term variant (Pastor, Hoffmann, Asfour & Schaal, ICRA 2009; Hoffmann, Pastor, Park &
-Schaal, ICRA 2009) rather than the Ijspeert, Nakanishi, Hoffmann, Pastor & Schaal (Neural Comput.
-25, 2013) form :math:`\tau\dot z = \alpha_z(\beta_z(g-y)-z) + f(x)(g-y_0)`:
+Why this goal-term variant (Pastor et al. 2009; Hoffmann, Pastor, Park & Schaal, ICRA 2009)
+rather than the form of Ijspeert et al. 2013, :math:`\tau\dot z = \alpha_z(\beta_z(g-y)-z) +
+f(x)(g-y_0)`:
 
-* **start equal to goal.** The 2013 form multiplies the forcing term by :math:`g - y_0`; a
-  movement that returns to where it began (a swing that ends at its start) has no shape at all, and
-  fitting it divides by zero. Here the forcing term is not scaled, so such movements fit and run.
+* **start equal to goal.** The 2013 form multiplies the forcing term by :math:`g - y_0`: a
+  movement that ends where it began has no shape, and fitting it divides by zero. Here the forcing
+  term is not scaled, so such movements fit and run.
 * **goal moved towards (or past) the start.** In the 2013 form the whole shape shrinks with
   :math:`g - y_0` and is mirrored when the sign flips. Here a new goal changes the trajectory by
   exactly :math:`(g' - g)\,s(t)`, with :math:`s(t)` the monotone unit-step response of the
@@ -40,20 +40,15 @@ Schaal, ICRA 2009) rather than the Ijspeert, Nakanishi, Hoffmann, Pastor & Schaa
 The price: a new goal does not rescale the demonstrated shape (it is added to it), which is what a
 joint-space swing wants.
 
-Integration is semi-implicit (symplectic) Euler at a fixed step :math:`\Delta t`; the phase uses its
-exact discrete solution :math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`. With acceleration
-:math:`\ddot y_k = \mu_k + \epsilon_k` (mean from the equations above, optional exploration noise
-:math:`\epsilon_k` [rad/s^2]):
-
-.. math::
-
-    \dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k,\qquad y_{k+1} = y_k + \Delta t\,\dot y_{k+1}.
-
-Basis functions: :mod:`nac_robot.primitives.basis`; fitting to a demonstration:
-:mod:`nac_robot.primitives.fitting`.
+Integration is semi-implicit (symplectic) Euler at a fixed step :math:`\Delta t`,
+:math:`\dot y_{k+1} = \dot y_k + \Delta t\,\ddot y_k`, :math:`y_{k+1} = y_k + \Delta t\,\dot
+y_{k+1}`, with :math:`\ddot y_k = \mu_k + \epsilon_k` (the mean from the equations above, optional
+exploration noise :math:`\epsilon_k` [rad/s^2]); the phase uses its exact discrete solution
+:math:`x_k = \exp(-\alpha_x k\Delta t/\tau)`.
 
 Parameter vector (what a learner sees): ``theta = [w.ravel(), g]`` with ``w`` of shape
 ``(n_dofs, n_basis)`` in DOF-major order, the goals appended only when ``learn_goal`` is true.
+Basis functions: :mod:`nac_robot.primitives.basis`; fitting: :mod:`nac_robot.primitives.fitting`.
 
 References:
     A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal. Dynamical movement
@@ -119,15 +114,12 @@ class DMP:
     Values are immutable: :meth:`with_params` returns a new primitive.
 
     Args:
-        n_dofs: number of degrees of freedom D.
-        n_basis: Gaussian basis functions per DOF.
-        duration_s: movement duration :math:`\\tau` [s] (the demonstration's, after :meth:`fit`).
-        dt_s: integration step [s].
-        alpha_z: spring damping gain [1] (default 25).
+        n_dofs: number of degrees of freedom D; n_basis: Gaussian basis functions per DOF.
+        duration_s: movement duration :math:`\\tau` [s]; dt_s: integration step [s].
+        alpha_z: spring damping gain [1].
         beta_z: spring stiffness ratio [1]; default ``alpha_z / 4`` (critically damped).
         alpha_x: phase decay [1]; default ``ln 100`` so that :math:`x(\\tau) = 0.01`.
-        start: (D,) start position :math:`y_0` [rad]; default zeros.
-        goal: (D,) goal :math:`g` [rad]; default zeros.
+        start, goal: (D,) start :math:`y_0` and goal :math:`g` [rad]; default zeros.
         weights: (D, n_basis) forcing weights [rad]; default zeros.
         learn_goal: whether the goals are part of the flat parameter vector.
     """
@@ -145,20 +137,17 @@ class DMP:
     learn_goal: bool = False
 
     def __post_init__(self) -> None:
-        if int(self.n_dofs) != self.n_dofs or self.n_dofs < 1:
-            raise ConfigError(f"n_dofs must be a positive integer, got {self.n_dofs}")
-        if int(self.n_basis) != self.n_basis or self.n_basis < 1:
-            raise ConfigError(f"n_basis must be a positive integer, got {self.n_basis}")
+        set_ = object.__setattr__
+        for name in ("n_dofs", "n_basis"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ConfigError(f"{name} must be a positive integer, got {value}")
+            set_(self, name, int(value))
         for name in ("duration_s", "dt_s", "alpha_z"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be a positive finite number, got {value}")
-        set_ = object.__setattr__
-        set_(self, "n_dofs", int(self.n_dofs))
-        set_(self, "n_basis", int(self.n_basis))
-        set_(self, "duration_s", float(self.duration_s))
-        set_(self, "dt_s", float(self.dt_s))
-        set_(self, "alpha_z", float(self.alpha_z))
+            set_(self, name, float(value))
         set_(self, "beta_z", float(self.alpha_z / 4.0 if self.beta_z is None else self.beta_z))
         set_(self, "alpha_x", float(DEFAULT_ALPHA_X if self.alpha_x is None else self.alpha_x))
         set_(self, "learn_goal", bool(self.learn_goal))
@@ -180,7 +169,6 @@ class DMP:
         for name in ("start", "goal", "weights"):
             getattr(self, name).setflags(write=False)
 
-    # ------------------------------------------------------------------ parameters
     @property
     def n_params(self) -> int:
         """Length of the flat parameter vector: ``D * n_basis`` (+ ``D`` with ``learn_goal``)."""
@@ -208,8 +196,7 @@ class DMP:
     def replace(self, **changes: object) -> DMP:
         """A copy with some constructor arguments changed (e.g. ``goal=``, ``duration_s=``)."""
         kwargs = self.arguments()
-        unknown = set(changes) - set(kwargs)
-        if unknown:
+        if unknown := set(changes) - set(kwargs):
             raise InvalidInputError(
                 f"unknown DMP fields {sorted(unknown)}; allowed: {sorted(kwargs)}"
             )
@@ -230,7 +217,6 @@ class DMP:
             g = np.broadcast_to(self.goal, (p.shape[0], self.n_dofs)).copy()
         return w, g
 
-    # ------------------------------------------------------------------ time and basis
     def _check_step(self, duration_s: float) -> None:
         assert self.alpha_z is not None
         ratio = self.alpha_z * self.dt_s / duration_s
@@ -244,8 +230,7 @@ class DMP:
     def n_steps(self, duration_s: float | None = None, horizon_s: float | None = None) -> int:
         """Number of integration steps N for a horizon (default the duration); K = N + 1 samples."""
         horizon = self.duration_s if duration_s is None else duration_s
-        if horizon_s is not None:
-            horizon = horizon_s
+        horizon = horizon if horizon_s is None else horizon_s
         n = int(round(horizon / self.dt_s))
         if n < 1:
             raise ConfigError(
@@ -272,7 +257,6 @@ class DMP:
         assert self.beta_z is not None
         return self.alpha_z * self.beta_z / duration_s**2, self.alpha_z / duration_s
 
-    # ------------------------------------------------------------------ dynamics
     def mean_acceleration(
         self,
         params: np.ndarray | None,
@@ -315,20 +299,16 @@ class DMP:
         w, g = self.unpack_params(params)
         assert self.start is not None
         y0 = self._as_rows(self.start if start is None else start, "start")
-        g_arg = None
+        sizes = {"params": w.shape[0], "start": y0.shape[0], "noise": other_batch}
         if goal is not None:
             if self.learn_goal:
                 raise InvalidInputError(
                     "goal is part of the learned parameters (learn_goal=True); set it in params"
                 )
-            g_arg = self._as_rows(goal, "goal")
-        sizes = {"params": w.shape[0], "start": y0.shape[0], "noise": other_batch}
-        if g_arg is not None:
-            sizes["goal"] = g_arg.shape[0]
-            g = g_arg
+            g = self._as_rows(goal, "goal")
+            sizes["goal"] = g.shape[0]
         batch = max(sizes.values())
-        bad = {k: v for k, v in sizes.items() if v not in (1, batch)}
-        if bad:
+        if any(v not in (1, batch) for v in sizes.values()):
             raise InvalidInputError(
                 f"batch sizes must be equal or 1, got {sizes} (leading dimension of each)"
             )
@@ -362,23 +342,18 @@ class DMP:
         duration_s: float | None = None,
         horizon_s: float | None = None,
     ) -> DMPRollout:
-        """Integrate a batch of primitives from rest at ``start``.
+        """Integrate a batch of primitives from rest at ``start``; (B, K, D) arrays, K = N + 1.
 
         Args:
             params: (n_params,) or (B, n_params) flat parameters; None uses this DMP's own.
             accel_noise: (B, N, D) or (N, D) acceleration noise [rad/s^2] added to the mean at
                 steps 0..N-1 (N = :meth:`n_steps`); the batch is broadcast against ``params``.
-            start: (D,) or (B, D) start [rad]; default ``self.start``.
-            goal: (D,) or (B, D) goal [rad]; default ``self.goal`` (not allowed with
-                ``learn_goal``, where the goal is in ``params``).
-            duration_s: movement duration :math:`\\tau` [s] (temporal scaling); default
-                ``self.duration_s``.
-            horizon_s: how long to integrate [s]; default the duration (use a longer horizon
-                to watch the convergence to the goal).
+            start, goal: (D,) or (B, D) [rad]; default this DMP's (a goal is not allowed with
+                ``learn_goal``, where it is in ``params``).
+            duration_s: movement duration :math:`\\tau` [s] (temporal scaling).
+            horizon_s: how long to integrate [s]; default the duration.
 
-        Returns:
-            :class:`DMPRollout` with ``q``, ``qd``, ``qdd`` of shape (B, K, D), K = N + 1. Rows of
-            a batch are integrated independently: the batch equals one-by-one integration.
+        Rows of a batch are integrated independently: the batch equals one-by-one integration.
         """
         tau = self.duration_s if duration_s is None else float(duration_s)
         if not (np.isfinite(tau) and tau > 0):
@@ -450,7 +425,6 @@ class DMP:
                 jac[:, d, self.n_dofs * nb + d] = kp * (1.0 - phase)
         return jac
 
-    # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Write the primitive to an ``.npz`` file (config and arrays); returns the path."""
         return save_arguments(path, self.arguments())

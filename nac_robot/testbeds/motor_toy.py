@@ -7,17 +7,15 @@ of one rollout (the paper's reward, negated) is
 
     C = \sum_{i=0}^{N} c_1\,\dot q_i^2 + c_2\,(q_N - g)^2,\qquad c_1 = 1,\ c_2 = 1000 .
 
-Choices the paper leaves open (documented here, read off Fig. 4): time axis 0..1 s, so the
-duration is :math:`\tau = 1` s; position axis 0..1 rad, so :math:`g = 1` rad; the expected cost
-starts at 1000 = :math:`c_2 g^2`, which is what *zero parameters* give when the goal is one of the
-parameters (the primitive then does not move). So theta = [10 basis weights, goal] of a
-:class:`~nac_robot.primitives.DMP` with ``learn_goal=True``, integrated at :math:`\Delta t` = 0.01 s
-(N = 100 steps). The sum is over samples, not scaled by :math:`\Delta t`, as in the paper.
+Choices the paper leaves open, read off Fig. 4: time axis 0..1 s, so :math:`\tau = 1` s; position
+axis 0..1 rad, so :math:`g = 1` rad; the expected cost starts at 1000 = :math:`c_2 g^2`, what
+*zero parameters* give when the goal is a parameter (the primitive does not move). So theta = [10
+basis weights, goal] of a :class:`~nac_robot.primitives.DMP` with ``learn_goal=True`` at
+:math:`\Delta t` = 0.01 s (N = 100 steps). The sum is over samples, unscaled, as in the paper.
 
-Because the DMP is affine in theta (and in the exploration noise), the trajectory is
-:math:`\dot q = A\theta + B\epsilon`, :math:`q_N = a^\top\theta + b^\top\epsilon`, and the
-expected cost under per-step acceleration noise :math:`\epsilon\sim\mathcal N(0,\sigma^2 I)` is
-an exact quadratic
+Because the DMP is affine in theta (and in the exploration noise), the trajectory is :math:`\dot q =
+A\theta + B\epsilon`, :math:`q_N = a^\top\theta + b^\top\epsilon`, and the expected cost under
+per-step acceleration noise :math:`\epsilon\sim\mathcal N(0,\sigma^2 I)` is an exact quadratic
 
 .. math::
 
@@ -27,8 +25,7 @@ an exact quadratic
 whose minimiser, the best the primitive can do, is a least-squares problem
 (:meth:`MotorToyTask.primitive_optimum`). The paper's "analytically optimal solution, which is
 unachievable for the motor primitives" is the best trajectory of any shape
-(:meth:`MotorToyTask.unconstrained_optimum`): constant velocity, which needs an infinite
-acceleration at the start.
+(:meth:`MotorToyTask.unconstrained_optimum`).
 """
 
 from __future__ import annotations
@@ -91,16 +88,9 @@ class MotorToyTask:
         if int(self.n_basis) != self.n_basis or self.n_basis < 1:
             raise ConfigError(f"n_basis must be a positive integer, got {self.n_basis}")
 
-    # ------------------------------------------------------------------ pieces
     def dmp(self) -> DMP:
         """The primitive with zero parameters: start 0, goal 0 (learned), weights 0."""
-        return DMP(
-            n_dofs=1,
-            n_basis=self.n_basis,
-            duration_s=self.duration_s,
-            dt_s=self.dt_s,
-            learn_goal=True,
-        )
+        return DMP(1, self.n_basis, self.duration_s, self.dt_s, learn_goal=True)
 
     def exploration(self, sigma: float) -> GaussianExploration:
         """Per-step exploration with std ``sigma`` [rad/s^2] on the acceleration."""
@@ -116,14 +106,12 @@ class MotorToyTask:
         """Number of actions N."""
         return self.dmp().n_steps()
 
-    # ------------------------------------------------------------------ costs
     def step_costs(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Per-action costs (M, N) that sum to the rollout cost C.
+        """Per-action costs (M, N) that sum to the rollout cost C; ``q``, ``qd``: (M, K[, 1]).
 
         The action at step k (acceleration on [t_k, t_k+1)) is charged the velocity it produces,
-        ``c1 * qd[k+1]**2``; the last one also gets ``c2 * (q_N - g)**2``. ``qd[0]`` is zero (the
-        primitive starts at rest) and adds ``c1 * qd[0]**2`` to the first action. ``q``, ``qd``:
-        (M, K, 1) or (M, K).
+        ``c1 * qd[k+1]**2``; the last one also gets ``c2 * (q_N - g)**2``, the first
+        ``c1 * qd[0]**2`` (zero: the primitive starts at rest).
         """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
@@ -142,7 +130,6 @@ class MotorToyTask:
         """Rollout cost C (M,) = sum_i c1 qd_i^2 + c2 (q_N - g)^2."""
         return self.step_costs(q, qd).sum(axis=1)
 
-    # ------------------------------------------------------------------ closed forms
     @cached_property
     def linear_map(self) -> LinearMap:
         """Columns of the affine map from theta and noise to (qd, q_N), by unit rollouts."""
@@ -154,10 +141,7 @@ class MotorToyTask:
         unit = dmp.rollout(np.eye(n))  # (n, K, 1)
         noise = dmp.rollout(np.zeros(n), np.eye(big_n)[:, :, None])  # (N, K, 1)
         return LinearMap(
-            velocity=unit.qd[:, :, 0].T,
-            final_position=unit.q[:, -1, 0],
-            noise_velocity=noise.qd[:, :, 0].T,
-            noise_final=noise.q[:, -1, 0],
+            unit.qd[:, :, 0].T, unit.q[:, -1, 0], noise.qd[:, :, 0].T, noise.q[:, -1, 0]
         )
 
     def noise_cost(self, sigma: float) -> float:
@@ -171,9 +155,8 @@ class MotorToyTask:
     def deterministic_cost(self, theta: np.ndarray) -> np.ndarray:
         """Noise-free cost C(theta) for theta (n,) or (B, n), exact; scalar or (B,)."""
         th = np.asarray(theta, dtype=float)
-        lm = self.linear_map
-        qd = th @ lm.velocity.T
-        qn = th @ lm.final_position
+        qd = th @ self.linear_map.velocity.T
+        qn = th @ self.linear_map.final_position
         return self.c1 * np.sum(qd**2, axis=-1) + self.c2 * (qn - self.goal_rad) ** 2
 
     def expected_cost(self, theta: np.ndarray, sigma: float) -> np.ndarray:
@@ -191,14 +174,8 @@ class MotorToyTask:
         rows, rhs = self._lstsq()
         theta, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
         r = self.dmp().rollout(theta)
-        return ToyOptimum(
-            theta=theta,
-            cost=float(self.deterministic_cost(theta)),
-            t_s=r.t_s,
-            q=r.q[0, :, 0],
-            qd=r.qd[0, :, 0],
-            qdd=r.qdd[0, :, 0],
-        )
+        cost = float(self.deterministic_cost(theta))
+        return ToyOptimum(theta, cost, r.t_s, r.q[0, :, 0], r.qd[0, :, 0], r.qdd[0, :, 0])
 
     def hessian(self) -> np.ndarray:
         """Hessian of J(theta), (n, n): 2 (c1 A^T A + c2 a a^T); it does not depend on sigma."""
