@@ -186,10 +186,7 @@ class BaseballAero:
         return self.drag_coefficient_0 + self.drag_coefficient_per_krpm * w / KRPM_TO_RADPS
 
     def spin_parameter(self, velocity_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
-        """``S = r |omega x v| / |v|^2`` [-], (B,), from velocities and spins, each (B, 3).
-
-        ``S`` is 0 for a ball at rest.
-        """
+        """``S = r |omega x v| / |v|^2`` [-], (B,), from velocities and spins (B, 3); 0 at rest."""
         v = _vectors(velocity_mps, "velocity_mps")
         w = _vectors(spin_radps, "spin_radps", len(v))
         c = np.cross(w, v)
@@ -200,29 +197,27 @@ class BaseballAero:
 
     def acceleration(self, velocity_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
         """Acceleration ``dv/dt`` [m/s^2], (B, 3), of balls with velocities and spins (B, 3)."""
-        v = _vectors(velocity_mps, "velocity_mps")
-        w = _vectors(spin_radps, "spin_radps", len(v))
-        state = np.concatenate([np.zeros_like(v), v, w], axis=1).T
-        return self.derivative(state)[3:6].T
+        return self._derivative_rows(velocity_mps, spin_radps, 3)
 
     def spin_acceleration(self, velocity_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
         """Rate of change of the spin ``d omega/dt`` [rad/s^2], (B, 3)."""
+        return self._derivative_rows(velocity_mps, spin_radps, 6)
+
+    def _derivative_rows(
+        self, velocity_mps: np.ndarray, spin_radps: np.ndarray, row: int
+    ) -> np.ndarray:
         v = _vectors(velocity_mps, "velocity_mps")
         w = _vectors(spin_radps, "spin_radps", len(v))
         state = np.concatenate([np.zeros_like(v), v, w], axis=1).T
-        return self.derivative(state)[6:9].T
+        return self.derivative(state)[row : row + 3].T
 
     def derivative(self, state: np.ndarray) -> np.ndarray:
-        """Time derivative of stacked states, the integrator's right-hand side (no input checks).
+        """``d state / dt`` (9, B) of stacked states (9, B), rows ``x, y, z [m], vx, vy, vz [m/s],
+        wx, wy, wz [rad/s]``: the integrator's right-hand side, without input checks.
 
-        Args:
-            state: (9, B) rows ``x, y, z [m], vx, vy, vz [m/s], wx, wy, wz [rad/s]``.
-
-        Returns:
-            (9, B) ``d state / dt``: velocity, acceleration [m/s^2], spin rate of change
-            [rad/s^2]. Written for few numpy operations per call (it dominates the flight cost);
-            ``C_L/S = min(lift_slope, lift_slope_high + lift_offset / S)`` keeps the lift finite
-            and smooth as ``omega x v -> 0``.
+        Written for few numpy operations per call (it dominates the flight cost);
+        ``C_L/S = min(lift_slope, lift_slope_high + lift_offset / S)`` keeps the lift finite and
+        smooth as ``omega x v -> 0``.
         """
         v = state[3:6]
         w = state[6:9]

@@ -25,14 +25,8 @@ ARM_PREFIX = "arm/"
 BAT_PREFIX = "arm/bat/"
 
 # --- arm ---------------------------------------------------------------------------------------
-_ARM_JOINT_LOCAL = (
-    "shoulder_yaw",
-    "shoulder_pitch",
-    "shoulder_roll",
-    "elbow",
-    "wrist_roll",
-    "wrist_pitch",
-    "wrist_yaw",
+_ARM_JOINT_LOCAL = tuple(
+    "shoulder_yaw shoulder_pitch shoulder_roll elbow wrist_roll wrist_pitch wrist_yaw".split()
 )
 N_ARM_JOINTS = 7
 ARM_JOINTS: tuple[str, ...] = tuple(ARM_PREFIX + n for n in _ARM_JOINT_LOCAL)
@@ -43,29 +37,18 @@ ARM_BASE_BODY = ARM_PREFIX + "base"
 ARM_BODIES: tuple[str, ...] = tuple(
     ARM_PREFIX + n
     for n in (
-        "base",
-        "shoulder_yaw_link",
-        "shoulder_pitch_link",
-        "upper_arm",
-        "forearm",
-        "wrist_roll_link",
-        "wrist_pitch_link",
-        "hand",
-    )
+        "base shoulder_yaw_link shoulder_pitch_link upper_arm forearm wrist_roll_link "
+        "wrist_pitch_link hand"
+    ).split()
 )
 HAND_BODY = ARM_PREFIX + "hand"
 GRIP_SITE = ARM_PREFIX + "grip"
 ARM_GEOMS: tuple[str, ...] = tuple(
     ARM_PREFIX + n
     for n in (
-        "base_housing",
-        "shoulder_yaw_housing",
-        "upper_arm_link",
-        "elbow_housing",
-        "forearm_link",
-        "wrist_housing",
-        "palm",
-    )
+        "base_housing shoulder_yaw_housing upper_arm_link elbow_housing forearm_link "
+        "wrist_housing palm"
+    ).split()
 )
 
 # Link lengths [m] (arm.xml, bat.xml).

@@ -47,9 +47,8 @@ CHUNK_S = 0.25
 """Simulated time [s] of one rollout chunk after the swing phase."""
 
 REACH_CHUNK_S = 0.05
-"""The same for a continuation that stops once the ball is out of reach: a ball still within
-reach at the end of the swing phase mostly leaves it within a few tens of milliseconds, and the
-steps of a chunk run whole."""
+"""The same for a continuation that stops once the ball is out of reach, which a ball mostly
+leaves within a few tens of milliseconds (the steps of a chunk run whole)."""
 
 FLIGHT_ODE = "ode"
 """The flight came from the aerodynamics ODE, integrated from the launch."""
@@ -71,8 +70,8 @@ class Track:
 
     Attributes:
         time_s: Time after each step [s]. # (M,)
-        ball: Ball state after each step (position, quaternion, velocity, body-frame angular
-            velocity: :data:`~nac_robot.tball.launch.BALL_STATE_SIZE` columns). # (M, 13)
+        ball: Ball state after each step (:data:`~nac_robot.tball.launch.BALL_STATE_SIZE`
+            columns). # (M, 13)
         touch: The ball touched the robot or the tee in each step. # (M,)
         ground: The ball touched the ground in each step. # (M,)
         bat: The ball touched the bat in each step. # (M,)
@@ -105,15 +104,13 @@ class EpisodeEnds:
         landing_spin: Ball angular velocity then, world frame [rad/s], NaN if not landed. # (B, 3)
         final_pos: Ball centre at the end of the simulation [m]. # (B, 3)
         end_time: Simulated time at the end [s]. # (B,)
-        ball_t: Per episode, the times of the ball's path after the swing phase (or, for a free
-            flight, after the launch) [s]. # (M,)
+        ball_t: Per episode, the times of the ball's path after the swing phase (a free
+            flight: after the launch) [s]. # (M,)
         ball_p: Per episode, the ball's centre on that path [m]. # (M, 3)
-        ball_v: Per episode, the ball's velocity on a free-flight path [m/s] (empty for the
-            others). # (M, 3)
+        ball_v: Per episode, the ball's velocity on a free-flight path [m/s], else empty. # (M, 3)
         warnings: Per episode, the simulator's warnings so far.
         valid: The episode's physics can be trusted. # (B,)
-        flight_model: Per episode, the model that gave the ball's flight (:data:`FLIGHT_ODE`,
-            :data:`FLIGHT_BALL_ONLY` or :data:`FLIGHT_FULL`).
+        flight_model: Per episode, the model that gave the ball's flight (``FLIGHT_*``).
         tracks: Per episode, its ball in the full-model continuation (None if it had none).
         n_flight: Physics steps run in the ball-only flight model. # (B,)
         n_continuation: Full-model steps run after the swing phase. # (B,)
@@ -136,11 +133,7 @@ class EpisodeEnds:
 
     @classmethod
     def after_swing(
-        cls,
-        times: np.ndarray,
-        ball: np.ndarray,
-        valid: np.ndarray,
-        warnings: list[list[str]],
+        cls, times: np.ndarray, ball: np.ndarray, valid: np.ndarray, warnings: list[list[str]]
     ) -> EpisodeEnds:
         """The ends as the swing phase leaves them: landed within it, or still in the air.
 
@@ -148,7 +141,6 @@ class EpisodeEnds:
             times: The initial time and the time after each swing step [s]. # (n_swing + 1,)
             ball: The ball's state at those times (:class:`Track`'s columns). # (B, n_swing + 1, 13)
             valid: Whether each episode's swing phase can be trusted. # (B,)
-            warnings: Per episode, the swing phase's warnings.
         """
         B = ball.shape[0]
         ends = cls(
@@ -196,14 +188,12 @@ class Phase:
         ball_qvel: Index of the ball's linear velocity in a state of that model.
         ctrl_hold: The control each episode holds, ``(B, nu)`` of the whole batch; None for the
             flight model, which has no actuators.
-        steps: The counter of physics steps this phase adds to (a field of
-            :class:`EpisodeEnds`). # (B,)
+        steps: The :class:`EpisodeEnds` counter of physics steps this phase adds to. # (B,)
         flight_model: What :attr:`EpisodeEnds.flight_model` says of an episode that lands in it.
-        sensors: Where the ball's contact sensors are in the model's sensor data; with it, each
-            episode's :class:`Track` is recorded. None: no track (the ball-only model).
+        sensors: Where the ball's contact sensors are, to record each episode's :class:`Track`;
+            None: no track (the ball-only model).
         reach: ``(centre [m] (3,), radius [m])``: an episode also stops once its ball is
-            farther than ``radius`` from ``centre`` (out of the arm's reach); None: only landing
-            or the time limit stops it.
+            farther than ``radius`` from ``centre``; None: only landing or the time limit.
         chunk_s: Simulated time of one rollout chunk [s].
     """
 
@@ -228,19 +218,12 @@ def continue_episodes(
     *,
     time_limit_s: float,
 ) -> None:
-    """Simulate episodes ``idx`` from ``start`` until they land, leave the reach the phase names,
-    or reach the time limit.
+    """Simulate episodes ``idx`` (E,) from ``start`` (E, nstate), their full-physics states in
+    the phase's model, until they land, leave the reach the phase names, or reach
+    ``time_limit_s`` [s].
 
     Writes their landing, final position, end time, ball path, warnings, validity, flight model
-    and (with the phase's sensors) track into ``ends`` (rows ``idx``).
-
-    Args:
-        rollout: Runs one chunk of rollouts.
-        phase: The model the episodes continue in.
-        idx: The episodes of the batch to continue. # (E,)
-        start: Their full-physics states in the phase's model. # (E, nstate)
-        ends: How the batch's episodes end (updated in place).
-        time_limit_s: Simulated time at which an episode ends if its ball has not landed [s].
+    and (with the phase's sensors) track into rows ``idx`` of ``ends``.
     """
     cur = start
     mbq, mbv = phase.ball_qpos, phase.ball_qvel
@@ -305,17 +288,13 @@ def continue_episodes(
 
 
 def episode_launches(swing: Track, ends: EpisodeEnds, gap_steps: int) -> tuple[Launch, np.ndarray]:
-    """Each ball's launch over its swing phase and continuation, and its bat-ball contacts.
+    """Each ball's :class:`~nac_robot.tball.launch.Launch` over its swing phase and
+    continuation, and its number of separate bat-ball contacts before its first ground contact
+    (B,), contacts ``gap_steps`` contact-free steps apart.
 
-    Args:
-        swing: The swing phase of the whole batch, each field with a leading batch axis
-            (``time_s`` (B, n), ``ball`` (B, n, 13), ...).
-        ends: The batch's ends, with the tracks of the episodes that continued.
-        gap_steps: Contact-free steps that separate two bat-ball contacts.
-
-    Returns:
-        The :class:`~nac_robot.tball.launch.Launch` of each ball and the number of separate
-        bat-ball contacts before its first ground contact. # (B,)
+    ``swing`` holds the whole batch's swing phase, each field with a leading batch axis
+    (``time_s`` (B, n), ``ball`` (B, n, 13), ...); ``ends`` the tracks of the episodes that
+    continued.
     """
     launch = launch_from_track(swing.time_s, swing.ball, swing.touch, swing.ground)
     bat = swing.bat & (np.arange(swing.bat.shape[1]) < first_true(swing.ground)[:, None])
@@ -339,19 +318,10 @@ def free_flights(
 ) -> np.ndarray:
     """The balls whose flight is the free flight from their launch.
 
-    A ball is: valid, hit, launched before the time limit, and free at the end of its full-model
-    simulation: landed, or touching neither the robot nor the tee in the last step (a ball that
-    still rests on the tee or on the bat when the simulation ends was never launched).
-
-    Args:
-        swing: The batch's swing phase (:func:`episode_launches`).
-        ends: The batch's ends after the MuJoCo phases.
-        launch: The batch's launches.
-        hit: The bat touched the ball. # (B,)
-        time_limit_s: The episode's time limit [s].
-
-    Returns:
-        Their indices in the batch. # (E,)
+    A ball is: valid, hit (``hit`` (B,)), launched before ``time_limit_s`` [s], and free at the
+    end of its full-model simulation: landed, or touching neither the robot nor the tee in the
+    last step (a ball that still rests on the tee or the bat then was never launched). Returns
+    their indices in the batch (E,).
     """
     touching = swing.touch[:, -1].copy()
     for b, tr in enumerate(ends.tracks):
@@ -366,17 +336,11 @@ def free_flights(
 def fly_from_launches(
     ends: EpisodeEnds, launch: Launch, idx: np.ndarray, *, time_limit_s: float, record: bool
 ) -> None:
-    """The free flights of balls ``idx`` from their launches by the aerodynamics ODE.
+    """The free flights of balls ``idx`` (E,) from their launches by the aerodynamics ODE, up to
+    the episode's ``time_limit_s`` [s].
 
-    Writes their landing (point, time, spin), final position, end time, path (from the launch;
-    with velocities in ``ball_v``) and flight model into ``ends``.
-
-    Args:
-        ends: How the batch's episodes end (updated in place).
-        launch: The batch's launches.
-        idx: The launched balls to fly. # (E,)
-        time_limit_s: The episode's time limit [s].
-        record: Record each path.
+    Writes their landing (point, time, spin), final position, end time, path (from the launch,
+    if ``record``; with velocities in ``ball_v``) and flight model into ``ends``.
     """
     flights = fly_from_launch(launch, idx, time_limit_s=time_limit_s, record=record)
     for j, b in enumerate(idx):

@@ -37,6 +37,8 @@ from nac_robot.tball import world
 
 DEFAULT_TIME_LIMIT_S = 4.0
 DEFAULT_CONTROL_TIMESTEP_S = 0.01
+_OBSERVED: tuple[str, ...] = ("arm_qpos", "arm_qvel", "ball_position", "ball_velocity")
+_OBSERVED += ("sweet_spot_position", "sweet_spot_velocity")
 
 
 class TBallPhysics(mujoco.Physics):
@@ -181,12 +183,8 @@ class HitTask(base.Task):
 
     def get_observation(self, physics: TBallPhysics) -> collections.OrderedDict:
         obs = collections.OrderedDict()
-        obs["arm_qpos"] = physics.arm_qpos()
-        obs["arm_qvel"] = physics.arm_qvel()
-        obs["ball_position"] = physics.ball_position()
-        obs["ball_velocity"] = physics.ball_velocity()
-        obs["sweet_spot_position"] = physics.sweet_spot_position()
-        obs["sweet_spot_velocity"] = physics.sweet_spot_velocity()
+        for name in _OBSERVED:
+            obs[name] = getattr(physics, name)()
         obs["ball_landed"] = np.array([float(physics.landing_point() is not None)])
         return obs
 

@@ -1,12 +1,10 @@
 r"""Batch integration of free baseball flights until each ball lands or a time limit.
 
 Integrator: classical fixed-step Runge-Kutta 4 over the whole batch at once, on stacked (9, B)
-states (``BaseballAero.derivative``). The step is common to the batch; the right-hand side is
-smooth (except the kink of ``C_L(S)`` at ``S = 0.1``) and far from stiff (the fastest rate, drag
-``K C_D |v|``, is below 0.5 /s), so a fixed step of a few centiseconds is accurate and the cost
-is a few hundred right-hand-side evaluations per batch (``tests/test_free_flight.py`` checks
-the landings against an independent tolerance-1e-11 integration; the README gives the landing
-error per step size).
+states (``BaseballAero.derivative``). The right-hand side is smooth (except the kink of
+``C_L(S)`` at ``S = 0.1``) and far from stiff (the fastest rate, drag ``K C_D |v|``, is below
+0.5 /s), so a fixed step of a few centiseconds is accurate at a few hundred right-hand-side
+evaluations per batch.
 
 Landing. The ground is the plane z = 0 and a ball lands when its centre reaches z = r (the ball
 touches the ground) while it is not rising, i.e. at the first time ``t >= 0`` with
@@ -43,11 +41,8 @@ _MAX_ROOT_ITERATIONS = 60
 
 @dataclass(frozen=True)
 class FlightResult:
-    """Outcome of a batch of flights: each ball's state where its flight ended.
-
-    A flight ends when the ball lands (``landed``) or at the time limit. Shapes: B balls;
-    T recorded samples.
-    """
+    """Each ball's state where its flight ended: when it landed, or at the time limit (B balls,
+    T recorded samples)."""
 
     landed: np.ndarray
     """(B,) bool: the ball reached the ground within the time limit."""
@@ -60,8 +55,8 @@ class FlightResult:
     spin_radps: np.ndarray
     """(B, 3) angular velocity at the end [rad/s]."""
     path_time_s: np.ndarray | None = None
-    """(T,) times of the recorded samples [s], every ``record_every`` steps from 0; None if
-    no path was asked for. The last sample is the end of the integration."""
+    """(T,) times of the recorded samples [s], every ``record_every`` steps from 0 and the end of
+    the integration; None if no path was asked for."""
     path_position_m: np.ndarray | None = None
     """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, a ball stays at its
     landing point."""
@@ -105,15 +100,9 @@ def integrate_flight(
             ball flying along +x is along -y).
         model: ball and air; ``BaseballAero()`` (the published model) if None.
         time_limit_s: the flights end at this time [s] if the ball has not landed; > 0.
-        time_step_s: Runge-Kutta 4 step [s]; > 0 (the last step is shortened to end at the
-            time limit).
+        time_step_s: Runge-Kutta 4 step [s]; > 0 (the last step ends at the time limit).
         record_every: record the ball centres and velocities every this many steps (and at the
-            end) into ``path_time_s`` / ``path_position_m`` / ``path_velocity_mps``; None
-            records nothing.
-
-    Returns:
-        A FlightResult: per ball the landed flag and the state at the landing (or the time
-        limit), optionally the decimated path.
+            end) into the result's ``path_*`` fields; None records nothing.
 
     Raises:
         InvalidInputError: arrays not (B, 3) with the same B, non-finite values, or a time limit,
@@ -199,19 +188,11 @@ def interpolate_path(
     path_position_m: np.ndarray,
     path_velocity_mps: np.ndarray,
 ) -> np.ndarray:
-    """One ball's position between the samples of its recorded path.
+    """One ball's positions (K, 3) [m] at ``time_s`` (K,) [s] between the samples of its path:
+    times ``path_time_s`` (T,) [s], increasing, positions (T, 3) [m], velocities (T, 3) [m/s].
 
     Cubic Hermite interpolation of the positions with the velocities as slopes (fourth-order
     accurate, like the integration); times outside the path give its first or last sample.
-
-    Args:
-        time_s: When [s]. # (K,)
-        path_time_s: The path's sample times [s], increasing. # (T,)
-        path_position_m: Its positions [m]. # (T, 3)
-        path_velocity_mps: Its velocities [m/s]. # (T, 3)
-
-    Returns:
-        The positions [m]. # (K, 3)
     """
     t = np.clip(np.asarray(time_s, dtype=float), path_time_s[0], path_time_s[-1])
     if path_time_s.size == 1:
@@ -241,16 +222,14 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     t0 = np.concatenate([np.full(len(c[0]), c[1]) for c in crossings])
     h = np.concatenate([np.full(len(c[0]), c[2]) for c in crossings])
     y0, f0, y1, f1 = (np.concatenate([c[k] for c in crossings], axis=1) for k in (3, 4, 5, 6))
-    d0 = h * f0
-    d1 = h * f1
+    d0, d1 = h * f0, h * f1
     above = y0[2] > r
     # The scalar whose root is the landing: z - r (above) or v_z (rising from below).
     row = np.where(above, 2, 5)
     cols = np.arange(len(idx))
     g0 = y0[row, cols] - np.where(above, r, 0.0)
     g1 = y1[row, cols] - np.where(above, r, 0.0)
-    gd0 = d0[row, cols]
-    gd1 = d1[row, cols]
+    gd0, gd1 = d0[row, cols], d1[row, cols]
     lo = np.zeros(len(idx))  # g(lo) > 0
     hi = np.ones(len(idx))  # g(hi) <= 0
     s = np.clip(g0 / np.where(g0 - g1 > 0, g0 - g1, 1.0), 0.0, 1.0)

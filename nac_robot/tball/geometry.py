@@ -14,20 +14,13 @@ from nac_robot.tball.outcome import SwingBatch
 def closest_approach(
     model: mujoco.MjModel, batch: SwingBatch, stride: int = 1
 ) -> list[float | None]:
-    """Closest distance [m] between the ball's surface and the bat's barrel and taper.
+    """Per episode, the closest distance [m] between the ball's surface and the bat's barrel and
+    taper (0 for a hit, None for an invalid episode).
 
-    Measured over the swing phase's recorded states (``batch.qpos``, one frame every
-    ``record_every`` physics steps; the bat moves ~2 cm per millisecond at 20 m/s), every
-    ``stride``-th of them. The barrel and the taper are capsules; the gap is that between the
+    Measured in ``model`` over every ``stride``-th of the batch's recorded swing-phase states
+    (``batch.qpos``, one frame every ``record_every`` physics steps; the bat moves ~2 cm per
+    millisecond at 20 m/s). The barrel and the taper are capsules; the gap is that between the
     ball's sphere and each capsule's axis segment, less both radii.
-
-    Args:
-        model: The full model the batch was simulated in.
-        batch: The batch, with recorded states.
-        stride: Use every ``stride``-th recorded state.
-
-    Returns:
-        Per episode, the closest gap (0 for a hit), or None for an invalid episode.
     """
     data = mujoco.MjData(model)
     ball_adr = int(model.jnt_qposadr[model.joint(C.BALL_JOINT).id])

@@ -51,18 +51,9 @@ class Launch(NamedTuple):
 
 
 def world_spin(quat_wxyz: np.ndarray, body_spin_radps: np.ndarray) -> np.ndarray:
-    """Angular velocities rotated from the body frame into the world frame.
-
-    MuJoCo's free joint holds the angular velocity in the body's own frame; the world frame's is
-    ``R(q) omega_body``.
-
-    Args:
-        quat_wxyz: Unit orientation quaternions (w, x, y, z). # (..., 4)
-        body_spin_radps: Angular velocities in the body frame [rad/s]. # (..., 3)
-
-    Returns:
-        The angular velocities in the world frame [rad/s]. # (..., 3)
-    """
+    """Angular velocities (..., 3) [rad/s] rotated from the body frame into the world frame,
+    ``R(q) omega_body``, by unit quaternions (w, x, y, z) (..., 4): MuJoCo's free joint holds the
+    angular velocity in the body's own frame."""
     q = np.asarray(quat_wxyz, dtype=float)
     v = np.asarray(body_spin_radps, dtype=float)
     w, u = q[..., :1], q[..., 1:]
@@ -78,16 +69,9 @@ def first_true(a: np.ndarray) -> np.ndarray:
 
 
 def last_touch_step(touch: np.ndarray, ground: np.ndarray) -> np.ndarray:
-    """The step of each ball's last touch before its first ground contact.
-
-    Args:
-        touch: The ball touches the robot or the tee at each step. # (B, N)
-        ground: The ball touches the ground at each step. # (B, N)
-
-    Returns:
-        Per ball the last step ``k`` with ``touch[k]`` and no ground contact at any step up to
-        ``k``, -1 if there is none. # (B,)
-    """
+    """Per ball (B,) the last step ``k`` with ``touch[k]`` (the ball touches the robot or the
+    tee) and no ``ground`` contact at any step up to ``k``, -1 if there is none; ``touch`` and
+    ``ground`` are (B, N)."""
     touch = np.asarray(touch, dtype=bool)
     ground = np.asarray(ground, dtype=bool)
     if touch.ndim != 2 or touch.shape != ground.shape:
@@ -102,16 +86,8 @@ def last_touch_step(touch: np.ndarray, ground: np.ndarray) -> np.ndarray:
 
 
 def contact_onsets(contact: np.ndarray, min_gap_steps: int) -> np.ndarray:
-    """How many separate contacts each row holds: onsets at least ``min_gap_steps`` free steps
-    after the previous contact ended (the first contact counts too).
-
-    Args:
-        contact: In contact at each step. # (B, N)
-        min_gap_steps: Contact-free steps (>= 1) that separate two contacts.
-
-    Returns:
-        The number of contacts per row. # (B,)
-    """
+    """How many separate contacts (B,) each row of ``contact`` (B, N) holds: onsets at least
+    ``min_gap_steps`` (>= 1) free steps after the previous contact ended, and the first."""
     c = np.asarray(contact, dtype=bool)
     if c.ndim != 2:
         raise InvalidInputError(f"contact must be a (B, N) array, got shape {c.shape}")
@@ -129,17 +105,8 @@ def contact_onsets(contact: np.ndarray, min_gap_steps: int) -> np.ndarray:
 def launch_from_track(
     time_s: np.ndarray, ball: np.ndarray, touch: np.ndarray, ground: np.ndarray
 ) -> Launch:
-    """The launches of B balls from their tracks of N steps.
-
-    Args:
-        time_s: Time after each step [s]. # (B, N)
-        ball: Ball state after each step (:data:`BALL_STATE_SIZE` columns). # (B, N, 13)
-        touch: The ball touched the robot or the tee in each step. # (B, N)
-        ground: The ball touched the ground in each step. # (B, N)
-
-    Returns:
-        :class:`Launch` (step -1 and NaN where the ball was never touched before the ground).
-    """
+    """The launches of B balls from their tracks of N steps (the fields of
+    :class:`~nac_robot.tball.continuation.Track`, each with a leading batch axis)."""
     k = last_touch_step(touch, ground)
     rows = np.arange(k.shape[0])
     has = k >= 0
@@ -177,20 +144,9 @@ class FreeFlights(NamedTuple):
 def fly_from_launch(
     launch: Launch, idx: np.ndarray, *, time_limit_s: float, record: bool
 ) -> FreeFlights:
-    """Integrate the free flights of balls ``idx`` from their launches to the first ground touch.
-
-    Each flight ends at its first ground touch or at the episode's time limit, whichever comes
-    first (the limit is a time of the episode: a ball launched later has less of it left).
-
-    Args:
-        launch: The launches of a batch.
-        idx: The balls to fly, each launched before the time limit. # (E,)
-        time_limit_s: The episode's time limit [s].
-        record: Record each path (every integration step).
-
-    Returns:
-        :class:`FreeFlights` of the E balls.
-    """
+    """Integrate the free flights of balls ``idx`` (E,), each launched before the episode's
+    ``time_limit_s`` [s], to their first ground touch or that limit (a ball launched later has
+    less of it left); ``record`` keeps each path, every integration step."""
     t0 = launch.time_s[idx]
     if np.any(~np.isfinite(t0)) or np.any(t0 >= time_limit_s):
         raise InvalidInputError("every ball to fly needs a launch before the time limit")

@@ -11,10 +11,7 @@ from nac_robot.storage.json_io import jsonable
 
 
 class SwingOutcome(NamedTuple):
-    """What happened in one episode. Units in the names; NaN where a quantity does not exist.
-
-    ``to_dict()`` gives a JSON-ready dict (NaN -> None, arrays -> lists).
-    """
+    """What happened in one episode. Units in the names; NaN where a quantity does not exist."""
 
     valid: bool
     """False if the state became non-finite or implausibly fast (unstable); then the other
@@ -32,8 +29,7 @@ class SwingOutcome(NamedTuple):
     an invalid episode). If the ball did not land: the same for its final position (0 for a ball
     left on the tee)."""
     carry_m: float
-    """Horizontal distance from the tee to the landing point (or final position) [m], fair or
-    foul."""
+    """Horizontal distance from the tee to the landing point (or final position) [m], any way."""
     fair: bool
     """The ball landed (or, not landed, lies) in fair territory: between the foul lines at
     +-45 deg from the field direction +x, the lines included."""
@@ -49,9 +45,7 @@ class SwingOutcome(NamedTuple):
     launch_direction_deg: float
     """Azimuth of the launch velocity from +x towards +y [deg] (NaN: no hit)."""
     launch_time_s: float
-    """Time of the launch [s]: the state right after the last step in which the ball touched the
-    robot or the tee before its first ground contact (:mod:`nac_robot.tball.launch`; NaN: no
-    hit)."""
+    """Time of the launch [s] (:mod:`nac_robot.tball.launch`; NaN: no hit)."""
     launch_position_m: tuple[float, float, float]
     """Ball centre at the launch, world frame [m] (NaN: no hit)."""
     launch_velocity_mps: tuple[float, float, float]
@@ -60,8 +54,7 @@ class SwingOutcome(NamedTuple):
     """Ball angular velocity at the launch, world frame [rad/s] (NaN: no hit); backspin of a
     ball flying along +x points along -y."""
     landing_spin_radps: tuple[float, float, float]
-    """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN if not
-    landed)."""
+    """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN: not landed)."""
     flight_model: str
     """What gave the flight: ``"ode"`` (the baseball aerodynamics integrated from the launch,
     :mod:`nac_robot.tball.free_flight`), ``"mujoco_ball_only"`` (MuJoCo's ball-only model) or
@@ -71,11 +64,10 @@ class SwingOutcome(NamedTuple):
     sweet_spot_speed_at_contact_mps: float
     """Speed of the sweet-spot site at the first bat-ball contact [m/s] (NaN: no hit)."""
     torque_saturation_fraction: float
-    """Fraction of (time step, joint) pairs of the swing phase in which a joint's drive torque
-    (servo + gravity compensation) sits at its limit, in [0, 1]."""
+    """Fraction of (time step, joint) pairs of the swing phase with a joint's drive torque at its
+    limit, in [0, 1]."""
     joint_limit_hits: int
-    """Number of times a joint ran into one of its limits during the swing phase (onsets of an
-    active limit constraint, summed over the 7 joints)."""
+    """Onsets of an active joint-limit constraint in the swing phase, summed over the 7 joints."""
     tee_or_ground_contact: bool
     """Arm or bat touched the tee or the ground (robot_tee_contact or robot_ground_contact)."""
     robot_tee_contact: bool
@@ -83,8 +75,8 @@ class SwingOutcome(NamedTuple):
     robot_ground_contact: bool
     """Arm or bat touched the ground."""
     tee_strike: bool
-    """Arm or bat touched the tee before or during ball contact (any touch, if no hit); see
-    :func:`nac_robot.tball.tee_contact.classify_tee_contact`."""
+    """Arm or bat touched the tee before or during ball contact (any touch, if no hit;
+    :func:`nac_robot.tball.tee_contact.classify_tee_contact`)."""
     tee_touch_after_launch: bool
     """Arm or bat touched the tee after the ball had left the bat for the last time."""
     ball_arm_contact: bool
@@ -96,7 +88,7 @@ class SwingOutcome(NamedTuple):
     final_ball_position_m: tuple[float, float, float]
     """Ball centre at the end of the simulation (landing step or time limit) [m]."""
     sim_time_s: float
-    """Simulated time of the episode: end of swing phase, flight or continuation [s]."""
+    """Simulated time at the end of the episode [s]."""
     warnings: tuple[str, ...]
     """Simulator warnings (MuJoCo's, and this module's checks), empty if none."""
 
@@ -155,18 +147,10 @@ def append_flight(
     flight_ball_m: np.ndarray,
     ball_qpos_adr: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Swing-phase frames followed by flight frames: the arm holds its last pose, the ball moves.
-
-    Args:
-        time_s: Times of the swing-phase frames [s]. # (N,)
-        qpos: Full-model ``qpos`` of those frames. # (N, nq)
-        flight_time_s: Times of the ball's flight samples after the swing phase [s]. # (M,)
-        flight_ball_m: Ball centre at those times [m]. # (M, 3)
-        ball_qpos_adr: Index of the ball's position in ``qpos``.
-
-    Returns:
-        The times ``(N + M,)`` and ``qpos`` ``(N + M, nq)`` of all frames.
-    """
+    """Swing-phase frames (``time_s`` (N,) [s], full-model ``qpos`` (N, nq)) followed by flight
+    frames at ``flight_time_s`` (M,) [s], in which the arm holds its last pose and the ball's
+    centre (at ``ball_qpos_adr`` in ``qpos``) is ``flight_ball_m`` (M, 3) [m]: times (N + M,) and
+    ``qpos`` (N + M, nq)."""
     flight = np.repeat(qpos[-1:], flight_time_s.size, axis=0)
     flight[:, ball_qpos_adr : ball_qpos_adr + 3] = flight_ball_m
     return np.concatenate([time_s, flight_time_s]), np.concatenate([qpos, flight])

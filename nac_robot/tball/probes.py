@@ -30,6 +30,7 @@ from scipy.optimize import curve_fit
 from nac_robot.errors import NacRobotError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.readouts import first_crossing, interpolate_landing
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 G = C.GRAVITY_MPS2
@@ -118,14 +119,10 @@ def free_flight(
 def landing(times: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
     """The interpolated position (3,) [m] and time [s] at which the ball's centre first comes
     down to its radius above the ground."""
-    z = pos[:, 2] - C.BALL_RADIUS_M
-    k = int(np.argmax((z[1:] <= 0) & (z[:-1] > 0))) + 1
-    if not z[k] <= 0 < z[k - 1]:
+    k = int(first_crossing(pos[None, :, 2], C.BALL_RADIUS_M)[0])
+    if k < 0:
         raise ProbeError("the ball did not land")
-    a = z[k - 1] / (z[k - 1] - z[k])
-    return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(
-        times[k - 1] + a * (times[k] - times[k - 1])
-    )
+    return interpolate_landing(times, pos, k)
 
 
 def quadratic_drag_landing(p0: np.ndarray, v0: np.ndarray, cd: float) -> np.ndarray:

@@ -78,33 +78,18 @@ def layout(model: mujoco.MjModel) -> Layout:
 
 
 def ball_rows(states: np.ndarray, ball_qpos: int, ball_qvel: int) -> np.ndarray:
-    """The ball's part of full-physics states: position, quaternion (w, x, y, z), velocity and
-    body-frame angular velocity (:data:`~nac_robot.tball.launch.BALL_STATE_SIZE` columns).
-
-    Args:
-        states: Full-physics states. # (..., nstate)
-        ball_qpos: Index of the ball's position in a state.
-        ball_qvel: Index of the ball's linear velocity in a state.
-
-    Returns:
-        The ball's rows. # (..., 13)
-    """
+    """The ball's part (..., 13) of full-physics states (..., nstate), its position at index
+    ``ball_qpos`` and its linear velocity at ``ball_qvel``: position, quaternion (w, x, y, z),
+    velocity and body-frame angular velocity (:data:`~nac_robot.tball.launch.BALL_STATE_SIZE`)."""
     return np.concatenate(
         [states[..., ball_qpos : ball_qpos + 7], states[..., ball_qvel : ball_qvel + 6]], axis=-1
     )
 
 
 def ball_contacts(sens: np.ndarray, lay: Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ball's contacts at each step of a full-model rollout, each (E, n) bool.
-
-    Args:
-        sens: Sensor data before each step. # (E, n, nsensordata)
-        lay: Where the sensors are.
-
-    Returns:
-        ``touch``: the ball touches the robot (arm, bat, the arm's pedestal) or the tee;
-        ``ground``: it touches the ground; ``bat``: it touches the bat.
-    """
+    """The ball's contacts at each step of a full-model rollout from its sensor data before each
+    step (E, n, nsensordata), each (E, n) bool: ``touch`` the robot (arm, bat, the arm's
+    pedestal) or the tee, ``ground``, ``bat``."""
     touch = (
         (sens[:, :, lay.s_ball_arm] > 0)
         | (sens[:, :, lay.s_ball_tee] > 0)
@@ -115,12 +100,8 @@ def ball_contacts(sens: np.ndarray, lay: Layout) -> tuple[np.ndarray, np.ndarray
 
 def first_crossing(z: np.ndarray, level: float) -> np.ndarray:
     """Per row of ``z`` (B, M): first index k >= 1 with z[k] <= level < z[k-1]; -1 if none."""
-    below = z[:, 1:] <= level
-    above_before = z[:, :-1] > level
-    hit: np.ndarray = below & above_before
-    any_hit = hit.any(axis=1)
-    k = np.argmax(hit, axis=1) + 1
-    return np.where(any_hit, k, -1)
+    hit: np.ndarray = (z[:, 1:] <= level) & (z[:, :-1] > level)
+    return np.where(hit.any(axis=1), np.argmax(hit, axis=1) + 1, -1)
 
 
 def interpolate_landing(times: np.ndarray, pos: np.ndarray, k: int) -> tuple[np.ndarray, float]:
@@ -154,15 +135,9 @@ class SwingReadouts:
 def read_swing(
     state: np.ndarray, sens: np.ndarray, lay: Layout, nq: int, torque_limit: np.ndarray
 ) -> SwingReadouts:
-    """The read-outs of a swing phase.
-
-    Args:
-        state: Full-physics states after each step. # (B, n_swing, nstate)
-        sens: Sensor data before each step. # (B, n_swing, nsensordata)
-        lay: Where things are in the state and sensor vectors.
-        nq: The full model's ``nq``.
-        torque_limit: Each joint's drive torque limit [N m]. # (7,)
-    """
+    """The read-outs of a swing phase from its full-physics states after each step
+    (B, n_swing, nstate), its sensor data before each step (B, n_swing, nsensordata), the full
+    model's ``nq`` and each joint's drive torque limit [N m] (7,)."""
     qvel_i = QPOS_IN_STATE + nq
     bv = qvel_i + lay.ball_qvel
     finite: np.ndarray = np.all(np.isfinite(state), axis=(1, 2)) & np.all(

@@ -88,22 +88,15 @@ def record_states(
         init: The initial full-physics states. # (B, nstate)
         state: The states after each swing step. # (B, n_swing, nstate)
         q_at_steps: The servo targets at each step [rad]. # (B, n_swing, 7)
-        every: Physics steps between recorded states (>= 1).
         dt: The physics time step [s].
         ends: How the part's episodes ended (their paths after the swing phase or the launch).
-        nq: The full model's ``nq``.
         arm_qpos: Indices of the arm's joints in ``qpos``. # (7,)
         ball_qpos: Index of the ball's position in ``qpos``.
     """
     n_swing = state.shape[1]
     idx = np.arange(every - 1, n_swing, every)
-    qpos = np.concatenate(
-        [
-            init[:, None, QPOS_IN_STATE : QPOS_IN_STATE + nq],
-            state[:, idx, QPOS_IN_STATE : QPOS_IN_STATE + nq],
-        ],
-        axis=1,
-    )
+    qs = slice(QPOS_IN_STATE, QPOS_IN_STATE + nq)
+    qpos = np.concatenate([init[:, None, qs], state[:, idx, qs]], axis=1)
     time_s = np.concatenate([[0.0], (idx + 1) * dt])
     for b, model in enumerate(ends.flight_model):
         if model != FLIGHT_ODE or ends.ball_t[b].size == 0:

@@ -33,11 +33,7 @@ def swing_outcomes(
     The ball's territory (fair, carry, azimuth) is that of its landing point, or of its final
     position if it did not land; the distance it scores is its carry if fair, else 0.
 
-    Args:
-        r: The swing phase's read-outs.
-        ends: How each episode ended (landing, final ball position, time, validity, warnings).
-        launch: Each ball's launch (a ball the bat did not touch is never launched).
-        bat_contacts: Separate bat-ball contacts of each episode. # (B,)
+    ``bat_contacts`` (B,) counts each episode's separate bat-ball contacts.
     """
     B = r.hit.shape[0]
     where = np.where(ends.landed()[:, None], ends.landing, ends.final_pos)

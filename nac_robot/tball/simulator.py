@@ -24,16 +24,13 @@ precomputed control sequence (:mod:`~nac_robot.tball.targets`), never a Python l
 
 Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*:
 a lane is a Python worker thread with its own ``MjData`` that runs each phase of its part through
-``mujoco.rollout`` on its own thread (the GIL is released while it steps). A lane's numpy work
-between its phases (read-outs, landing checks, the next phase's inputs) then overlaps the other
-lanes' physics. One ``mujoco.rollout`` thread pool over the whole batch instead leaves cores idle
-during that serial work and while the last episodes of each phase finish, and two such pools side
-by side cost more CPU time than they save (``make bench`` measures it; the README has the figures).
+``mujoco.rollout`` on its own thread (the GIL is released while it steps), so a lane's numpy work
+between its phases overlaps the other lanes' physics. One ``mujoco.rollout`` pool over the whole
+batch leaves cores idle during that serial work (``make bench`` measures it).
 
 Determinism: every episode starts from a full physics state with a zeroed warm start, on its own
-``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"`` runs that
-loop, :func:`~nac_robot.tball.stepping.python_rollout`), so the same inputs give bit-identical
-outcomes.
+``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"``,
+:func:`~nac_robot.tball.stepping.python_rollout`).
 """
 
 from __future__ import annotations
@@ -94,8 +91,8 @@ FLIGHTS = ("ode", "mujoco", "full")
 
 
 class _Lane(NamedTuple):
-    """One stream of rollouts (module docstring, Threads): a rollout object without a thread
-    pool (it steps on the calling thread) and its own ``MjData`` of each model."""
+    """One stream of rollouts (module docstring): a rollout object stepping on the calling thread
+    and its own ``MjData`` of each model."""
 
     runner: rollout.Rollout
     datas: list[mujoco.MjData]  # [full model]
@@ -106,17 +103,13 @@ class TBallSimulator:
     """Simulates batches of swings in the T-ball world.
 
     Args:
-        model: the full world (default :func:`~nac_robot.tball.world.build_model`). The simulator
-            works on a copy with MuJoCo's automatic reset on divergence disabled, so that an
-            unstable episode shows up as a non-finite state (and is flagged invalid) instead of
-            silently restarting.
-        n_threads: threads, i.e. lanes simulating parts of a batch at once (default: the
-            cores available to this process; see the module docstring).
+        model: the full world (default :func:`~nac_robot.tball.world.build_model`), copied with
+            MuJoCo's automatic reset on divergence disabled, so that an unstable episode shows up
+            as a non-finite state (flagged invalid) instead of silently restarting.
+        n_threads: lanes simulating parts of a batch at once (default: the cores available).
         post_swing_s: how long [s] the servos hold the last target in the swing phase.
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.
-        flight: how the ball flies (module docstring): ``"ode"`` (the baseball aerodynamics from
-            the launch), ``"mujoco"`` (MuJoCo's ball-only model once out of reach) or
-            ``"full"`` (the full model throughout).
+        flight: ``"ode"``, ``"mujoco"`` or ``"full"`` (module docstring).
         flight_timestep_s: time step of the ball-only flight model [s] (default: the full
             model's, which makes its flight identical to the full model's).
         max_batch: episodes simulated together (bounds memory: ~B * steps * 50 doubles).
@@ -160,9 +153,17 @@ class TBallSimulator:
         ball_joint = self.flight_model.joint(C.BALL_JOINT)
         self._flight_ball_qpos = QPOS_IN_STATE + int(ball_joint.qposadr[0])
         self._flight_ball_qvel = QPOS_IN_STATE + self.flight_model.nq + int(ball_joint.dofadr[0])
-        # one lane per thread (see _Lane); each part of a batch is simulated whole (all its
-        # phases) on whichever lane is free
-        self._lanes = [self._make_lane() for _ in range(self.n_threads)]
+        self._ball_qpos = QPOS_IN_STATE + self._layout.ball_qpos
+        self._ball_qvel = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
+        # one lane per thread; each part of a batch is simulated whole on whichever lane is free
+        self._lanes = [
+            _Lane(
+                runner=rollout.Rollout(nthread=0),
+                datas=[mujoco.MjData(self.model)],
+                flight_datas=[mujoco.MjData(self.flight_model)],
+            )
+            for _ in range(self.n_threads)
+        ]
         self._free_lanes: queue.SimpleQueue[_Lane] = queue.SimpleQueue()
         for lane in self._lanes:
             self._free_lanes.put(lane)
@@ -173,7 +174,6 @@ class TBallSimulator:
         )
         # the first lane's MjData, for the single-lane paths (python backend, initial states)
         self._datas = self._lanes[0].datas
-        self._flight_datas = self._lanes[0].flight_datas
         self._closed = False
         kp = self.model.actuator_gainprm[:, 0]
         kv = -self.model.actuator_biasprm[:, 2]
@@ -181,16 +181,11 @@ class TBallSimulator:
         self._torque_limit = self.model.jnt_actfrcrange[
             [self.model.joint(n).id for n in C.ARM_JOINTS], 1
         ]
-        self._shoulder = self._shoulder_position()
+        d = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, d)
+        self._shoulder = d.body(C.ARM_PREFIX + "shoulder_yaw_link").xpos.copy()
 
     # -- lifecycle ---------------------------------------------------------------------------
-    def _make_lane(self) -> _Lane:
-        return _Lane(
-            runner=rollout.Rollout(nthread=0),
-            datas=[mujoco.MjData(self.model)],
-            flight_datas=[mujoco.MjData(self.flight_model)],
-        )
-
     def close(self) -> None:
         """Stop the lanes' threads (also done when the simulator is garbage-collected)."""
         if getattr(self, "_closed", True):
@@ -213,33 +208,21 @@ class TBallSimulator:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _shoulder_position(self) -> np.ndarray:
-        d = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, d)
-        return d.body(C.ARM_PREFIX + "shoulder_yaw_link").xpos.copy()
-
     # -- input checks ------------------------------------------------------------------------
     def validate(
         self, t_s: np.ndarray, q_des_rad: np.ndarray, qd_des_radps: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Checked float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)`` of the targets
         (:func:`~nac_robot.tball.targets.checked_targets`)."""
-        return checked_targets(
-            t_s,
-            q_des_rad,
-            qd_des_radps,
-            post_swing_s=self.post_swing_s,
-            time_limit_s=self.time_limit_s,
-        )
+        limits = {"post_swing_s": self.post_swing_s, "time_limit_s": self.time_limit_s}
+        return checked_targets(t_s, q_des_rad, qd_des_radps, **limits)
 
     # -- building blocks ---------------------------------------------------------------------
     def control_sequence(
         self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_steps: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Servo controls for ``n_steps`` physics steps, (B, n_steps, 7), and the targets.
-
-        (:func:`~nac_robot.tball.targets.servo_controls`). Returns ``(ctrl, q_des_at_steps)``.
-        """
+        """``(ctrl, q_des_at_steps)``, each (B, n_steps, 7), for ``n_steps`` physics steps
+        (:func:`~nac_robot.tball.targets.servo_controls`)."""
         return servo_controls(t, q, qd, np.arange(n_steps) * self.dt, self._kv_over_kp)
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> np.ndarray:
@@ -269,10 +252,8 @@ class TBallSimulator:
         *,
         runner: rollout.Rollout | None = None,
     ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
-        """One rollout chunk; returns states, sensordata and per-episode MuJoCo warnings.
-
-        ``datas`` and ``runner`` belong to one lane (default: the first lane's thread pool).
-        """
+        """One rollout chunk on one lane's ``datas`` and ``runner`` (default: the first lane's):
+        states, sensordata and per-episode MuJoCo warnings."""
         for d in datas:
             for w in d.warning:
                 w.number = 0
@@ -304,7 +285,7 @@ class TBallSimulator:
         record_every: int = 0,
         backend: str = "rollout",
     ) -> SwingBatch:
-        """Simulate a batch of swings.
+        """Simulate a batch of swings: one :class:`SwingOutcome` per episode.
 
         Args:
             t_s: (T,) strictly increasing time grid [s], t_s[0] >= 0.
@@ -313,8 +294,6 @@ class TBallSimulator:
             qd_des_radps: (B, T, 7) desired joint velocities [rad/s]; default ``np.gradient``.
             record_every: if > 0, keep every ``record_every``-th state of the swing phase.
             backend: ``"rollout"`` (native, threaded) or ``"python"`` (plain mj_step loop).
-        Returns:
-            A :class:`SwingBatch` with one :class:`SwingOutcome` per episode.
         """
         if backend not in ("rollout", "python"):
             raise InvalidInputError(f"backend must be 'rollout' or 'python', got {backend!r}")
@@ -322,9 +301,8 @@ class TBallSimulator:
             raise InvalidInputError(f"record_every must be >= 0, got {record_every}")
         t, q, qd = self.validate(t_s, q_des_rad, qd_des_radps)
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
-        # parts of at most max_batch episodes, each max_batch split in one part per lane (an
-        # episode's outcome does not depend on the batch it is simulated in); more, smaller parts
-        # only add numpy calls per episode
+        # each max_batch episodes split in one part per lane (an episode's outcome does not
+        # depend on its batch); more, smaller parts only add numpy calls per episode
         n_lanes = len(self._lanes) if backend == "rollout" else 1
         bounds: list[tuple[int, int]] = []
         for s in range(0, q.shape[0], self.max_batch):
@@ -381,8 +359,7 @@ class TBallSimulator:
         r = read_swing(state, sens, self._layout, self.model.nq, self._torque_limit)
 
         # ---- landing within the swing phase, or hand over -------------------------------------
-        bq = QPOS_IN_STATE + self._layout.ball_qpos
-        bv = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
+        bq, bv = self._ball_qpos, self._ball_qvel
         # (B, n_swing + 1, 13): position, quaternion, velocity, body-frame spin
         ball = np.concatenate([ball_rows(init, bq, bv)[:, None], ball_rows(state, bq, bv)], axis=1)
         times_swing = np.concatenate([[0.0], (np.arange(n_swing) + 1) * self.dt])
@@ -429,18 +406,10 @@ class TBallSimulator:
         ctrl_hold: np.ndarray,
         ends: EpisodeEnds,
     ) -> None:
-        """The MuJoCo phases after the swing phase of a part (module docstring).
-
-        Args:
-            rollout: Runs a chunk on the part's lane.
-            lane: The part's lane.
-            hit: The bat touched the ball in the swing phase. # (B,)
-            last: The last swing-phase state. # (B, nstate)
-            ctrl_hold: The control the servos hold. # (B, nu)
-            ends: The part's ends (updated in place).
-        """
-        bq = QPOS_IN_STATE + self._layout.ball_qpos
-        bv = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
+        """The MuJoCo phases after a part's swing phase (module docstring), updating ``ends``:
+        ``hit`` (B,) the bat touched the ball, ``last`` (B, nstate) the last swing-phase state,
+        ``ctrl_hold`` (B, nu) the control the servos hold."""
+        bq, bv = self._ball_qpos, self._ball_qvel
         ball = ball_rows(last, bq, bv)
         out_of_reach = np.linalg.norm(ball[:, 0:3] - self._shoulder, axis=1) > ARM_REACH_M
         at_rest = (np.linalg.norm(ball[:, 7:10], axis=1) < 1e-3) & (

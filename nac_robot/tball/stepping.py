@@ -24,19 +24,11 @@ def default_n_threads() -> int:
 
 
 def python_rollout(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    initial_state: np.ndarray,
-    control: np.ndarray,
+    model: mujoco.MjModel, data: mujoco.MjData, initial_state: np.ndarray, control: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The plain ``mj_step`` loop that ``mujoco.rollout`` replaces (reference and benchmark).
-
-    Args:
-        initial_state: (B, nstate) full physics states.
-        control: (B, nstep, nu) controls; step k applies ``control[:, k]``.
-    Returns:
-        state (B, nstep, nstate) after each step, sensordata (B, nstep, nsensordata).
-    """
+    """The plain ``mj_step`` loop from full physics states (B, nstate) under controls
+    (B, nstep, nu), step k applying ``control[:, k]``: states (B, nstep, nstate) after each step
+    and sensordata (B, nstep, nsensordata)."""
     nbatch, nstep, _ = control.shape
     nstate = mujoco.mj_stateSize(model, STATE_SPEC)
     state = np.empty((nbatch, nstep, nstate))
@@ -82,12 +74,12 @@ def attribute_warnings(
 ) -> list[tuple[str, ...]]:
     """Rare path: rerun episode by episode on one MjData to know whose step warned.
 
-    ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so
-    after a batch they show only the last episode each thread ran: a warning seen there
-    triggers this rerun, but one raised earlier on the same thread is not seen. The
-    per-episode checks that do not depend on the counters are in the simulator:
-    non-finite or implausibly fast states (auto-reset is off, so a diverged episode keeps
-    its bad state) and controls beyond ``mujoco.mjMAXVAL`` (which MuJoCo would zero)."""
+    ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so after
+    a batch they show only the last episode each thread ran: a warning seen there triggers this
+    rerun, but one raised earlier on the same thread is not seen. The per-episode checks that do
+    not depend on the counters are in the simulator: non-finite or implausibly fast states
+    (auto-reset is off, so a diverged episode keeps its bad state) and controls beyond
+    ``mujoco.mjMAXVAL`` (which MuJoCo would zero)."""
     d = mujoco.MjData(model)
     out = []
     for b in range(init.shape[0]):

@@ -33,8 +33,7 @@ def checked_targets(
         post_swing_s: How long the last target is held after the grid [s].
         time_limit_s: The episode's time limit [s]; the swing must end before it.
 
-    Returns:
-        Float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)``.
+    Returns float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)``.
     """
     t = np.asarray(t_s, dtype=float)
     q = np.asarray(q_des_rad, dtype=float)
@@ -109,21 +108,13 @@ def control_warnings(ctrl: np.ndarray) -> list[list[str]]:
 def servo_controls(
     t: np.ndarray, q: np.ndarray, qd: np.ndarray, t_steps: np.ndarray, kv_over_kp: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The servo controls at the physics steps, and the targets there.
+    """The servo controls (B, n, 7) at the physics steps ``t_steps`` (n,) [s], and the desired
+    angles (B, n, 7) [rad] there, from targets ``q`` [rad], ``qd`` [rad/s] (B, T, 7) on the grid
+    ``t`` (T,) [s] and each servo's ``kv / kp`` (7,) [s].
 
     Step k applies ``u = q_des(t_k) + (kv/kp) qd_des(t_k)``, the targets linearly interpolated
     on the grid; before ``t[0]`` the first and after ``t[-1]`` the last target is held with zero
     desired velocity.
-
-    Args:
-        t: The targets' time grid [s]. # (T,)
-        q: Desired joint angles [rad]. # (B, T, 7)
-        qd: Desired joint velocities [rad/s]. # (B, T, 7)
-        t_steps: The times of the physics steps [s]. # (n,)
-        kv_over_kp: Each servo's ``kv / kp`` [s]. # (7,)
-
-    Returns:
-        The controls ``(B, n, 7)`` and the desired angles at the steps ``(B, n, 7)`` [rad].
     """
     i, w = interp_weights(t, t_steps)
     w = w[None, :, None]

@@ -34,18 +34,11 @@ class TeeContact(NamedTuple):
 def classify_tee_contact(ball_bat: np.ndarray, robot_tee: np.ndarray) -> TeeContact:
     """Classify the robot's tee touches of B episodes from per-step contact read-outs.
 
-    Args:
-        ball_bat: (B, N) bat-ball contacts at each of the N steps of the swing (a count or a
-            bool; > 0 means in contact).
-        robot_tee: (B, N) arm-or-bat-tee contacts at the same steps, same convention.
-
-    Returns:
-        :class:`TeeContact`: ``strike[b]`` is true if ``robot_tee[b, k] > 0`` for some step
-        ``k <= k_launch`` (the last step with ``ball_bat[b, k] > 0``), or for any step if the
-        bat never touched the ball; ``touch_after_launch[b]`` if for some ``k > k_launch``.
-
-    Raises:
-        InvalidInputError: the arrays are not 2-D of the same shape, or hold NaN.
+    ``ball_bat`` (B, N) holds the bat-ball contacts at each of the N steps of the swing, and
+    ``robot_tee`` (B, N) the arm-or-bat-tee contacts (a count or a bool; > 0 means in contact).
+    ``strike[b]`` is true if ``robot_tee[b, k] > 0`` for some step ``k <= k_launch`` (the last
+    step with ``ball_bat[b, k] > 0``), or for any step if the bat never touched the ball;
+    ``touch_after_launch[b]`` if for some ``k > k_launch``.
     """
     bb = np.asarray(ball_bat)
     rt = np.asarray(robot_tee)
@@ -60,11 +53,11 @@ def classify_tee_contact(ball_bat: np.ndarray, robot_tee: np.ndarray) -> TeeCont
     in_contact = bb > 0
     touching = rt > 0
     n = bb.shape[1]
-    hit = in_contact.any(axis=1)
     # last bat-ball contact step; for a miss every step counts as "before launch"
-    k_launch = np.where(hit, n - 1 - np.argmax(in_contact[:, ::-1], axis=1), n - 1)
-    steps = np.arange(n)[None, :]
-    before = steps <= k_launch[:, None]
+    k_launch = np.where(
+        in_contact.any(axis=1), n - 1 - np.argmax(in_contact[:, ::-1], axis=1), n - 1
+    )
+    before = np.arange(n)[None, :] <= k_launch[:, None]
     return TeeContact(
         strike=np.asarray((touching & before).any(axis=1)),
         touch_after_launch=np.asarray((touching & ~before).any(axis=1)),

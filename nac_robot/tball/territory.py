@@ -43,9 +43,6 @@ def fair_territory(
         tee_position_m: (3,) or (2,) tee position [m], the vertex of the foul lines; the world
             origin if None.
 
-    Returns:
-        Territory with ``fair``, ``carry_m`` and ``azimuth_deg``, each (B,).
-
     Raises:
         InvalidInputError: wrong shapes, infinite values, a row only partly NaN, or a
             non-finite tee position.
@@ -67,12 +64,10 @@ def fair_territory(
         raise InvalidInputError(
             "landing_position_m rows must be finite, or all NaN for a ball that did not land"
         )
-    dx = pts[:, 0] - tee[0]
-    dy = pts[:, 1] - tee[1]
-    carry = np.hypot(dx, dy)
+    dx, dy = pts[:, 0] - tee[0], pts[:, 1] - tee[1]
     azimuth = np.degrees(np.arctan2(dy, dx))
     fair = ~missing & (np.abs(azimuth) <= FOUL_LINE_DEG)
-    return Territory(fair=fair, carry_m=carry, azimuth_deg=azimuth)
+    return Territory(fair=fair, carry_m=np.hypot(dx, dy), azimuth_deg=azimuth)
 
 
 __all__ = ["FOUL_LINE_DEG", "Territory", "fair_territory"]

@@ -46,11 +46,8 @@ def add_ball_bat_pairs(scene: mjcf.RootElement, bat: mjcf.RootElement) -> None:
     The pair class sets the bat-ball restitution and a contact onset ramped over 20 mm of
     penetration (scene.xml explains both); the ball's own geom parameters keep a stiff onset for
     its contacts with the tee, the ground and the arm. The dynamic bat-ball contacts that
-    contype/conaffinity would generate are excluded, so each touch is counted once.
-
-    Args:
-        scene: the scene tree (scene.xml) to which ``bat`` (bat.xml) is already attached.
-        bat: the attached bat tree.
+    contype/conaffinity would generate are excluded, so each touch is counted once. ``bat``
+    (bat.xml) is already attached to ``scene`` (scene.xml).
     """
     ball_body = scene.find("body", C.BALL_BODY)
     ball_geom = scene.find("geom", C.BALL_GEOM)
@@ -76,106 +73,35 @@ class SensorSpec(NamedTuple):
 
 
 def _sensor_specs() -> tuple[SensorSpec, ...]:
-    specs = [
-        SensorSpec(
-            "sweet_spot_linvel",
-            mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-            mujoco.mjtObj.mjOBJ_SITE,
-            C.SWEET_SPOT_SITE,
-            3,
-        ),
-    ]
-    for j in C.ARM_JOINTS:
-        short = j.split("/")[-1]
-        specs.append(
-            SensorSpec(
-                f"torque_{short}",
-                mujoco.mjtSensor.mjSENS_JOINTACTFRC,
-                mujoco.mjtObj.mjOBJ_JOINT,
-                j,
-                1,
-            )
+    sens, obj = mujoco.mjtSensor, mujoco.mjtObj
+    site_vel = SensorSpec(
+        "sweet_spot_linvel", sens.mjSENS_FRAMELINVEL, obj.mjOBJ_SITE, C.SWEET_SPOT_SITE, 3
+    )
+    joints = [
+        SensorSpec(f"{prefix}_{j.split('/')[-1]}", kind, obj.mjOBJ_JOINT, j, 1)
+        for prefix, kind in (
+            ("torque", sens.mjSENS_JOINTACTFRC),
+            ("limit", sens.mjSENS_JOINTLIMITFRC),
         )
-    for j in C.ARM_JOINTS:
-        short = j.split("/")[-1]
-        specs.append(
-            SensorSpec(
-                f"limit_{short}",
-                mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
-                mujoco.mjtObj.mjOBJ_JOINT,
-                j,
-                1,
-            )
-        )
-    # contact sensors, data = "found" (number of matching contacts, 0 if none)
-    specs += [
-        SensorSpec(
-            "contact_ball_bat",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_BODY,
-            C.BAT_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_arm",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_robot_tee",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.TEE_BODY,
-        ),
-        SensorSpec(
-            "contact_robot_ground",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.GROUND_GEOM,
-        ),
-        # the ball's other contacts: with the tee (base, tube and cup), the arm's pedestal and the
-        # ground; with contact_ball_arm they say when the ball was last touched before it landed
-        SensorSpec(
-            "contact_ball_tee",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.TEE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_pedestal",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.PEDESTAL_GEOM,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_ground",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.GROUND_GEOM,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
+        for j in C.ARM_JOINTS
     ]
-    return tuple(specs)
+    # contact sensors, data = "found" (number of matching contacts, 0 if none); the ball's
+    # contacts with the arm, the tee (base, tube and cup), the pedestal and the ground say when
+    # the ball was last touched before it landed
+    contacts = (
+        ("contact_ball_bat", obj.mjOBJ_BODY, C.BAT_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_arm", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_robot_tee", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_XBODY, C.TEE_BODY),
+        ("contact_robot_ground", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_GEOM, C.GROUND_GEOM),
+        ("contact_ball_tee", obj.mjOBJ_XBODY, C.TEE_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_pedestal", obj.mjOBJ_GEOM, C.PEDESTAL_GEOM, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_ground", obj.mjOBJ_GEOM, C.GROUND_GEOM, obj.mjOBJ_GEOM, C.BALL_GEOM),
+    )
+    return (
+        site_vel,
+        *joints,
+        *(SensorSpec(n, sens.mjSENS_CONTACT, t1, o1, 1, t2, o2) for n, t1, o1, t2, o2 in contacts),
+    )
 
 
 SENSORS: tuple[SensorSpec, ...] = _sensor_specs()
@@ -255,11 +181,10 @@ def build_flight_model(timestep_s: float | None = None) -> mujoco.MjModel:
     scene's integrator and time step, so that the ball's flight is integrated exactly as in the
     full model (the ball's dynamics do not couple to the robot's once they cannot touch) at a
     fraction of the cost per step; ``timestep_s`` [s] overrides the step (then the landing point
-    differs from the full model's by the integrator's O(dt) error).
-    Its ``qpos``/``qvel`` are those of the scene's joints: the tee's three (two bending hinges and
-    the squash slide) and the ball's free joint, ``(x, y, z, qw, qx, qy, qz)`` /
-    ``(vx, vy, vz, wx, wy, wz)`` (linear velocity in the world frame, angular velocity in the
-    ball's body frame); find them by name (``model.joint(C.BALL_JOINT).qposadr``).
+    differs from the full model's by the integrator's O(dt) error). Its ``qpos``/``qvel`` are
+    those of the scene's joints: the tee's three (two bending hinges and the squash slide) and
+    the ball's free joint, ``(x, y, z, qw, qx, qy, qz)`` / ``(vx, vy, vz, wx, wy, wz)`` (angular
+    velocity in the ball's body frame); find them by name.
     """
     if not C.SCENE_XML.is_file():
         raise SimulationError(f"asset file {C.SCENE_XML} is missing; reinstall the package")
