@@ -1,9 +1,8 @@
 """After the swing phase in MuJoCo: each episode's landing, or its continuation in a model.
 
-:class:`EpisodeEnds` holds how the episodes of a batch end (landing point, time and spin, the
-ball's final position and path, validity, warnings, which model gave the flight) and is filled in
-steps: from the swing phase itself (:meth:`EpisodeEnds.after_swing`, a ball that lands within
-it), then by :func:`continue_episodes` for the others, in one of two :class:`Phase` s:
+:class:`EpisodeEnds` holds how the episodes of a batch end and is filled in steps: from the swing
+phase itself (:meth:`EpisodeEnds.after_swing`, a ball that lands within it), then by
+:func:`continue_episodes` for the others, in one of two :class:`Phase` s:
 
 * **ball-only flight** (the scene without the robot): the ball is out of the arm's reach, so
   nothing but gravity, air, the tee and the ground can act on it;
@@ -66,16 +65,9 @@ Rollout = Callable[
 
 @dataclass(frozen=True)
 class Track:
-    """One episode's ball in the steps of a continuation, for its launch.
-
-    Attributes:
-        time_s: Time after each step [s]. # (M,)
-        ball: Ball state after each step (:data:`~nac_robot.tball.launch.BALL_STATE_SIZE`
-            columns). # (M, 13)
-        touch: The ball touched the robot or the tee in each step. # (M,)
-        ground: The ball touched the ground in each step. # (M,)
-        bat: The ball touched the bat in each step. # (M,)
-    """
+    """One episode's ball after each step of a continuation, for its launch: time [s] (M,),
+    ball state (M, :data:`~nac_robot.tball.launch.BALL_STATE_SIZE`), and (M,) whether the ball
+    touched the robot or the tee, the ground, the bat in that step."""
 
     time_s: np.ndarray
     ball: np.ndarray
@@ -85,13 +77,6 @@ class Track:
 
 
 _TRACK_FIELDS = ("time_s", "ball", "touch", "ground", "bat")
-
-
-def _landing_spin(times: np.ndarray, ball: np.ndarray, k: int, t_land: float) -> np.ndarray:
-    """World-frame spin [rad/s] (3,) at ``t_land``, linear between samples k-1 and k."""
-    w = world_spin(ball[k - 1 : k + 1, 3:7], ball[k - 1 : k + 1, 10:13])
-    a = (t_land - times[k - 1]) / (times[k] - times[k - 1])
-    return np.asarray(w[0] + a * (w[1] - w[0]))
 
 
 @dataclass
@@ -166,9 +151,12 @@ class EpisodeEnds:
         return ends
 
     def set_landing(self, b: int, times: np.ndarray, ball: np.ndarray, k: int) -> None:
-        """Episode ``b`` lands between samples k-1 and k of ``times`` (M,), ``ball`` (M, 13)."""
+        """Episode ``b`` lands between samples k-1 and k of ``times`` (M,), ``ball`` (M, 13); its
+        world-frame spin there is linear between them."""
         self.landing[b], self.land_time[b] = interpolate_landing(times, ball[:, 0:3], k)
-        self.landing_spin[b] = _landing_spin(times, ball, k, float(self.land_time[b]))
+        w = world_spin(ball[k - 1 : k + 1, 3:7], ball[k - 1 : k + 1, 10:13])
+        a = (float(self.land_time[b]) - times[k - 1]) / (times[k] - times[k - 1])
+        self.landing_spin[b] = w[0] + a * (w[1] - w[0])
         self.final_pos[b] = self.landing[b]
         self.end_time[b] = self.land_time[b]
 

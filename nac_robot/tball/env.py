@@ -49,7 +49,6 @@ class TBallPhysics(mujoco.Physics):
     """
 
     _landing: np.ndarray | None = None
-    _landing_pending: bool = False
 
     @classmethod
     def from_world(cls) -> TBallPhysics:
@@ -129,7 +128,7 @@ class HitTask(base.Task):
         initial_pose_rad: (7,) joint angles [rad] the arm rests at when an episode starts
             (default :data:`~nac_robot.tball.constants.READY_POSE_RAD`).
         init_noise_rad: standard deviation [rad] of a Gaussian perturbation of that pose at
-            the start of each episode (0: always the pose exactly).
+            the start of each episode.
         random: seed or ``np.random.RandomState`` for that perturbation.
     """
 
@@ -205,13 +204,9 @@ def load(
     init_noise_rad: float = 0.0,
     random: int | np.random.RandomState | None = None,
 ) -> control.Environment:
-    """The T-ball ``dm_env`` environment (see the module docstring).
-
-    Args:
-        time_limit_s: episode length [s] if the ball does not land first.
-        control_timestep_s: time [s] between actions (a multiple of the 0.25 ms physics step).
-        initial_pose_rad, init_noise_rad, random: see :class:`HitTask`.
-    """
+    """The T-ball ``dm_env`` environment (module docstring): episodes of ``time_limit_s`` [s]
+    unless the ball lands first, an action every ``control_timestep_s`` [s] (a multiple of the
+    0.25 ms physics step); the other arguments are :class:`HitTask`'s."""
     if time_limit_s <= 0 or control_timestep_s <= 0:
         raise InvalidInputError(
             f"time_limit_s and control_timestep_s must be > 0, got {time_limit_s}, "

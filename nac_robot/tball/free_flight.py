@@ -58,12 +58,10 @@ class FlightResult:
     """(T,) times of the recorded samples [s], every ``record_every`` steps from 0 and the end of
     the integration; None if no path was asked for."""
     path_position_m: np.ndarray | None = None
-    """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, a ball stays at its
-    landing point."""
+    """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, its landing point."""
     path_velocity_mps: np.ndarray | None = None
-    """(T, B, 3) ball velocities at ``path_time_s`` [m/s] (from its landing on: the landing
-    velocity); with the positions they give the path between samples by cubic Hermite
-    interpolation, as accurate as the integration."""
+    """(T, B, 3) ball velocities at ``path_time_s`` [m/s], from its landing on the landing
+    velocity (for :func:`interpolate_path`)."""
 
     @property
     def landing_position_m(self) -> np.ndarray:
@@ -123,9 +121,8 @@ def integrate_flight(
 
     r = model.radius_m
     y = np.concatenate([p0, v0, w0], axis=1).T.copy()  # (9, B)
-    n_balls = y.shape[1]
     end_state = y.copy()
-    end_time = np.full(n_balls, time_limit)
+    end_time = np.full(y.shape[1], time_limit)
     landed = _has_landed(y, r)
     end_time[landed] = 0.0
     active = ~landed
@@ -258,11 +255,8 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
 
 def _hermite_scalar(s, p0, d0, p1, d1):
     s2 = s * s
-    s3 = s2 * s
-    value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * p1
-    value += (s3 - s2) * d1
     slope = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
-    return value, slope
+    return _hermite_state(s, p0, d0, p1, d1), slope
 
 
 def _hermite_state(s, y0, d0, y1, d1):

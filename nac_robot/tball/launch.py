@@ -38,16 +38,11 @@ new contact (a gap of a step or two within one impact is the contact chattering)
 class Launch(NamedTuple):
     """The launch of each ball of a batch of B (NaN rows and step -1 where there is none)."""
 
-    step: np.ndarray
-    """(B,) index of the step after which the ball was launched, -1 if it never was."""
-    time_s: np.ndarray
-    """(B,) time of the launch state [s]."""
-    position_m: np.ndarray
-    """(B, 3) ball centre [m]."""
-    velocity_mps: np.ndarray
-    """(B, 3) ball velocity [m/s]."""
-    spin_radps: np.ndarray
-    """(B, 3) ball angular velocity in the world frame [rad/s]."""
+    step: np.ndarray  # (B,) the step after which the ball was launched, -1 if it never was
+    time_s: np.ndarray  # (B,) time of the launch state [s]
+    position_m: np.ndarray  # (B, 3) ball centre [m]
+    velocity_mps: np.ndarray  # (B, 3) ball velocity [m/s]
+    spin_radps: np.ndarray  # (B, 3) ball angular velocity in the world frame [rad/s]
 
 
 def world_spin(quat_wxyz: np.ndarray, body_spin_radps: np.ndarray) -> np.ndarray:
@@ -124,21 +119,15 @@ def launch_from_track(
 class FreeFlights(NamedTuple):
     """The free flights of E balls from their launches; times are the episode's [s]."""
 
-    landed: np.ndarray
-    """(E,) the ball touched the ground before the episode's time limit."""
-    end_time_s: np.ndarray
-    """(E,) its landing time, else the time limit [s]."""
-    position_m: np.ndarray
-    """(E, 3) the ball centre at that time [m] (the landing point of a ball that landed)."""
-    spin_radps: np.ndarray
-    """(E, 3) its angular velocity then, world frame [rad/s]."""
+    landed: np.ndarray  # (E,) the ball touched the ground before the episode's time limit
+    end_time_s: np.ndarray  # (E,) its landing time, else the time limit [s]
+    position_m: np.ndarray  # (E, 3) the ball centre then [m] (the landing point if landed)
+    spin_radps: np.ndarray  # (E, 3) its angular velocity then, world frame [rad/s]
+    # per ball, its path from the launch to the end, every integration step and the end itself
+    # (empty unless recorded): times [s] (M,), ball centres [m] (M, 3), velocities [m/s] (M, 3)
     path_time_s: list[np.ndarray]
-    """Per ball, its path's times [s] from the launch to the end, every integration step and
-    the end itself (empty lists unless recorded). # (M,)"""
     path_position_m: list[np.ndarray]
-    """Per ball, the ball centre on that path [m]. # (M, 3)"""
     path_velocity_mps: list[np.ndarray]
-    """Per ball, its velocity on that path [m/s]. # (M, 3)"""
 
 
 def fly_from_launch(
@@ -177,17 +166,13 @@ def fly_from_launch(
         out.position_m[rows] = res.position_m
         out.spin_radps[rows] = res.spin_radps
         if record:
-            assert res.path_time_s is not None and res.path_position_m is not None
-            assert res.path_velocity_mps is not None
+            pt, pp, pv = res.path_time_s, res.path_position_m, res.path_velocity_mps
+            assert pt is not None and pp is not None and pv is not None
             for j, i in enumerate(rows):
-                keep = res.path_time_s < res.time_s[j]  # up to the end, then the end itself
-                out.path_time_s[i] = t0[i] + np.append(res.path_time_s[keep], res.time_s[j])
-                out.path_position_m[i] = np.vstack(
-                    [res.path_position_m[keep, j], res.position_m[j]]
-                )
-                out.path_velocity_mps[i] = np.vstack(
-                    [res.path_velocity_mps[keep, j], res.velocity_mps[j]]
-                )
+                keep = pt < res.time_s[j]  # up to the end, then the end itself
+                out.path_time_s[i] = t0[i] + np.append(pt[keep], res.time_s[j])
+                out.path_position_m[i] = np.vstack([pp[keep, j], res.position_m[j]])
+                out.path_velocity_mps[i] = np.vstack([pv[keep, j], res.velocity_mps[j]])
     return out
 
 

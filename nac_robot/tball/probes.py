@@ -182,22 +182,26 @@ def fire_at_fixed_bat(
     return FixedBatShots(v_all, st[:, -1, 1 + 7 + 2] / v_all, gap.min(axis=1), rsum)
 
 
-def _arm(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    q = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
-    v = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
-    return q, v
+def _at_pose(
+    model: mujoco.MjModel, q_arm: Sequence[float] | np.ndarray
+) -> tuple[mujoco.MjData, np.ndarray, np.ndarray, np.ndarray]:
+    """Data with the arm at ``q_arm`` (7,) after ``mj_forward``, the sweet spot's translational
+    Jacobian (3, nv) there, and the arm's qpos and dof addresses (7,)."""
+    qa = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
+    va = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+    d = mujoco.MjData(model)
+    d.qpos[qa] = q_arm
+    mujoco.mj_forward(model, d)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    return d, jacp, qa, va
 
 
 def effective_mass(model: mujoco.MjModel, q_arm: Sequence[float], direction: Sequence[float]):
     """The arm-and-bat's effective mass [kg] at the sweet spot along ``direction`` (3,) in the arm
     pose ``q_arm`` (7,): ``1 / (n^T J M^-1 J^T n)``, J the sweet spot's translational Jacobian
     over the arm's joints, M their inertia (rotor armature included)."""
-    d = mujoco.MjData(model)
-    qa, va = _arm(model)
-    d.qpos[qa] = q_arm
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    d, jacp, _qa, va = _at_pose(model, q_arm)
     full = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, d, full)
     j, m = jacp[:, va], full[np.ix_(va, va)]
@@ -220,12 +224,7 @@ def square_hit(model: mujoco.MjModel, speed_mps: float, phase: float) -> SquareH
     """The arm in the contact pose sweeps about the shoulder-yaw axis at ``speed_mps`` of the
     sweet spot, starting 2 ms (plus ``phase`` of a time step) before contact, the servos tracking
     the yaw ramp and holding the other joints."""
-    qa, va = _arm(model)
-    d = mujoco.MjData(model)
-    d.qpos[qa] = C.CONTACT_POSE_RAD
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    d, jacp, qa, va = _at_pose(model, C.CONTACT_POSE_RAD)
     radius = jacp[0, va[0]]  # sweet-spot speed per yaw rate [m/rad], the swing's radius
     omega = speed_mps / radius
     dt = model.opt.timestep

@@ -4,22 +4,21 @@ An episode has up to three phases. The MuJoCo phases run natively in ``mujoco.ro
 precomputed control sequence (:mod:`~nac_robot.tball.targets`), never a Python loop per step:
 
 1. **Swing** (full model: arm + bat + ball + tee): the position servos track the targets on the
-   time grid ``t_s``, then hold the last target for ``post_swing_s`` more seconds; its states
-   and sensors are read out by :mod:`~nac_robot.tball.readouts`.
+   time grid ``t_s``, then hold the last target for ``post_swing_s`` more seconds
+   (:mod:`~nac_robot.tball.readouts`).
 2. **Continuation** (full model, servos holding the last target): a ball still within the arm's
-   reach at the end of the swing phase (a dribble, a ball falling off the tee) goes on in chunks
-   until it is out of reach (``flight="ode"``) or lands (:mod:`~nac_robot.tball.continuation`).
+   reach (a dribble, a ball falling off the tee) goes on in chunks until it is out of reach
+   (``flight="ode"``) or lands (:mod:`~nac_robot.tball.continuation`).
 3. **Flight**, one of (``flight``):
 
-   * ``"ode"`` (default): a hit ball's **launch** is the state right after the last step in which
-     it touched the robot or the tee before its first ground contact
-     (:mod:`~nac_robot.tball.launch`); from it the published baseball aerodynamics are
-     integrated as an ODE to the first ground touch (:mod:`~nac_robot.tball.free_flight`). A
-     ball never launched (left on the tee, a miss) keeps the full model's result.
+   * ``"ode"`` (default): from a hit ball's launch (:mod:`~nac_robot.tball.launch`) the published
+     baseball aerodynamics are integrated to the first ground touch
+     (:mod:`~nac_robot.tball.free_flight`); a ball never launched (left on the tee, a miss)
+     keeps the full model's result.
    * ``"mujoco"``: once the ball is out of the arm's reach, nothing but gravity, air, the tee and
-     the ground can act on it, so its remaining flight is integrated in MuJoCo's scene without
-     the robot (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time
-     step, cheaper per step), with MuJoCo's own fluid model on the ball.
+     the ground can act on it, so its flight goes on in MuJoCo's scene without the robot
+     (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time step, cheaper
+     per step), with MuJoCo's own fluid model on the ball.
    * ``"full"``: the whole flight in the full model (slow; for tests).
 
 Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*:
@@ -36,6 +35,7 @@ Determinism: every episode starts from a full physics state with a zeroed warm s
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import queue
 from concurrent.futures import ThreadPoolExecutor
@@ -175,9 +175,8 @@ class TBallSimulator:
         # the first lane's MjData, for the single-lane paths (python backend, initial states)
         self._datas = self._lanes[0].datas
         self._closed = False
-        kp = self.model.actuator_gainprm[:, 0]
-        kv = -self.model.actuator_biasprm[:, 2]
-        self._kv_over_kp = kv / kp  # (7,) [s]
+        # (7,) [s]: kv = -biasprm[2], kp = gainprm[0]
+        self._kv_over_kp = -self.model.actuator_biasprm[:, 2] / self.model.actuator_gainprm[:, 0]
         self._torque_limit = self.model.jnt_actfrcrange[
             [self.model.joint(n).id for n in C.ARM_JOINTS], 1
         ]
@@ -187,7 +186,7 @@ class TBallSimulator:
 
     # -- lifecycle ---------------------------------------------------------------------------
     def close(self) -> None:
-        """Stop the lanes' threads (also done when the simulator is garbage-collected)."""
+        """Stop the lanes' threads (also on garbage collection)."""
         if getattr(self, "_closed", True):
             return
         self._closed = True
@@ -289,8 +288,8 @@ class TBallSimulator:
 
         Args:
             t_s: (T,) strictly increasing time grid [s], t_s[0] >= 0.
-            q_des_rad: (B, T, 7) (or (T, 7)) desired joint angles [rad], within the joint limits.
-                The arm starts at rest at ``q_des_rad[:, 0]``.
+            q_des_rad: (B, T, 7) (or (T, 7)) desired joint angles [rad], within the joint limits;
+                the arm starts at rest at ``q_des_rad[:, 0]``.
             qd_des_radps: (B, T, 7) desired joint velocities [rad/s]; default ``np.gradient``.
             record_every: if > 0, keep every ``record_every``-th state of the swing phase.
             backend: ``"rollout"`` (native, threaded) or ``"python"`` (plain mj_step loop).
@@ -348,11 +347,7 @@ class TBallSimulator:
         """All phases of one part of a batch on one lane: outcomes, records, step counts."""
         ctrl, q_at_steps = self.control_sequence(t, q, qd, n_swing)
         init = self._initial_states(q[:, 0], None, lane.datas[0])
-
-        def rollout(
-            model: mujoco.MjModel, datas: list[mujoco.MjData], x0: np.ndarray, u: np.ndarray
-        ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
-            return self._rollout(model, datas, x0, u, backend, runner=lane.runner)
+        rollout: Rollout = functools.partial(self._rollout, backend=backend, runner=lane.runner)
 
         state, sens, warns = rollout(self.model, lane.datas, init, ctrl)
         warnings = [list(w) + c for w, c in zip(warns, control_warnings(ctrl), strict=True)]
