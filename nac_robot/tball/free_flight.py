@@ -32,9 +32,8 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.tball.aerodynamics import BaseballAero
 
 DEFAULT_TIME_STEP_S = 0.05
-"""Integration step [s], chosen from the landing error per step size measured against a fine
-reference (a large margin on 1 cm, kept for the kink of C_L); the cost per ball scales with
-1 / step."""
+"""Integration step [s]: a landing error well below 1 cm against a fine reference, with a margin
+for the kink of C_L; the cost per ball scales with 1 / step."""
 
 _MAX_ROOT_ITERATIONS = 60
 
@@ -208,13 +207,9 @@ def _has_landed(y: np.ndarray, r: float) -> np.ndarray:
 
 
 def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Landing time and state of every ball that landed, from the steps where each landed.
-
-    Each step is interpolated by the cubic Hermite polynomial in ``s = (t - t0) / h`` through the
-    end states ``y0, y1`` with slopes ``h f0, h f1``. The landing is its root of ``z = r`` when the
-    ball was above ``z = r`` at the start of the step, else of ``v_z = 0`` (a ball rising from
-    below ``z = r`` that tops out there); all balls are solved together.
-    """
+    """Landing time and state of every ball that landed, from the steps where each landed: the
+    root in ``s = (t - t0) / h`` of the step's cubic Hermite interpolant (module docstring), all
+    balls solved together."""
     idx = np.concatenate([c[0] for c in crossings])
     t0 = np.concatenate([np.full(len(c[0]), c[1]) for c in crossings])
     h = np.concatenate([np.full(len(c[0]), c[2]) for c in crossings])

@@ -17,8 +17,7 @@ from nac_robot.tball.readouts import QPOS_IN_STATE
 
 
 class Recorded(NamedTuple):
-    """The recorded states of one part of a batch (the fields of
-    :class:`~nac_robot.tball.outcome.SwingBatch` of the same names)."""
+    """The recorded states of one part of a batch (:class:`~nac_robot.tball.outcome.SwingBatch`)."""
 
     time_s: np.ndarray  # (N,)
     qpos: np.ndarray  # (B, N, nq)

@@ -360,9 +360,51 @@ class TBallSimulator:
         times_swing = np.concatenate([[0.0], (np.arange(n_swing) + 1) * self.dt])
         valid: np.ndarray = r.finite & ~r.fast & ~np.array([is_fatal(w) for w in warnings], bool)
         ends = EpisodeEnds.after_swing(times_swing, ball, valid, warnings)
-        self._continue(
-            rollout, lane, hit=r.hit, last=state[:, -1], ctrl_hold=ctrl[:, -1], ends=ends
+
+        # ---- the MuJoCo phases after the swing phase (module docstring) ----------------------
+        last, end = state[:, -1], ball[:, -1]  # the last swing-phase state, its ball's
+        out_of_reach = np.linalg.norm(end[:, 0:3] - self._shoulder, axis=1) > ARM_REACH_M
+        at_rest = (np.linalg.norm(end[:, 7:10], axis=1) < 1e-3) & (
+            np.linalg.norm(end[:, 0:3] - C.BALL_REST_POSITION_M, axis=1) < 0.01
         )
+        pending = ends.valid & ~ends.landed() & ~at_rest
+        full = Phase(
+            self.model,
+            lane.datas,
+            ball_qpos=bq,
+            ball_qvel=bv,
+            ctrl_hold=ctrl[:, -1],
+            steps=ends.n_continuation,
+            flight_model=FLIGHT_FULL,
+            sensors=self._layout,
+        )
+        # (episodes, phase): a hit ball in the "ode" flight continues only while within reach
+        if self.flight == "ode":
+            to_reach = replace(full, reach=(self._shoulder, ARM_REACH_M), chunk_s=REACH_CHUNK_S)
+            phases = [(pending & r.hit & ~out_of_reach, to_reach), (pending & ~r.hit, full)]
+        elif self.flight == "mujoco":
+            ball_only = Phase(
+                self.flight_model,
+                lane.flight_datas,
+                ball_qpos=self._flight_ball_qpos,
+                ball_qvel=self._flight_ball_qvel,
+                ctrl_hold=None,
+                steps=ends.n_flight,
+                flight_model=FLIGHT_BALL_ONLY,
+            )
+            phases = [(pending & out_of_reach, ball_only), (pending & ~out_of_reach, full)]
+        else:
+            phases = [(pending, full)]
+        for which, phase in phases:
+            idx = np.flatnonzero(which)
+            if idx.size == 0:
+                continue
+            start = last[idx].copy()
+            if phase.model is self.flight_model:  # the same joints' states, by name
+                src, dst = self._flight_state_map
+                start = np.zeros((idx.size, mujoco.mj_stateSize(self.flight_model, STATE_SPEC)))
+                start[:, dst] = last[idx][:, src]
+            continue_episodes(rollout, phase, idx, start, ends, time_limit_s=self.time_limit_s)
 
         # ---- the launch, and the free flight from it ----------------------------------------
         swing = Track(state[:, :, 0], ball[:, 1:], *ball_contacts(sens, self._layout))
@@ -390,64 +432,6 @@ class TBallSimulator:
                 ball_qpos=self._layout.ball_qpos,
             )
         return Part(outcomes, rec, ends.n_flight, ends.n_continuation)
-
-    def _continue(
-        self,
-        rollout: Rollout,
-        lane: _Lane,
-        *,
-        hit: np.ndarray,
-        last: np.ndarray,
-        ctrl_hold: np.ndarray,
-        ends: EpisodeEnds,
-    ) -> None:
-        """The MuJoCo phases after a part's swing phase (module docstring), updating ``ends``:
-        ``hit`` (B,) the bat touched the ball, ``last`` (B, nstate) the last swing-phase state,
-        ``ctrl_hold`` (B, nu) the control the servos hold."""
-        bq, bv = self._ball_qpos, self._ball_qvel
-        ball = ball_rows(last, bq, bv)
-        out_of_reach = np.linalg.norm(ball[:, 0:3] - self._shoulder, axis=1) > ARM_REACH_M
-        at_rest = (np.linalg.norm(ball[:, 7:10], axis=1) < 1e-3) & (
-            np.linalg.norm(ball[:, 0:3] - C.BALL_REST_POSITION_M, axis=1) < 0.01
-        )
-        pending = ends.valid & ~ends.landed() & ~at_rest
-        full = Phase(
-            self.model,
-            lane.datas,
-            ball_qpos=bq,
-            ball_qvel=bv,
-            ctrl_hold=ctrl_hold,
-            steps=ends.n_continuation,
-            flight_model=FLIGHT_FULL,
-            sensors=self._layout,
-        )
-        # (episodes, phase): a hit ball in the "ode" flight continues only while within reach
-        if self.flight == "ode":
-            to_reach = replace(full, reach=(self._shoulder, ARM_REACH_M), chunk_s=REACH_CHUNK_S)
-            phases = [(pending & hit & ~out_of_reach, to_reach), (pending & ~hit, full)]
-        elif self.flight == "mujoco":
-            ball_only = Phase(
-                self.flight_model,
-                lane.flight_datas,
-                ball_qpos=self._flight_ball_qpos,
-                ball_qvel=self._flight_ball_qvel,
-                ctrl_hold=None,
-                steps=ends.n_flight,
-                flight_model=FLIGHT_BALL_ONLY,
-            )
-            phases = [(pending & out_of_reach, ball_only), (pending & ~out_of_reach, full)]
-        else:
-            phases = [(pending, full)]
-        for which, phase in phases:
-            idx = np.flatnonzero(which)
-            if idx.size == 0:
-                continue
-            start = last[idx].copy()
-            if phase.model is self.flight_model:  # the same joints' states, by name
-                src, dst = self._flight_state_map
-                start = np.zeros((idx.size, mujoco.mj_stateSize(self.flight_model, STATE_SPEC)))
-                start[:, dst] = last[idx][:, src]
-            continue_episodes(rollout, phase, idx, start, ends, time_limit_s=self.time_limit_s)
 
 
 def simulate_one(

@@ -4,9 +4,9 @@ A pure function over the per-step contact read-outs of a batch of swings, so tha
 (or any other source of the same arrays) can classify its episodes the same way:
 
 * **tee strike**: arm or bat touched the tee at a step no later than the last bat-ball contact
-  (the launch), i.e. while the ball was still on the tee or on the bat; for a swing that never
+  (the launch), while the ball was still on the tee or on the bat; for a swing that never
   touches the ball, any touch of the tee. Such a touch can change the ball's flight (the tee
-  slows the bat, or shoves the ball), so it is what a fair reward must not pay for.
+  slows the bat, or shoves the ball), so a fair reward must not pay for it.
 * **tee touch after launch**: arm or bat touched the tee after the ball had left the bat for the
   last time: the follow-through clipping the tee, which cannot change the flight.
 
@@ -32,14 +32,9 @@ class TeeContact(NamedTuple):
 
 
 def classify_tee_contact(ball_bat: np.ndarray, robot_tee: np.ndarray) -> TeeContact:
-    """Classify the robot's tee touches of B episodes from per-step contact read-outs.
-
-    ``ball_bat`` (B, N) holds the bat-ball contacts at each of the N steps of the swing, and
-    ``robot_tee`` (B, N) the arm-or-bat-tee contacts (a count or a bool; > 0 means in contact).
-    ``strike[b]`` is true if ``robot_tee[b, k] > 0`` for some step ``k <= k_launch`` (the last
-    step with ``ball_bat[b, k] > 0``), or for any step if the bat never touched the ball;
-    ``touch_after_launch[b]`` if for some ``k > k_launch``.
-    """
+    """Classify the robot's tee touches of B episodes (module docstring) from the bat-ball
+    contacts ``ball_bat`` (B, N) and the arm-or-bat-tee contacts ``robot_tee`` (B, N) at each of
+    the N steps of the swing (a count or a bool; > 0 means in contact)."""
     bb = np.asarray(ball_bat)
     rt = np.asarray(robot_tee)
     if bb.ndim != 2 or bb.shape != rt.shape:

@@ -20,11 +20,8 @@ from nac_robot.tball import constants as C
 
 
 def build_mjcf() -> mjcf.RootElement:
-    """Return the composed scene (scene + arm + bat) as an ``mjcf.RootElement``.
-
-    Users who build their own scenes can edit the returned tree (add objects, cameras) before
-    compiling it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`.
-    """
+    """The composed scene (scene + arm + bat), to edit (add objects, cameras) before compiling
+    it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`."""
     for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML):
         if not path.is_file():
             raise SimulationError(f"asset file {path} is missing; reinstall the package")
@@ -137,10 +134,9 @@ def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjM
 def build_model(*, robot_tee_collisions: bool = True) -> mujoco.MjModel:
     """Compile the full T-ball world (scene + arm + bat + sensors) to a ``mujoco.MjModel``.
 
-    Args:
-        robot_tee_collisions: False builds the same world in which arm and bat pass through the
-            tee (base, tube and cup) while the ball still rests on it: the reference for
-            measuring what a tee strike does to a swing (:func:`disable_robot_tee_collisions`).
+    ``robot_tee_collisions=False`` builds the same world in which arm and bat pass through the
+    tee while the ball still rests on it: the reference for measuring what a tee strike does to a
+    swing (:func:`disable_robot_tee_collisions`).
     """
     model = compile_mjcf(build_mjcf())
     if not robot_tee_collisions:
@@ -199,12 +195,9 @@ FIXED_BAT_ORIGIN_M = (-0.6, 0.0, 1.0)
 
 
 def world_digest() -> str:
-    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``.
-
-    Everything that decides what a swing's outcome is (geometry, contact, air, the simulator and
-    its read-outs) lives there, so cached results (the comparison's jobs) carry this digest and
-    are recomputed when the world changes.
-    """
+    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``, which
+    decide a swing's outcome: cached results (the comparison's jobs) carry it and are recomputed
+    when the world changes."""
     h = hashlib.sha256()
     package = Path(__file__).resolve().parent
     for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML, *sorted(package.glob("*.py"))):
@@ -215,10 +208,9 @@ def world_digest() -> str:
 
 def build_fixed_bat_model() -> mujoco.MjModel:
     """The bat welded to the world, horizontal along +x with its grip at
-    :data:`FIXED_BAT_ORIGIN_M`, and the free ball (no tee, no arm): for restitution and
-    tunnelling checks. The ball's ``qpos``/``qvel`` are the model's first 7 / 6 entries; the bat's
-    sweet spot is at ``FIXED_BAT_ORIGIN_M + (0.60, 0, 0)``. Same options (time step, air) as the
-    scene."""
+    :data:`FIXED_BAT_ORIGIN_M` (sweet spot at ``+ (0.60, 0, 0)``), and the free ball (its
+    ``qpos``/``qvel`` the model's first 7 / 6 entries), with the scene's options: for restitution
+    and tunnelling checks."""
     scene = mjcf.from_path(str(C.SCENE_XML))
     scene.find("body", C.TEE_BODY).remove()
     bat = mjcf.from_path(str(C.BAT_XML))
