@@ -4,15 +4,9 @@
 phase itself (:meth:`EpisodeEnds.after_swing`, a ball that lands within it), then by
 :func:`continue_episodes` for the others, in one of two :class:`Phase` s:
 
-* **ball-only flight** (the scene without the robot): the ball is out of the arm's reach, so
-  nothing but gravity, air, the tee and the ground can act on it;
-* **continuation** (the full model, servos holding their last target): the ball is still within
-  reach (a dribble, a ball falling off the tee). It runs until the ball lands or, when the phase
-  says so, until it is out of reach (then the free flight takes over,
-  :mod:`~nac_robot.tball.launch`), and records the ball's contacts for the launch.
-
-Both run in chunks (:data:`CHUNK_S`, :data:`REACH_CHUNK_S`) until every episode has stopped or
-reached the time limit.
+the ball-only flight or the full-model continuation (:mod:`~nac_robot.tball.simulator`), which
+also records the ball's contacts for the launch. Both run in chunks (:data:`CHUNK_S`,
+:data:`REACH_CHUNK_S`) until every episode has stopped or reached the time limit.
 """
 
 from __future__ import annotations

@@ -77,11 +77,9 @@ def record_states(
     arm_qpos: np.ndarray,
     ball_qpos: int,
 ) -> Recorded:
-    """Every ``every``-th swing-phase state of a part: times, ``qpos``, arm angles and targets.
-
-    For a ball whose flight is the free flight's, the ball's position in the frames after its
-    launch is the free flight's (cubic Hermite between its steps; it rests at its landing point
-    once landed), and its path (``ball_t``, ``ball_p``) is that flight from the launch on.
+    """Every ``every``-th swing-phase state of a part: times, ``qpos``, arm angles and targets;
+    after a free flight's launch the ball's position is that flight's (cubic Hermite between its
+    steps, at rest at its landing point once landed).
 
     Args:
         init: The initial full-physics states. # (B, nstate)

@@ -35,6 +35,13 @@ LOW_SWINGS = tuple(
 )
 
 
+def _min_jerk(duration_s: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` times [s] over ``duration_s``, the minimum-jerk profile 0 -> 1 and its rate [1/s]."""
+    t = np.linspace(0.0, duration_s, n)
+    s = t / duration_s
+    return t, 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
+
+
 def min_jerk_swing(
     duration_s: float = 0.3, aim: tuple[float, float, float, float] = HIT_AIM, n: int = 61
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -42,10 +49,7 @@ def min_jerk_swing(
     mid = np.array(C.CONTACT_POSE_RAD)
     mid[[1, 5, 3, 6]] += aim
     follow = np.clip(READY + 2 * (mid - READY), C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD)
-    t = np.linspace(0.0, duration_s, n)
-    s = t / duration_s
-    pos = 10 * s**3 - 15 * s**4 + 6 * s**5
-    vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
+    t, pos, vel = _min_jerk(duration_s, n)
     return t, READY + np.outer(pos, follow - READY), np.outer(vel, follow - READY)
 
 
@@ -58,9 +62,7 @@ def yaw_swing(
     q1 = q0.copy()
     q0[0] -= back_rad
     q1[0] += ahead_rad
-    t = np.linspace(0.0, duration_s, n)
-    s = t / duration_s
-    pos, vel = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
+    t, pos, vel = _min_jerk(duration_s, n)
     return t, q0 + np.outer(pos, q1 - q0), np.outer(vel, q1 - q0)
 
 

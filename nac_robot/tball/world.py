@@ -107,25 +107,17 @@ sensor matches the whole subtree of that body (the arm and the bat it holds; the
 tube)."""
 
 
-def _add_sensors(spec: mujoco.MjSpec) -> None:
-    for s in SENSORS:
-        sensor = spec.add_sensor(name=s.name, type=s.type, objtype=s.objtype, objname=s.objname)
-        if s.type == mujoco.mjtSensor.mjSENS_CONTACT:
-            sensor.reftype = s.objtype2
-            sensor.refname = s.objname2
-            sensor.intprm[0] = 1  # data = found
-            sensor.intprm[1] = 0  # reduce = none
-            sensor.intprm[2] = 1  # num = 1 slot
-
-
 def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjModel:
     """Compile an mjcf tree to an ``MjModel`` (optionally with the simulator's sensors)."""
-    xml = root.to_xml_string()
-    assets = root.get_assets()
+    xml, assets = root.to_xml_string(), root.get_assets()
     try:
         spec = mujoco.MjSpec.from_string(xml, assets=assets)
-        if add_sensors:
-            _add_sensors(spec)
+        for s in SENSORS if add_sensors else ():
+            sensor = spec.add_sensor(name=s.name, type=s.type, objtype=s.objtype, objname=s.objname)
+            if s.type == mujoco.mjtSensor.mjSENS_CONTACT:
+                sensor.reftype = s.objtype2
+                sensor.refname = s.objname2
+                sensor.intprm[:3] = [1, 0, 1]  # data = found, reduce = none, num = 1 slot
         return spec.compile()
     except Exception as exc:
         raise SimulationError(f"the T-ball model does not compile: {exc}") from exc
