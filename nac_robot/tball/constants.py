@@ -160,18 +160,6 @@ READY_POSE_RAD: np.ndarray = np.array([-1.45, 0.2403, 0.0, 0.35, 0.0, 0.0, 0.8])
 CONTACT_POSE_RAD: np.ndarray = np.array([0.0, 0.2403, 0.0, 0.0, 0.0, 0.0, 0.0])
 """Arm and bat in one straight line with the sweet spot at the ball's centre (scene.xml)."""
 
-for _a in (
-    JOINT_LOWER_RAD,
-    JOINT_UPPER_RAD,
-    TORQUE_LIMIT_NM,
-    SERVO_KP_NM_PER_RAD,
-    SERVO_KV_NMS_PER_RAD,
-    READY_POSE_RAD,
-    CONTACT_POSE_RAD,
-    BALL_REST_POSITION_M,
-    SHOULDER_POSITION_M,
-    FIELD_DIRECTION,
-    TEE_POSITION_M,
-):
-    _a.flags.writeable = False
+for _a in [v for v in globals().values() if isinstance(v, np.ndarray)]:
+    _a.flags.writeable = False  # every array constant is read-only
 del _a

@@ -11,12 +11,10 @@ reward, termination), joined by :func:`load` into a ``dm_control.rl.control.Envi
   ``ball_velocity`` (3,) [m/s], ``sweet_spot_position`` (3,) [m], ``sweet_spot_velocity`` (3,)
   [m/s], ``ball_landed`` (1,) (1.0 once the ball has touched the ground).
 * Reward: the ball's displacement along the field direction (+x) during the control step, up to
-  its first ground touch (interpolated between physics steps). The return of an episode is thus
-  the landing point's x [m], or the ball's final x if it did not land (0 for a ball left on the
-  tee). The physics is MuJoCo's throughout, flight included: the landing point equals
-  :class:`~nac_robot.tball.simulator.TBallSimulator`'s with ``flight="mujoco"`` (its default
-  flight integrates the baseball aerodynamics from the launch instead, and its ``distance_m``
-  scores a fair ball's carry, a foul ball 0).
+  its first ground touch (interpolated between physics steps), so the return of an episode is
+  the landing point's x [m], or the ball's final x if it did not land. The physics is MuJoCo's
+  throughout, flight included: the landing point equals
+  :class:`~nac_robot.tball.simulator.TBallSimulator`'s with ``flight="mujoco"``.
 * Termination: when the ball lands (discount 0), or at the time limit.
 """
 

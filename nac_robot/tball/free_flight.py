@@ -12,13 +12,12 @@ touches the ground) while it is not rising, i.e. at the first time ``t >= 0`` wi
 .. math:: g(t) = \max(z(t) - r,\ v_z(t)) \le 0 .
 
 For a ball in the air (``z > r``) that is the downward crossing of ``z = r``. A ball that starts
-at or below ``z = r`` and is not rising (a ball rolling or resting on the ground, or one already
-sunk into it) has landed at ``t = 0`` where it is. A ball that starts at or below ``z = r`` and
-rises (a ball bouncing off the ground) flies: it lands when it comes back down to ``z = r``, or,
-if it never rises above ``z = r``, at the top of its rise. Within the step where ``g`` changes
-sign, the state is the cubic Hermite interpolant of the two end states and their derivatives
-(fourth-order accurate, like the step), and the landing time is its root of ``z = r`` (or of
-``v_z = 0``), found by safeguarded Newton iterations; the landing point then lies on ``z = r``.
+at or below ``z = r`` and is not rising (rolling, resting or sunk into the ground) has landed at
+``t = 0`` where it is; one that rises (bouncing off the ground) lands when it comes back down to
+``z = r``, or at the top of its rise if that stays below ``z = r``. Within the step where ``g``
+changes sign, the state is the cubic Hermite interpolant of the two end states and their
+derivatives (fourth-order accurate, like the step), and the landing time is its root of
+``z = r`` (or of ``v_z = 0``), found by safeguarded Newton iterations.
 """
 
 from __future__ import annotations

@@ -14,16 +14,15 @@ class SwingOutcome(NamedTuple):
     """What happened in one episode. Units in the names; NaN where a quantity does not exist."""
 
     valid: bool
-    """False if the state became non-finite or implausibly fast (unstable); then the other
-    fields are not to be trusted (they are NaN / False where they could not be computed)."""
+    """False if the state became non-finite or implausibly fast: then the other fields are not to
+    be trusted (NaN / False where they could not be computed)."""
     hit: bool
     """The bat touched the ball."""
     landed: bool
     """The ball touched the ground before the time limit."""
     landing_point_m: tuple[float, float, float]
-    """Ball centre at the first ground touch [m] (NaN if not landed): of the free flight from the
-    launch (``flight_model`` ``"ode"``), else of the MuJoCo model named there, interpolated
-    between time steps."""
+    """Ball centre at the first ground touch [m] (NaN if not landed) in the ``flight_model``,
+    interpolated between time steps."""
     distance_m: float
     """The distance the swing scores [m]: ``carry_m`` for a fair ball, 0 for a foul one (NaN for
     an invalid episode). If the ball did not land: the same for its final position (0 for a ball
@@ -31,11 +30,9 @@ class SwingOutcome(NamedTuple):
     carry_m: float
     """Horizontal distance from the tee to the landing point (or final position) [m], any way."""
     fair: bool
-    """The ball landed (or, not landed, lies) in fair territory: between the foul lines at
-    +-45 deg from the field direction +x, the lines included."""
+    """The ball landed (or, not landed, lies) between the foul lines, the lines included."""
     landing_azimuth_deg: float
-    """Direction of the landing point (or final position) from the tee, from +x towards +y
-    [deg], in (-180, 180]."""
+    """Direction of the landing point (or final position) from the tee, +x towards +y [deg]."""
     flight_time_s: float
     """From the launch to the first ground touch [s] (NaN if not hit or not landed)."""
     launch_speed_mps: float
@@ -51,8 +48,8 @@ class SwingOutcome(NamedTuple):
     launch_velocity_mps: tuple[float, float, float]
     """Ball velocity at the launch, world frame [m/s] (NaN: no hit)."""
     launch_spin_radps: tuple[float, float, float]
-    """Ball angular velocity at the launch, world frame [rad/s] (NaN: no hit); backspin of a
-    ball flying along +x points along -y."""
+    """Ball angular velocity at the launch, world frame [rad/s] (NaN: no hit); backspin of a ball
+    flying along +x points along -y."""
     landing_spin_radps: tuple[float, float, float]
     """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN: not landed)."""
     flight_model: str
@@ -82,9 +79,8 @@ class SwingOutcome(NamedTuple):
     ball_arm_contact: bool
     """The ball touched the arm itself (not the bat) in the swing phase."""
     second_bat_contact: bool
-    """The bat touched the ball again after a first contact had ended (contacts separated by at
-    least :data:`nac_robot.tball.launch.SECOND_CONTACT_GAP_S`), before the ball left the arm's
-    reach or landed."""
+    """The bat touched the ball again, :data:`nac_robot.tball.launch.SECOND_CONTACT_GAP_S` after a
+    first contact had ended, before the ball left the arm's reach or landed."""
     final_ball_position_m: tuple[float, float, float]
     """Ball centre at the end of the simulation (landing step or time limit) [m]."""
     sim_time_s: float

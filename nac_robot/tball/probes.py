@@ -1,18 +1,7 @@
 """Probes of the T-ball world's physics: set-ups that fire the ball, or a barrel, at one part of
-the world and return what a physical figure is read from.
-
-The tests of the world bound these read-outs and ``experiments/world_figures.py`` and
-``benchmarks/bench_physics.py`` report them, from the same code:
-
-* the ball launched in the full or the ball-only model (:func:`free_flight`, :func:`landing`),
-  against quadratic drag integrated by scipy (:func:`quadratic_drag_landing`);
-* the ball fired straight down at the fixed bat (:func:`fire_at_fixed_bat`): restitution and
-  penetration;
-* the arm-and-bat's effective mass at the sweet spot (:func:`effective_mass`) and a square
-  sweet-spot hit with the arm holding the bat (:func:`square_hit`);
-* the bare tee's free decays (:func:`bare_tee`, :func:`roll_on`, :func:`frequency_and_damping`)
-  and a barrel fired at its tube (:func:`strike_tee`);
-* the roughness of a read-out along a line through parameter space (:func:`roughness`).
+the world (the ball in flight, the fixed bat, the arm holding the bat, the bare tee) and return
+what a physical figure is read from. The tests of the world bound these read-outs and
+``experiments/world_figures.py`` and ``benchmarks/bench_physics.py`` report them.
 """
 
 from __future__ import annotations
