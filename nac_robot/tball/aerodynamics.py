@@ -12,22 +12,19 @@ at rest. With ``K = rho A / (2 m)`` (``A = pi r^2``) the equations of motion are
     \dot{\boldsymbol\omega} = -\frac{|\mathbf v|}{\tau\, v_{\mathrm{ref}}}\,\boldsymbol\omega
 
 i.e. drag ``F_D = -1/2 rho A C_D |v| v`` and Magnus lift ``F_L = 1/2 rho A C_L |v|^2 n`` with
-``n`` the unit vector along ``omega x v`` (perpendicular to ``v``): Nathan's form ([6] Eqs. 1-3,
-written there with ``omega_hat x v_hat``), with the spin parameter below.
+``n`` the unit vector along ``omega x v``: Nathan's form ([6] Eqs. 1-3).
 
-**Spin parameter.** ``S = r |omega_perp| / |v|`` with ``omega_perp`` the component of the spin
-perpendicular to the velocity: only that component (the "active" spin) deflects the ball, a spin
-component along ``v`` (gyro spin) does not [5]. Since ``|omega x v| = |omega_perp| |v|``,
-``S = r |omega x v| / |v|^2``. For pure backspin, topspin or sidespin it equals ``r |omega| / |v|``.
+**Spin parameter.** ``S = r |omega_perp| / |v| = r |omega x v| / |v|^2`` with ``omega_perp`` the
+component of the spin perpendicular to the velocity: only that "active" spin deflects the ball,
+a spin component along ``v`` (gyro spin) does not [5].
 
 **Lift coefficient** (Sawicki, Hubbard & Stronge [1], the bilinear fit of the measured data):
 
 .. math:: C_L = 1.5\,S \ (S \le 0.1), \qquad C_L = 0.09 + 0.6\,S \ (S > 0.1)
 
-which is ``C_L = min(1.5 S, 0.09 + 0.6 S)`` (the two lines meet at ``S = 0.1``). Nathan [2]
-measured ``C_L`` for ``S = 0.09-0.60`` at 50-110 mph, found it not to depend strongly on the speed
-at fixed ``S``, and compares his data with this relation. Above ``S ~ 0.6`` (a slow ball with
-strong spin, e.g. near the apex of a pop-up) the relation is an extrapolation.
+i.e. ``C_L = min(1.5 S, 0.09 + 0.6 S)``. Nathan [2] measured ``C_L`` for ``S = 0.09-0.60`` at
+50-110 mph, not strongly speed-dependent at fixed ``S``, and compares his data with this
+relation; above ``S ~ 0.6`` (a slow ball with strong spin) it is an extrapolation.
 
 **Drag coefficient** (Nathan's batted-ball trajectory calculator [3], fitted to 2015 Statcast
 batted-ball data): ``C_D = 0.3008 + 0.0292 |omega| / (1000 rpm)``, independent of speed. Sawicki
@@ -36,10 +33,9 @@ batted balls, needs none and adds a spin term instead. For the slowest balls her
 slower than most balls in those data) it is an extrapolation: drag-crisis curves of non-spinning
 balls give a larger ``C_D`` there (up to ~0.55).
 
-**Spin decay** (Nathan [3], after the torque model of Adair [4]): the spin decays at a rate
-proportional to the speed, ``omega(t) = omega_0 exp(-t |v| / (tau v_ref))`` at constant speed, with
-``tau = 30 s`` at ``v_ref = 100 mph``; integrated here as the ODE above. The spin keeps its axis
-(the aerodynamic torque is taken along ``-omega``).
+**Spin decay** (Nathan [3], after the torque model of Adair [4]): at a rate proportional to the
+speed, ``omega(t) = omega_0 exp(-t |v| / (tau v_ref))`` at constant speed, ``tau = 30 s`` at
+``v_ref = 100 mph``, about the spin's own axis (the torque is taken along ``-omega``).
 
 References:
     [1] G. S. Sawicki, M. Hubbard, W. J. Stronge, "How to hit home runs: Optimum baseball bat

@@ -2,18 +2,14 @@
 
 **Launch.** The ball leaves the swing when nothing but the air can act on it any more: the
 launch is the state right after the last physics step in which the ball touched the robot (bat,
-arm or the arm's pedestal) or the tee, before its first ground contact. Its position, velocity
-and spin (world frame) determine the rest of the flight: :func:`fly_from_launch` integrates the
-published baseball aerodynamics (:mod:`~nac_robot.tball.aerodynamics`,
-:func:`~nac_robot.tball.free_flight.integrate_flight`) from it to the first ground touch.
+arm or the arm's pedestal) or the tee, before its first ground contact. From its position,
+velocity and spin (world frame) :func:`fly_from_launch` integrates the published baseball
+aerodynamics (:func:`~nac_robot.tball.free_flight.integrate_flight`) to the first ground touch.
 
 Contact read-outs follow MuJoCo's order: the sensor data of step ``k`` are computed from the
 state *before* step ``k``, so a contact sensed at step ``k`` acts during it and the state after
-step ``k`` is its result. The launch state is the state after the last sensed touch; the next
-step senses none.
-
-Pure numpy over per-step arrays (no simulator), so that any source of the same arrays
-(the swing phase, a continuation, a test) gives the same launch.
+step ``k`` (the launch state, for the last sensed touch) is its result. Pure numpy over per-step
+arrays, so that any source of them (the swing phase, a continuation, a test) gives one launch.
 """
 
 from __future__ import annotations

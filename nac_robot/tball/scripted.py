@@ -3,9 +3,7 @@
 A swing is a minimum-jerk joint path from a cocked ready pose through a point near the contact
 pose (the midpoint of the path, where the speed peaks) to the mirrored follow-through. The offsets
 ``aim`` compensate the servo lag and the centrifugal lift of a fast swing so that the bat meets
-the ball (found by a small search over the sweet spot's path in the simulator). They are the
-scripted swings of the tests and the benchmark, and a starting point for users' own trajectories
-(``nac-robot swing``).
+the ball (found by a small search over the sweet spot's path in the simulator).
 """
 
 from __future__ import annotations

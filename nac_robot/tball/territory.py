@@ -42,10 +42,6 @@ def fair_territory(
             NaN marks a ball that did not land (``FlightResult.landing_position_m``).
         tee_position_m: (3,) or (2,) tee position [m], the vertex of the foul lines; the world
             origin if None.
-
-    Raises:
-        InvalidInputError: wrong shapes, infinite values, a row only partly NaN, or a
-            non-finite tee position.
     """
     try:
         pts = np.asarray(landing_position_m, dtype=float)

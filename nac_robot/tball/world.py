@@ -166,13 +166,11 @@ def build_flight_model(timestep_s: float | None = None) -> mujoco.MjModel:
     """The ball-only world for the flight after the bat has left the ball.
 
     The scene (ground, tee, pedestal, ball, air) without arm and bat. By default it keeps the
-    scene's integrator and time step, so that the ball's flight is integrated exactly as in the
-    full model (the ball's dynamics do not couple to the robot's once they cannot touch) at a
-    fraction of the cost per step; ``timestep_s`` [s] overrides the step (then the landing point
-    differs from the full model's by the integrator's O(dt) error). Its ``qpos``/``qvel`` are
-    those of the scene's joints: the tee's three (two bending hinges and the squash slide) and
-    the ball's free joint, ``(x, y, z, qw, qx, qy, qz)`` / ``(vx, vy, vz, wx, wy, wz)`` (angular
-    velocity in the ball's body frame); find them by name.
+    scene's integrator and time step, so that the ball flies exactly as in the full model (its
+    dynamics do not couple to the robot's once they cannot touch) at a fraction of the cost per
+    step; ``timestep_s`` [s] overrides the step (then the landing point differs by the
+    integrator's O(dt) error). Its joints are the tee's three (two bending hinges, the squash
+    slide) and the ball's free joint (angular velocity in the ball's body frame), found by name.
     """
     if not C.SCENE_XML.is_file():
         raise SimulationError(f"asset file {C.SCENE_XML} is missing; reinstall the package")
