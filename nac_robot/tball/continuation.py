@@ -83,16 +83,15 @@ class EpisodeEnds:
         landing_spin: Ball angular velocity then, world frame [rad/s], NaN if not landed. # (B, 3)
         final_pos: Ball centre at the end of the simulation [m]. # (B, 3)
         end_time: Simulated time at the end [s]. # (B,)
-        ball_t: Per episode, the times of the ball's path after the swing phase (a free
-            flight: after the launch) [s]. # (M,)
-        ball_p: Per episode, the ball's centre on that path [m]. # (M, 3)
-        ball_v: Per episode, the ball's velocity on a free-flight path [m/s], else empty. # (M, 3)
+        ball_t, ball_p, ball_v: Per episode, the times [s] (M,) of the ball's path after the swing
+            phase (a free flight: after the launch), its centre [m] (M, 3) and, on a free flight,
+            its velocity [m/s] (M, 3) (else empty).
         warnings: Per episode, the simulator's warnings so far.
         valid: The episode's physics can be trusted. # (B,)
         flight_model: Per episode, the model that gave the ball's flight (``FLIGHT_*``).
         tracks: Per episode, its ball in the full-model continuation (None if it had none).
-        n_flight: Physics steps run in the ball-only flight model. # (B,)
-        n_continuation: Full-model steps run after the swing phase. # (B,)
+        n_flight, n_continuation: Steps run in the ball-only flight model and in the full model
+            after the swing phase. # (B,)
     """
 
     landing: np.ndarray
@@ -166,8 +165,7 @@ class Phase:
     Attributes:
         model: The model it runs (ball-only flight model, or the full model).
         datas: One ``MjData`` of that model per rollout thread of the lane running it.
-        ball_qpos: Index of the ball's position in a state of that model.
-        ball_qvel: Index of the ball's linear velocity in a state of that model.
+        ball_qpos, ball_qvel: Index of the ball's position, linear velocity in a state of it.
         ctrl_hold: The control each episode holds, ``(B, nu)`` of the whole batch; None for the
             flight model, which has no actuators.
         steps: The :class:`EpisodeEnds` counter of physics steps this phase adds to. # (B,)

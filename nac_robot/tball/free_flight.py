@@ -90,10 +90,9 @@ def integrate_flight(
     """Integrates the free flights of a batch of balls until each lands or the time limit.
 
     Args:
-        position_m: (B, 3) ball centres at t = 0 [m] (world frame, z up, ground at z = 0).
-        velocity_mps: (B, 3) velocities at t = 0 [m/s].
-        spin_radps: (B, 3) angular velocities at t = 0 [rad/s] (right-hand rule: backspin of a
-            ball flying along +x is along -y).
+        position_m, velocity_mps, spin_radps: (B, 3) ball centres [m] (world frame, z up, ground
+            at z = 0), velocities [m/s] and angular velocities [rad/s] (backspin of a ball
+            flying along +x is along -y) at t = 0.
         model: ball and air; ``BaseballAero()`` (the published model) if None.
         time_limit_s: the flights end at this time [s] if the ball has not landed; > 0.
         time_step_s: Runge-Kutta 4 step [s]; > 0 (the last step ends at the time limit).

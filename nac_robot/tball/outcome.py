@@ -99,21 +99,15 @@ class SwingBatch:
 
     Recorded arrays (empty, shape ``(B, 0, ...)``, when ``record_every == 0``):
 
-    * ``time_s`` (N,): times of the recorded states [s]; index 0 is the initial state (t = 0),
-      then every ``record_every``-th physics step of the swing phase.
-    * ``qpos`` (B, N, nq): full-model ``qpos`` at those times; any body pose follows from
-      ``mujoco.mj_kinematics`` (e.g. for logging to rerun).
+    * ``time_s`` (N,): times of the recorded states [s]: the initial state (t = 0), then every
+      ``record_every``-th physics step of the swing phase.
+    * ``qpos`` (B, N, nq): full-model ``qpos`` at those times (body poses by
+      ``mujoco.mj_kinematics``); the ball in it is the free flight's after the launch.
     * ``q_arm_rad`` (B, N, 7): executed arm joint angles; ``q_des_rad`` (B, N, 7): the targets
       (interpolated) at the same times, so ``q_des_rad - q_arm_rad`` is the servo tracking lag.
     * ``ball_time_s`` / ``ball_pos_m``: per episode, the ball's path, ``(M,)`` and ``(M, 3)``:
-      for a flight by the ODE (``flight_model == "ode"``) the free flight from the launch, every
-      integration step, ending at the landing point; else MuJoCo's path after the swing phase
-      (flight or continuation), every physics step, ending at the landing step. In ``qpos`` the
-      ball is MuJoCo's up to the launch and the free flight's after it, so the recorded ball
-      lands where ``distance_m`` says.
-
-    Always filled: ``n_swing_steps`` (the same for every episode), ``n_flight_steps`` and
-    ``n_continuation_steps`` (B,).
+      the free flight from the launch (``flight_model == "ode"``), every integration step, else
+      MuJoCo's path after the swing phase, every physics step, each up to the landing.
     """
 
     outcomes: list[SwingOutcome]

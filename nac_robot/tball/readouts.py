@@ -140,9 +140,7 @@ def read_swing(
     model's ``nq`` and each joint's drive torque limit [N m] (7,)."""
     qvel_i = QPOS_IN_STATE + nq
     bv = qvel_i + lay.ball_qvel
-    finite: np.ndarray = np.all(np.isfinite(state), axis=(1, 2)) & np.all(
-        np.isfinite(sens), axis=(1, 2)
-    )
+    finite: np.ndarray = np.isfinite(state).all(axis=(1, 2)) & np.isfinite(sens).all(axis=(1, 2))
     ball_speed = np.linalg.norm(state[:, :, bv : bv + 3], axis=2)
     joint_speed = np.abs(state[:, :, qvel_i + lay.arm_qvel])
     fast: np.ndarray = (np.nanmax(ball_speed, axis=1) > MAX_PLAUSIBLE_BALL_SPEED_MPS) | (

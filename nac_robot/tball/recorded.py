@@ -81,14 +81,9 @@ def record_states(
     after a free flight's launch the ball's position is that flight's (cubic Hermite between its
     steps, at rest at its landing point once landed).
 
-    Args:
-        init: The initial full-physics states. # (B, nstate)
-        state: The states after each swing step. # (B, n_swing, nstate)
-        q_at_steps: The servo targets at each step [rad]. # (B, n_swing, 7)
-        dt: The physics time step [s].
-        ends: How the part's episodes ended (their paths after the swing phase or the launch).
-        arm_qpos: Indices of the arm's joints in ``qpos``. # (7,)
-        ball_qpos: Index of the ball's position in ``qpos``.
+    ``init`` (B, nstate) are the initial full-physics states, ``state`` (B, n_swing, nstate) those
+    after each swing step and ``q_at_steps`` (B, n_swing, 7) [rad] the servo targets at each step;
+    ``arm_qpos`` (7,) and ``ball_qpos`` index ``qpos``.
     """
     n_swing = state.shape[1]
     idx = np.arange(every - 1, n_swing, every)
@@ -105,14 +100,7 @@ def record_states(
     q_des = np.concatenate(
         [q_at_steps[:, :1], q_at_steps[:, np.minimum(idx + 1, n_swing - 1)]], axis=1
     )
-    return Recorded(
-        time_s=time_s,
-        qpos=qpos,
-        q_arm=qpos[:, :, arm_qpos],
-        q_des=q_des,
-        ball_t=ends.ball_t,
-        ball_p=ends.ball_p,
-    )
+    return Recorded(time_s, qpos, qpos[:, :, arm_qpos], q_des, ends.ball_t, ends.ball_p)
 
 
 __all__ = ["Part", "Recorded", "join_parts", "record_states"]

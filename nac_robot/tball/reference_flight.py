@@ -87,8 +87,7 @@ def _ground(t: float, y: list[float], model: ReferenceModel) -> float:
     return y[2] - BALL_RADIUS_M
 
 
-_ground.terminal = True  # type: ignore[attr-defined]
-_ground.direction = -1  # type: ignore[attr-defined]
+_ground.terminal, _ground.direction = True, -1  # type: ignore[attr-defined]
 
 
 def reference_flight(
@@ -135,9 +134,7 @@ def random_launches(
     axis = rng.normal(size=(n, 3))
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     spin = axis * rng.uniform(0.0, 400.0, n)[:, None]
-    pos = np.zeros((n, 3))
-    pos[:, 2] = height_m
-    return pos, vel, spin
+    return np.tile([0.0, 0.0, height_m], (n, 1)), vel, spin
 
 
 def launch(
