@@ -138,9 +138,8 @@ class EpisodeEnds:
             n_continuation=np.zeros(B, dtype=int),
         )
         k_land = first_crossing(ball[:, :, 2], C.BALL_RADIUS_M)
-        for b in range(B):
-            if k_land[b] > 0:
-                ends.set_landing(b, times, ball[b], int(k_land[b]))
+        for b in np.flatnonzero(k_land > 0):
+            ends.set_landing(int(b), times, ball[b], int(k_land[b]))
         return ends
 
     def set_landing(self, b: int, times: np.ndarray, ball: np.ndarray, k: int) -> None:

@@ -4,9 +4,8 @@ Laid out like dm_control's ``suite/cartpole.py``: :class:`TBallPhysics` (a ``muj
 subclass with named read-outs of the world) and :class:`HitTask` (episode start, observation,
 reward, termination), joined by :func:`load` into a ``dm_control.rl.control.Environment``.
 
-* Action (7,): the servo position targets [rad] of the 7 joints, bounded by the joint limits
-  (values outside are clipped). The servos are the same PD drives with torque limits as in
-  :mod:`~nac_robot.tball.simulator` (there desired velocities also enter; here only positions).
+* Action (7,): the servo position targets [rad] of the 7 joints, clipped to the joint limits,
+  for the PD servos of :mod:`~nac_robot.tball.simulator` (without desired velocities).
 * Observation: ``arm_qpos`` (7,) [rad], ``arm_qvel`` (7,) [rad/s], ``ball_position`` (3,) [m],
   ``ball_velocity`` (3,) [m/s], ``sweet_spot_position`` (3,) [m], ``sweet_spot_velocity`` (3,)
   [m/s], ``ball_landed`` (1,) (1.0 once the ball has touched the ground).

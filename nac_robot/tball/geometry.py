@@ -15,13 +15,9 @@ def closest_approach(
     model: mujoco.MjModel, batch: SwingBatch, stride: int = 1
 ) -> list[float | None]:
     """Per episode, the closest distance [m] between the ball's surface and the bat's barrel and
-    taper (0 for a hit, None for an invalid episode).
-
-    Measured in ``model`` over every ``stride``-th of the batch's recorded swing-phase states
-    (``batch.qpos``, one frame every ``record_every`` physics steps; the bat moves ~2 cm per
-    millisecond at 20 m/s). The barrel and the taper are capsules; the gap is that between the
-    ball's sphere and each capsule's axis segment, less both radii.
-    """
+    taper capsules (0 for a hit, None for an invalid episode), over every ``stride``-th of the
+    batch's recorded swing-phase states (one every ``record_every`` physics steps; the bat moves
+    ~2 cm per millisecond at 20 m/s)."""
     data = mujoco.MjData(model)
     ball_adr = int(model.jnt_qposadr[model.joint(C.BALL_JOINT).id])
     r_ball = float(model.geom(C.BALL_GEOM).size[0])

@@ -1,11 +1,6 @@
-"""How each episode of a batch scores: its :class:`~nac_robot.tball.outcome.SwingOutcome`.
-
-:func:`swing_outcomes` joins the swing phase's read-outs
-(:class:`~nac_robot.tball.readouts.SwingReadouts`), each ball's launch
-(:class:`~nac_robot.tball.launch.Launch`) and how each episode ended
-(:class:`~nac_robot.tball.continuation.EpisodeEnds`) with the fair territory of where the ball
-came down (:func:`~nac_robot.tball.territory.fair_territory`) into one record per episode.
-"""
+"""How each episode of a batch scores: its :class:`~nac_robot.tball.outcome.SwingOutcome`, from
+the swing phase's read-outs, each ball's launch, how each episode ended and the fair territory
+(:func:`~nac_robot.tball.territory.fair_territory`) of where the ball came down."""
 
 from __future__ import annotations
 
@@ -28,13 +23,9 @@ def _vector(x: np.ndarray) -> tuple[float, float, float]:
 def swing_outcomes(
     r: SwingReadouts, ends: EpisodeEnds, launch: Launch, bat_contacts: np.ndarray
 ) -> list[SwingOutcome]:
-    """One outcome record per episode of the batch (and the swing-phase warnings added).
-
-    The ball's territory (fair, carry, azimuth) is that of its landing point, or of its final
-    position if it did not land; the distance it scores is its carry if fair, else 0.
-
-    ``bat_contacts`` (B,) counts each episode's separate bat-ball contacts.
-    """
+    """One outcome record per episode (the swing-phase warnings added to ``ends``); the ball's
+    territory is that of its landing point, or of its final position if it did not land.
+    ``bat_contacts`` (B,) counts each episode's separate bat-ball contacts."""
     B = r.hit.shape[0]
     where = np.where(ends.landed()[:, None], ends.landing, ends.final_pos)
     where = np.where(

@@ -15,17 +15,15 @@ precomputed control sequence (:mod:`~nac_robot.tball.targets`), never a Python l
      baseball aerodynamics are integrated to the first ground touch
      (:mod:`~nac_robot.tball.free_flight`); a ball never launched (left on the tee, a miss)
      keeps the full model's result.
-   * ``"mujoco"``: once the ball is out of the arm's reach, nothing but gravity, air, the tee and
-     the ground can act on it, so its flight goes on in MuJoCo's scene without the robot
-     (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time step, cheaper
-     per step), with MuJoCo's own fluid model on the ball.
+   * ``"mujoco"``: once out of the arm's reach (only gravity, air, the tee and the ground can act
+     on it) the ball flies on in MuJoCo's scene without the robot, with MuJoCo's fluid model
+     (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time step).
    * ``"full"``: the whole flight in the full model (slow; for tests).
 
-Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*:
-a lane is a Python worker thread with its own ``MjData`` that runs each phase of its part through
-``mujoco.rollout`` on its own thread (the GIL is released while it steps), so a lane's numpy work
-between its phases overlaps the other lanes' physics. One ``mujoco.rollout`` pool over the whole
-batch leaves cores idle during that serial work (``make bench`` measures it).
+Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*,
+Python worker threads with their own ``MjData`` that run each phase through ``mujoco.rollout``
+on their own thread (the GIL is released while it steps), so a lane's numpy work between phases
+overlaps the other lanes' physics, where one ``mujoco.rollout`` pool would leave cores idle.
 
 Determinism: every episode starts from a full physics state with a zeroed warm start, on its own
 ``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"``,
@@ -91,8 +89,7 @@ FLIGHTS = ("ode", "mujoco", "full")
 
 
 class _Lane(NamedTuple):
-    """One stream of rollouts (module docstring): a rollout object stepping on the calling thread
-    and its own ``MjData`` of each model."""
+    """A rollout object stepping on the calling thread, and its own ``MjData`` of each model."""
 
     runner: rollout.Rollout
     datas: list[mujoco.MjData]  # [full model]
@@ -104,8 +101,8 @@ class TBallSimulator:
 
     Args:
         model: the full world (default :func:`~nac_robot.tball.world.build_model`), copied with
-            MuJoCo's automatic reset on divergence disabled, so that an unstable episode shows up
-            as a non-finite state (flagged invalid) instead of silently restarting.
+            MuJoCo's automatic reset disabled, so that an unstable episode shows up as a
+            non-finite state (flagged invalid) instead of silently restarting.
         n_threads: lanes simulating parts of a batch at once (default: the cores available).
         post_swing_s: how long [s] the servos hold the last target in the swing phase.
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.

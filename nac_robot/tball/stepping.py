@@ -48,12 +48,9 @@ def python_rollout(
 def shared_state_indices(
     source: mujoco.MjModel, target: mujoco.MjModel
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Where ``target``'s full-physics state lies in ``source``'s: index arrays ``(src, dst)``.
-
-    ``state_target[dst] = state_source[src]`` copies the time and the ``qpos``/``qvel`` of every
-    joint of ``target``, found by name in ``source`` (e.g. the tee's and the ball's joints of the
-    ball-only flight model in the full model). Neither model may have actuator activations.
-    """
+    """Index arrays ``(src, dst)``: ``state_target[dst] = state_source[src]`` copies the time and
+    the ``qpos``/``qvel`` of every joint of ``target``, found by name in ``source`` (full-physics
+    states; neither model may have actuator activations)."""
     n_qpos = {int(mujoco.mjtJoint.mjJNT_FREE): 7, int(mujoco.mjtJoint.mjJNT_BALL): 4}
     n_qvel = {int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3}
     src, dst = [0], [0]

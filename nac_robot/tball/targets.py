@@ -92,17 +92,13 @@ def checked_targets(
 
 def control_warnings(ctrl: np.ndarray) -> list[list[str]]:
     """Per episode, a warning if any of its controls (B, n, nu) is beyond ``mujoco.mjMAXVAL`` or
-    not finite (MuJoCo would zero it: mjWARN_BADCTRL), else none."""
+    not finite (MuJoCo would zero it), else none."""
     bad = ~np.all(np.isfinite(ctrl) & (np.abs(ctrl) < mujoco.mjMAXVAL), axis=(1, 2))
-    return [
-        [
-            f"servo control beyond {mujoco.mjMAXVAL:g} (MuJoCo mjWARN_BADCTRL: it zeroes it); "
-            "desired velocities too large"
-        ]
-        if b
-        else []
-        for b in bad
-    ]
+    msg = (
+        f"servo control beyond {mujoco.mjMAXVAL:g} (MuJoCo mjWARN_BADCTRL: it zeroes it); "
+        "desired velocities too large"
+    )
+    return [[msg] if b else [] for b in bad]
 
 
 def servo_controls(

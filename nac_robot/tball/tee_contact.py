@@ -1,7 +1,6 @@
 """When the robot touched the tee: a strike (before or during ball contact) or a later touch.
 
-A pure function over the per-step contact read-outs of a batch of swings, so that the simulator
-(or any other source of the same arrays) can classify its episodes the same way:
+A pure function over the per-step contact read-outs of a batch of swings, from any source:
 
 * **tee strike**: arm or bat touched the tee at a step no later than the last bat-ball contact
   (the launch), while the ball was still on the tee or on the bat; for a swing that never

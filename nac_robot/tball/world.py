@@ -1,9 +1,8 @@
 """Compose the T-ball world from its three MJCF files and compile it.
 
-``assets/arm.xml``, ``assets/bat.xml`` and ``assets/scene.xml`` are separate models, attached to
-each other here with ``dm_control.mjcf`` (as dm_control composes its own models): the bat at the
-arm's ``grip`` site, the arm at the scene's ``arm_mount`` site. :func:`build_model` then adds the
-sensors the simulator reads (:data:`SENSORS`) and compiles to a ``mujoco.MjModel``.
+``assets/arm.xml``, ``assets/bat.xml`` and ``assets/scene.xml`` are separate models, attached here
+with ``dm_control.mjcf``: the bat at the arm's ``grip`` site, the arm at the scene's
+``arm_mount`` site. :func:`build_model` adds the sensors the simulator reads (:data:`SENSORS`).
 """
 
 from __future__ import annotations
@@ -22,13 +21,12 @@ from nac_robot.tball import constants as C
 def build_mjcf() -> mjcf.RootElement:
     """The composed scene (scene + arm + bat), to edit (add objects, cameras) before compiling
     it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`."""
-    for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML):
+    paths = (C.SCENE_XML, C.ARM_XML, C.BAT_XML)
+    for path in paths:
         if not path.is_file():
             raise SimulationError(f"asset file {path} is missing; reinstall the package")
     try:
-        scene = mjcf.from_path(str(C.SCENE_XML))
-        arm = mjcf.from_path(str(C.ARM_XML))
-        bat = mjcf.from_path(str(C.BAT_XML))
+        scene, arm, bat = (mjcf.from_path(str(path)) for path in paths)
     except Exception as exc:  # malformed XML: report which file set-up failed
         raise SimulationError(f"could not parse the T-ball assets: {exc}") from exc
     arm.find("site", "grip").attach(bat)
