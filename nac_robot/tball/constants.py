@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-# --- asset paths: the package data nac_robot.assets (the repository's assets/ folder, mapped
-# into the package by pyproject.toml), so they work installed, editable, from any directory ----
+# --- asset paths: package data nac_robot.assets (assets/, mapped by pyproject.toml) ----------
 ASSETS_DIR: Path = Path(str(resources.files("nac_robot.assets")))
 ARM_XML: Path = ASSETS_DIR / "arm.xml"
 BAT_XML: Path = ASSETS_DIR / "bat.xml"

@@ -31,6 +31,7 @@ from dm_env import specs
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.readouts import layout
 
 DEFAULT_TIME_LIMIT_S = 4.0
 DEFAULT_CONTROL_TIMESTEP_S = 0.01
@@ -53,30 +54,25 @@ class TBallPhysics(mujoco.Physics):
         return cls.from_model(wrapper.MjModel(world.build_model()))
 
     def _index(self) -> None:
-        m = self.model.ptr
-        self._arm_qpos = np.array([m.joint(n).qposadr[0] for n in C.ARM_JOINTS])
-        self._arm_qvel = np.array([m.joint(n).dofadr[0] for n in C.ARM_JOINTS])
-        self._ball_qpos = int(m.joint(C.BALL_JOINT).qposadr[0])
-        self._ball_qvel = int(m.joint(C.BALL_JOINT).dofadr[0])
-        self._sweet = int(m.site(C.SWEET_SPOT_SITE).id)
-        self._sweet_sensor = int(m.sensor("sweet_spot_linvel").adr[0])
+        self._lay = layout(self.model.ptr)
+        self._sweet = int(self.model.ptr.site(C.SWEET_SPOT_SITE).id)
 
     # -- read-outs ----------------------------------------------------------------------------
     def arm_qpos(self) -> np.ndarray:
         """Joint angles [rad], (7,), shoulder to wrist."""
-        return self.data.qpos[self._arm_qpos].copy()
+        return self.data.qpos[self._lay.arm_qpos].copy()
 
     def arm_qvel(self) -> np.ndarray:
         """Joint velocities [rad/s], (7,)."""
-        return self.data.qvel[self._arm_qvel].copy()
+        return self.data.qvel[self._lay.arm_qvel].copy()
 
     def ball_position(self) -> np.ndarray:
         """Ball centre [m], (3,), world frame."""
-        return self.data.qpos[self._ball_qpos : self._ball_qpos + 3].copy()
+        return self.data.qpos[self._lay.ball_qpos : self._lay.ball_qpos + 3].copy()
 
     def ball_velocity(self) -> np.ndarray:
         """Ball linear velocity [m/s], (3,), world frame."""
-        return self.data.qvel[self._ball_qvel : self._ball_qvel + 3].copy()
+        return self.data.qvel[self._lay.ball_qvel : self._lay.ball_qvel + 3].copy()
 
     def sweet_spot_position(self) -> np.ndarray:
         """Position of the bat's sweet spot [m], (3,)."""
@@ -84,7 +80,7 @@ class TBallPhysics(mujoco.Physics):
 
     def sweet_spot_velocity(self) -> np.ndarray:
         """Linear velocity of the sweet spot [m/s], (3,) (its sensor, world frame)."""
-        return self.data.sensordata[self._sweet_sensor : self._sweet_sensor + 3].copy()
+        return self.data.sensordata[self._lay.s_sweet : self._lay.s_sweet + 3].copy()
 
     def landing_point(self) -> np.ndarray | None:
         """Ball centre at its first ground touch [m], (3,), or None if it has not landed."""
@@ -92,15 +88,15 @@ class TBallPhysics(mujoco.Physics):
 
     def set_arm(self, q: np.ndarray) -> None:
         """Put the arm at rest at joint angles ``q`` [rad] (7,) with the servos holding them."""
-        self.data.qpos[self._arm_qpos] = q
-        self.data.qvel[self._arm_qvel] = 0.0
+        self.data.qpos[self._lay.arm_qpos] = q
+        self.data.qvel[self._lay.arm_qvel] = 0.0
         self.data.ctrl[:] = q
 
     def clear_landing(self) -> None:
         self._landing = None
 
     def step(self, nstep: int = 1) -> None:
-        if not hasattr(self, "_arm_qpos"):
+        if not hasattr(self, "_lay"):
             self._index()
         r = C.BALL_RADIUS_M
         for _ in range(nstep):

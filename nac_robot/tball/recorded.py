@@ -6,6 +6,7 @@ the aerodynamics ODE), so that a recording shows the ball landing where the outc
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -41,27 +42,20 @@ def join_parts(parts: list[Part], *, timestep_s: float, n_swing_steps: int) -> S
     outcomes = [o for p in parts for o in p.outcomes]
     n_flight = np.concatenate([p.n_flight for p in parts])
     n_cont = np.concatenate([p.n_continuation for p in parts])
+    batch = SwingBatch(
+        outcomes, timestep_s, n_swing_steps, n_flight_steps=n_flight, n_continuation_steps=n_cont
+    )
     rec = [p.recorded for p in parts if p.recorded is not None]
     if not rec:
-        return SwingBatch(
-            outcomes,
-            timestep_s,
-            n_swing_steps,
-            n_flight_steps=n_flight,
-            n_continuation_steps=n_cont,
-        )
-    return SwingBatch(
-        outcomes,
-        timestep_s,
-        n_swing_steps,
+        return batch
+    return replace(
+        batch,
         time_s=rec[0].time_s,
         qpos=np.concatenate([r.qpos for r in rec]),
         q_arm_rad=np.concatenate([r.q_arm for r in rec]),
         q_des_rad=np.concatenate([r.q_des for r in rec]),
         ball_time_s=[x for r in rec for x in r.ball_t],
         ball_pos_m=[x for r in rec for x in r.ball_p],
-        n_flight_steps=n_flight,
-        n_continuation_steps=n_cont,
     )
 
 

@@ -32,6 +32,7 @@ Determinism: every episode starts from a full physics state with a zeroed warm s
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import functools
 import math
@@ -193,10 +194,8 @@ class TBallSimulator:
             lane.runner.close()
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown: nothing left to report to
             self.close()
-        except Exception:  # noqa: BLE001 (interpreter shutdown: nothing left to report to)
-            pass
 
     def __enter__(self) -> TBallSimulator:
         return self
@@ -260,12 +259,7 @@ class TBallSimulator:
             if self._closed:
                 raise SimulationError("this TBallSimulator was closed; create a new one")
             state, sens = (runner or self._lanes[0].runner).rollout(
-                model,
-                datas,
-                init,
-                control,
-                control_spec=_CTRL_SPEC,
-                initial_warmstart=warm,
+                model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
             )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
         if any(w.number for d in datas for w in d.warning):
