@@ -199,11 +199,7 @@ def continue_episodes(
 ) -> None:
     """Simulate episodes ``idx`` (E,) from ``start`` (E, nstate), their full-physics states in
     the phase's model, until they land, leave the reach the phase names, or reach
-    ``time_limit_s`` [s].
-
-    Writes their landing, final position, end time, ball path, warnings, validity, flight model
-    and (with the phase's sensors) track into rows ``idx`` of ``ends``.
-    """
+    ``time_limit_s`` [s]; their ends (and, with the phase's sensors, tracks) go into ``ends``."""
     cur = start
     mbq, mbv = phase.ball_qpos, phase.ball_qvel
     dt = float(phase.model.opt.timestep)
@@ -295,13 +291,10 @@ def episode_launches(swing: Track, ends: EpisodeEnds, gap_steps: int) -> tuple[L
 def free_flights(
     swing: Track, ends: EpisodeEnds, launch: Launch, hit: np.ndarray, *, time_limit_s: float
 ) -> np.ndarray:
-    """The balls whose flight is the free flight from their launch.
-
-    A ball is: valid, hit (``hit`` (B,)), launched before ``time_limit_s`` [s], and free at the
-    end of its full-model simulation: landed, or touching neither the robot nor the tee in the
-    last step (a ball that still rests on the tee or the bat then was never launched). Returns
-    their indices in the batch (E,).
-    """
+    """The indices (E,) of the balls whose flight is the free flight from their launch: valid, hit
+    (``hit`` (B,)), launched before ``time_limit_s`` [s], and landed or touching neither the robot
+    nor the tee in the last full-model step (a ball still resting on the tee or the bat then was
+    never launched)."""
     touching = swing.touch[:, -1].copy()
     for b, tr in enumerate(ends.tracks):
         if tr is not None and tr.touch.size:
@@ -316,11 +309,8 @@ def fly_from_launches(
     ends: EpisodeEnds, launch: Launch, idx: np.ndarray, *, time_limit_s: float, record: bool
 ) -> None:
     """The free flights of balls ``idx`` (E,) from their launches by the aerodynamics ODE, up to
-    the episode's ``time_limit_s`` [s].
-
-    Writes their landing (point, time, spin), final position, end time, path (from the launch,
-    if ``record``; with velocities in ``ball_v``) and flight model into ``ends``.
-    """
+    the episode's ``time_limit_s`` [s], into ``ends`` (their path, if ``record``, from the launch
+    with velocities in ``ball_v``)."""
     flights = fly_from_launch(launch, idx, time_limit_s=time_limit_s, record=record)
     for j, b in enumerate(idx):
         landed = bool(flights.landed[j])

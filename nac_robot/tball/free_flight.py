@@ -58,8 +58,7 @@ class FlightResult:
     path_position_m: np.ndarray | None = None
     """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, its landing point."""
     path_velocity_mps: np.ndarray | None = None
-    """(T, B, 3) ball velocities at ``path_time_s`` [m/s], from its landing on the landing
-    velocity (for :func:`interpolate_path`)."""
+    """(T, B, 3) ball velocities at ``path_time_s`` [m/s]; from its landing on, the landing's."""
 
     @property
     def landing_position_m(self) -> np.ndarray:
@@ -99,9 +98,8 @@ def integrate_flight(
         record_every: record the ball centres and velocities every this many steps (and at the
             end) into the result's ``path_*`` fields; None records nothing.
 
-    Raises:
-        InvalidInputError: arrays not (B, 3) with the same B, non-finite values, or a time limit,
-            step or recording interval out of range.
+    Raises :class:`InvalidInputError` for arrays not (B, 3) with one B, non-finite values, or a
+    time limit, step or recording interval out of range.
     """
     model = BaseballAero() if model is None else model
     if not isinstance(model, BaseballAero):
@@ -128,8 +126,7 @@ def integrate_flight(
     path_t: list[float] = [0.0]
     path_p: list[np.ndarray] = [y[0:6].copy()]
     f0 = model.derivative(y) if active.any() else y
-    t = 0.0
-    n_step = 0
+    t, n_step = 0.0, 0
     while active.any() and time_limit - t > 1e-12 * time_limit:
         h = min(step, time_limit - t)
         k2 = model.derivative(y + (0.5 * h) * f0)

@@ -22,13 +22,12 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.tball.free_flight import integrate_flight
 
 BALL_STATE_SIZE = 13
-"""A ball state row: position (3) [m], orientation quaternion w, x, y, z (4), linear velocity
-(3) [m/s, world frame], angular velocity (3) [rad/s, the ball's body frame], as in the ``qpos``
-and ``qvel`` of MuJoCo's free joint."""
+"""A ball state row as in MuJoCo's free joint: position (3) [m], quaternion w, x, y, z (4), linear
+velocity (3) [m/s, world frame], angular velocity (3) [rad/s, the ball's body frame]."""
 
 SECOND_CONTACT_GAP_S = 0.001
-"""Bat-ball contacts that start at least this long [s] after the previous one ended count as a
-new contact (a gap of a step or two within one impact is the contact chattering)."""
+"""Bat-ball contacts at least this long [s] after the previous one ended are a new contact (a gap
+of a step or two within one impact is the contact chattering)."""
 
 
 class Launch(NamedTuple):

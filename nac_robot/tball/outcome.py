@@ -24,9 +24,8 @@ class SwingOutcome(NamedTuple):
     """Ball centre at the first ground touch [m] (NaN if not landed) in the ``flight_model``,
     interpolated between time steps."""
     distance_m: float
-    """The distance the swing scores [m]: ``carry_m`` for a fair ball, 0 for a foul one (NaN for
-    an invalid episode). If the ball did not land: the same for its final position (0 for a ball
-    left on the tee)."""
+    """The distance the swing scores [m]: ``carry_m`` if fair, else 0 (NaN: invalid episode); for a
+    ball that did not land, the same for its final position (0 for a ball left on the tee)."""
     carry_m: float
     """Horizontal distance from the tee to the landing point (or final position) [m], any way."""
     fair: bool
@@ -53,9 +52,8 @@ class SwingOutcome(NamedTuple):
     landing_spin_radps: tuple[float, float, float]
     """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN: not landed)."""
     flight_model: str
-    """What gave the flight: ``"ode"`` (the baseball aerodynamics integrated from the launch,
-    :mod:`nac_robot.tball.free_flight`), ``"mujoco_ball_only"`` (MuJoCo's ball-only model) or
-    ``"mujoco_full"`` (the full MuJoCo model: a ball never launched, or the full-model flight)."""
+    """What gave the flight: ``"ode"`` (:mod:`nac_robot.tball.free_flight` from the launch),
+    ``"mujoco_ball_only"`` or ``"mujoco_full"`` (also a ball never launched)."""
     peak_sweet_spot_speed_mps: float
     """Largest speed of the bat's sweet-spot site during the swing phase [m/s]."""
     sweet_spot_speed_at_contact_mps: float

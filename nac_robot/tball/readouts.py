@@ -1,10 +1,6 @@
-"""Named read-outs of the T-ball world's state and sensors, and the outcome of each episode.
-
-The full-physics state of an episode is ``(time, qpos, qvel, act, ...)``; :class:`Layout` says
-where the arm's joints, the ball and each sensor sit in it. :func:`read_swing` turns a swing
-phase's states and sensor data into :class:`SwingReadouts`
-(:func:`~nac_robot.tball.scoring.swing_outcomes` turns those into outcome records).
-"""
+"""Named read-outs of the T-ball world's full-physics states ``(time, qpos, qvel, act, ...)`` and
+sensors: :class:`Layout` says where the arm's joints, the ball and each sensor sit, and
+:func:`read_swing` turns a swing phase's states and sensor data into :class:`SwingReadouts`."""
 
 from __future__ import annotations
 

@@ -1,8 +1,6 @@
-"""The recorded states of a simulated batch: every n-th swing-phase state, and the ball's path.
-
-The recorded ball is MuJoCo's until its launch and the free flight's after it (for a flight by
-the aerodynamics ODE), so that a recording shows the ball landing where the outcome says.
-"""
+"""The recorded states of a simulated batch: every n-th swing-phase state, and the ball's path,
+MuJoCo's until its launch and the free flight's after it, so that a recording shows the ball
+landing where the outcome says."""
 
 from __future__ import annotations
 

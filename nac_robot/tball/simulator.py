@@ -228,12 +228,11 @@ class TBallSimulator:
         self, q0: np.ndarray, qd0: np.ndarray | None, d: mujoco.MjData
     ) -> np.ndarray:
         out = np.empty((q0.shape[0], self._nstate))
-        L = self._layout
         for b in range(q0.shape[0]):
             mujoco.mj_resetData(self.model, d)
-            d.qpos[L.arm_qpos] = q0[b]
+            d.qpos[self._layout.arm_qpos] = q0[b]
             if qd0 is not None:
-                d.qvel[L.arm_qvel] = qd0[b]
+                d.qvel[self._layout.arm_qvel] = qd0[b]
             mujoco.mj_getState(self.model, d, out[b], STATE_SPEC)
         return out
 

@@ -1,8 +1,5 @@
-"""Stepping episodes one by one: the plain ``mj_step`` loop, and which episode raised a warning.
-
-``mujoco.rollout`` steps a batch natively; :func:`python_rollout` is the loop it replaces (the
-reference it equals bit for bit, and the benchmark's baseline).
-"""
+"""Stepping episodes one by one: the plain ``mj_step`` loop that ``mujoco.rollout`` replaces (the
+reference it equals bit for bit, the benchmark's baseline), and which episode raised a warning."""
 
 from __future__ import annotations
 
@@ -73,10 +70,8 @@ def attribute_warnings(
 
     ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so after
     a batch they show only the last episode each thread ran: a warning seen there triggers this
-    rerun, but one raised earlier on the same thread is not seen. The per-episode checks that do
-    not depend on the counters are in the simulator: non-finite or implausibly fast states
-    (auto-reset is off, so a diverged episode keeps its bad state) and controls beyond
-    ``mujoco.mjMAXVAL`` (which MuJoCo would zero)."""
+    rerun, but one raised earlier on the same thread is not seen. The simulator's per-episode
+    checks of non-finite or implausibly fast states and of controls do not need the counters."""
     d = mujoco.MjData(model)
     out = []
     for b in range(init.shape[0]):

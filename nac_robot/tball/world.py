@@ -72,12 +72,10 @@ def _sensor_specs() -> tuple[SensorSpec, ...]:
     site_vel = SensorSpec(
         "sweet_spot_linvel", sens.mjSENS_FRAMELINVEL, obj.mjOBJ_SITE, C.SWEET_SPOT_SITE, 3
     )
+    kinds = {"torque": sens.mjSENS_JOINTACTFRC, "limit": sens.mjSENS_JOINTLIMITFRC}
     joints = [
         SensorSpec(f"{prefix}_{j.split('/')[-1]}", kind, obj.mjOBJ_JOINT, j, 1)
-        for prefix, kind in (
-            ("torque", sens.mjSENS_JOINTACTFRC),
-            ("limit", sens.mjSENS_JOINTLIMITFRC),
-        )
+        for prefix, kind in kinds.items()
         for j in C.ARM_JOINTS
     ]
     # contact sensors, data = "found" (number of matching contacts, 0 if none); the ball's
