@@ -2,11 +2,10 @@
 
 :class:`EpisodeEnds` holds how the episodes of a batch end and is filled in steps: from the swing
 phase itself (:meth:`EpisodeEnds.after_swing`, a ball that lands within it), then by
-:func:`continue_episodes` for the others, in one of two :class:`Phase` s:
-
-the ball-only flight or the full-model continuation (:mod:`~nac_robot.tball.simulator`), which
-also records the ball's contacts for the launch. Both run in chunks (:data:`CHUNK_S`,
-:data:`REACH_CHUNK_S`) until every episode has stopped or reached the time limit.
+:func:`continue_episodes` for the others in a :class:`Phase`, the ball-only flight or the
+full-model continuation (:mod:`~nac_robot.tball.simulator`; the latter also records the ball's
+contacts for the launch). Both run in chunks (:data:`CHUNK_S`, :data:`REACH_CHUNK_S`) until every
+episode has stopped or reached the time limit.
 """
 
 from __future__ import annotations
