@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-# --- asset paths: the package data nac_robot.assets (the repository's assets/ folder, mapped
-# into the package by pyproject.toml), so they work installed, editable, from any directory ----
+# --- asset paths: package data nac_robot.assets (assets/, mapped by pyproject.toml) ----------
 ASSETS_DIR: Path = Path(str(resources.files("nac_robot.assets")))
 ARM_XML: Path = ASSETS_DIR / "arm.xml"
 BAT_XML: Path = ASSETS_DIR / "bat.xml"
@@ -25,14 +24,8 @@ ARM_PREFIX = "arm/"
 BAT_PREFIX = "arm/bat/"
 
 # --- arm ---------------------------------------------------------------------------------------
-_ARM_JOINT_LOCAL = (
-    "shoulder_yaw",
-    "shoulder_pitch",
-    "shoulder_roll",
-    "elbow",
-    "wrist_roll",
-    "wrist_pitch",
-    "wrist_yaw",
+_ARM_JOINT_LOCAL = tuple(
+    "shoulder_yaw shoulder_pitch shoulder_roll elbow wrist_roll wrist_pitch wrist_yaw".split()
 )
 N_ARM_JOINTS = 7
 ARM_JOINTS: tuple[str, ...] = tuple(ARM_PREFIX + n for n in _ARM_JOINT_LOCAL)
@@ -43,29 +36,18 @@ ARM_BASE_BODY = ARM_PREFIX + "base"
 ARM_BODIES: tuple[str, ...] = tuple(
     ARM_PREFIX + n
     for n in (
-        "base",
-        "shoulder_yaw_link",
-        "shoulder_pitch_link",
-        "upper_arm",
-        "forearm",
-        "wrist_roll_link",
-        "wrist_pitch_link",
-        "hand",
-    )
+        "base shoulder_yaw_link shoulder_pitch_link upper_arm forearm wrist_roll_link "
+        "wrist_pitch_link hand"
+    ).split()
 )
 HAND_BODY = ARM_PREFIX + "hand"
 GRIP_SITE = ARM_PREFIX + "grip"
 ARM_GEOMS: tuple[str, ...] = tuple(
     ARM_PREFIX + n
     for n in (
-        "base_housing",
-        "shoulder_yaw_housing",
-        "upper_arm_link",
-        "elbow_housing",
-        "forearm_link",
-        "wrist_housing",
-        "palm",
-    )
+        "base_housing shoulder_yaw_housing upper_arm_link elbow_housing forearm_link "
+        "wrist_housing palm"
+    ).split()
 )
 
 # Link lengths [m] (arm.xml, bat.xml).
@@ -177,18 +159,6 @@ READY_POSE_RAD: np.ndarray = np.array([-1.45, 0.2403, 0.0, 0.35, 0.0, 0.0, 0.8])
 CONTACT_POSE_RAD: np.ndarray = np.array([0.0, 0.2403, 0.0, 0.0, 0.0, 0.0, 0.0])
 """Arm and bat in one straight line with the sweet spot at the ball's centre (scene.xml)."""
 
-for _a in (
-    JOINT_LOWER_RAD,
-    JOINT_UPPER_RAD,
-    TORQUE_LIMIT_NM,
-    SERVO_KP_NM_PER_RAD,
-    SERVO_KV_NMS_PER_RAD,
-    READY_POSE_RAD,
-    CONTACT_POSE_RAD,
-    BALL_REST_POSITION_M,
-    SHOULDER_POSITION_M,
-    FIELD_DIRECTION,
-    TEE_POSITION_M,
-):
-    _a.flags.writeable = False
+for _a in [v for v in globals().values() if isinstance(v, np.ndarray)]:
+    _a.flags.writeable = False  # every array constant is read-only
 del _a

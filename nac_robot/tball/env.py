@@ -4,19 +4,16 @@ Laid out like dm_control's ``suite/cartpole.py``: :class:`TBallPhysics` (a ``muj
 subclass with named read-outs of the world) and :class:`HitTask` (episode start, observation,
 reward, termination), joined by :func:`load` into a ``dm_control.rl.control.Environment``.
 
-* Action (7,): the servo position targets [rad] of the 7 joints, bounded by the joint limits
-  (values outside are clipped). The servos are the same PD drives with torque limits as in
-  :mod:`~nac_robot.tball.simulator` (there desired velocities also enter; here only positions).
+* Action (7,): the servo position targets [rad] of the 7 joints, clipped to the joint limits,
+  for the PD servos of :mod:`~nac_robot.tball.simulator` (without desired velocities).
 * Observation: ``arm_qpos`` (7,) [rad], ``arm_qvel`` (7,) [rad/s], ``ball_position`` (3,) [m],
   ``ball_velocity`` (3,) [m/s], ``sweet_spot_position`` (3,) [m], ``sweet_spot_velocity`` (3,)
   [m/s], ``ball_landed`` (1,) (1.0 once the ball has touched the ground).
 * Reward: the ball's displacement along the field direction (+x) during the control step, up to
-  its first ground touch (interpolated between physics steps). The return of an episode is thus
-  the landing point's x [m], or the ball's final x if it did not land (0 for a ball left on the
-  tee). The physics is MuJoCo's throughout, flight included: the landing point equals
-  :class:`~nac_robot.tball.simulator.TBallSimulator`'s with ``flight="mujoco"`` (its default
-  flight integrates the baseball aerodynamics from the launch instead, and its ``distance_m``
-  scores a fair ball's carry, a foul ball 0).
+  its first ground touch (interpolated between physics steps), so the return of an episode is
+  the landing point's x [m], or the ball's final x if it did not land. The physics is MuJoCo's
+  throughout, flight included: the landing point equals
+  :class:`~nac_robot.tball.simulator.TBallSimulator`'s with ``flight="mujoco"``.
 * Termination: when the ball lands (discount 0), or at the time limit.
 """
 
@@ -34,20 +31,20 @@ from dm_env import specs
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.readouts import layout
 
 DEFAULT_TIME_LIMIT_S = 4.0
 DEFAULT_CONTROL_TIMESTEP_S = 0.01
+_OBSERVED: tuple[str, ...] = ("arm_qpos", "arm_qvel", "ball_position", "ball_velocity")
+_OBSERVED += ("sweet_spot_position", "sweet_spot_velocity")
 
 
 class TBallPhysics(mujoco.Physics):
-    """Physics of the T-ball world with named read-outs.
-
-    ``step`` advances one MuJoCo step at a time so that the ball's first ground touch is caught
-    between physics steps (a bouncing ball may leave the ground again within a control step).
-    """
+    """Physics of the T-ball world with named read-outs; ``step`` advances one MuJoCo step at a
+    time to catch the ball's first ground touch (a bouncing ball may leave the ground again within
+    a control step)."""
 
     _landing: np.ndarray | None = None
-    _landing_pending: bool = False
 
     @classmethod
     def from_world(cls) -> TBallPhysics:
@@ -55,30 +52,25 @@ class TBallPhysics(mujoco.Physics):
         return cls.from_model(wrapper.MjModel(world.build_model()))
 
     def _index(self) -> None:
-        m = self.model.ptr
-        self._arm_qpos = np.array([m.joint(n).qposadr[0] for n in C.ARM_JOINTS])
-        self._arm_qvel = np.array([m.joint(n).dofadr[0] for n in C.ARM_JOINTS])
-        self._ball_qpos = int(m.joint(C.BALL_JOINT).qposadr[0])
-        self._ball_qvel = int(m.joint(C.BALL_JOINT).dofadr[0])
-        self._sweet = int(m.site(C.SWEET_SPOT_SITE).id)
-        self._sweet_sensor = int(m.sensor("sweet_spot_linvel").adr[0])
+        self._lay = layout(self.model.ptr)
+        self._sweet = int(self.model.ptr.site(C.SWEET_SPOT_SITE).id)
 
     # -- read-outs ----------------------------------------------------------------------------
     def arm_qpos(self) -> np.ndarray:
         """Joint angles [rad], (7,), shoulder to wrist."""
-        return self.data.qpos[self._arm_qpos].copy()
+        return self.data.qpos[self._lay.arm_qpos].copy()
 
     def arm_qvel(self) -> np.ndarray:
         """Joint velocities [rad/s], (7,)."""
-        return self.data.qvel[self._arm_qvel].copy()
+        return self.data.qvel[self._lay.arm_qvel].copy()
 
     def ball_position(self) -> np.ndarray:
         """Ball centre [m], (3,), world frame."""
-        return self.data.qpos[self._ball_qpos : self._ball_qpos + 3].copy()
+        return self.data.qpos[self._lay.ball_qpos : self._lay.ball_qpos + 3].copy()
 
     def ball_velocity(self) -> np.ndarray:
         """Ball linear velocity [m/s], (3,), world frame."""
-        return self.data.qvel[self._ball_qvel : self._ball_qvel + 3].copy()
+        return self.data.qvel[self._lay.ball_qvel : self._lay.ball_qvel + 3].copy()
 
     def sweet_spot_position(self) -> np.ndarray:
         """Position of the bat's sweet spot [m], (3,)."""
@@ -86,7 +78,7 @@ class TBallPhysics(mujoco.Physics):
 
     def sweet_spot_velocity(self) -> np.ndarray:
         """Linear velocity of the sweet spot [m/s], (3,) (its sensor, world frame)."""
-        return self.data.sensordata[self._sweet_sensor : self._sweet_sensor + 3].copy()
+        return self.data.sensordata[self._lay.s_sweet : self._lay.s_sweet + 3].copy()
 
     def landing_point(self) -> np.ndarray | None:
         """Ball centre at its first ground touch [m], (3,), or None if it has not landed."""
@@ -94,15 +86,15 @@ class TBallPhysics(mujoco.Physics):
 
     def set_arm(self, q: np.ndarray) -> None:
         """Put the arm at rest at joint angles ``q`` [rad] (7,) with the servos holding them."""
-        self.data.qpos[self._arm_qpos] = q
-        self.data.qvel[self._arm_qvel] = 0.0
+        self.data.qpos[self._lay.arm_qpos] = q
+        self.data.qvel[self._lay.arm_qvel] = 0.0
         self.data.ctrl[:] = q
 
     def clear_landing(self) -> None:
         self._landing = None
 
     def step(self, nstep: int = 1) -> None:
-        if not hasattr(self, "_arm_qpos"):
+        if not hasattr(self, "_lay"):
             self._index()
         r = C.BALL_RADIUS_M
         for _ in range(nstep):
@@ -127,7 +119,7 @@ class HitTask(base.Task):
         initial_pose_rad: (7,) joint angles [rad] the arm rests at when an episode starts
             (default :data:`~nac_robot.tball.constants.READY_POSE_RAD`).
         init_noise_rad: standard deviation [rad] of a Gaussian perturbation of that pose at
-            the start of each episode (0: always the pose exactly).
+            the start of each episode.
         random: seed or ``np.random.RandomState`` for that perturbation.
     """
 
@@ -181,12 +173,8 @@ class HitTask(base.Task):
 
     def get_observation(self, physics: TBallPhysics) -> collections.OrderedDict:
         obs = collections.OrderedDict()
-        obs["arm_qpos"] = physics.arm_qpos()
-        obs["arm_qvel"] = physics.arm_qvel()
-        obs["ball_position"] = physics.ball_position()
-        obs["ball_velocity"] = physics.ball_velocity()
-        obs["sweet_spot_position"] = physics.sweet_spot_position()
-        obs["sweet_spot_velocity"] = physics.sweet_spot_velocity()
+        for name in _OBSERVED:
+            obs[name] = getattr(physics, name)()
         obs["ball_landed"] = np.array([float(physics.landing_point() is not None)])
         return obs
 
@@ -207,13 +195,9 @@ def load(
     init_noise_rad: float = 0.0,
     random: int | np.random.RandomState | None = None,
 ) -> control.Environment:
-    """The T-ball ``dm_env`` environment (see the module docstring).
-
-    Args:
-        time_limit_s: episode length [s] if the ball does not land first.
-        control_timestep_s: time [s] between actions (a multiple of the 0.25 ms physics step).
-        initial_pose_rad, init_noise_rad, random: see :class:`HitTask`.
-    """
+    """The T-ball ``dm_env`` environment (module docstring): episodes of ``time_limit_s`` [s]
+    unless the ball lands first, an action every ``control_timestep_s`` [s] (a multiple of the
+    0.25 ms physics step); the other arguments are :class:`HitTask`'s."""
     if time_limit_s <= 0 or control_timestep_s <= 0:
         raise InvalidInputError(
             f"time_limit_s and control_timestep_s must be > 0, got {time_limit_s}, "

@@ -1,12 +1,10 @@
 r"""Batch integration of free baseball flights until each ball lands or a time limit.
 
 Integrator: classical fixed-step Runge-Kutta 4 over the whole batch at once, on stacked (9, B)
-states (``BaseballAero.derivative``). The step is common to the batch; the right-hand side is
-smooth (except the kink of ``C_L(S)`` at ``S = 0.1``) and far from stiff (the fastest rate, drag
-``K C_D |v|``, is below 0.5 /s), so a fixed step of a few centiseconds is accurate and the cost
-is a few hundred right-hand-side evaluations per batch (``tests/test_free_flight.py`` checks
-the landings against an independent tolerance-1e-11 integration; the README gives the landing
-error per step size).
+states (``BaseballAero.derivative``). The right-hand side is smooth (except the kink of
+``C_L(S)`` at ``S = 0.1``) and far from stiff (the fastest rate, drag ``K C_D |v|``, is below
+0.5 /s), so a fixed step of a few centiseconds is accurate at a few hundred right-hand-side
+evaluations per batch.
 
 Landing. The ground is the plane z = 0 and a ball lands when its centre reaches z = r (the ball
 touches the ground) while it is not rising, i.e. at the first time ``t >= 0`` with
@@ -14,13 +12,12 @@ touches the ground) while it is not rising, i.e. at the first time ``t >= 0`` wi
 .. math:: g(t) = \max(z(t) - r,\ v_z(t)) \le 0 .
 
 For a ball in the air (``z > r``) that is the downward crossing of ``z = r``. A ball that starts
-at or below ``z = r`` and is not rising (a ball rolling or resting on the ground, or one already
-sunk into it) has landed at ``t = 0`` where it is. A ball that starts at or below ``z = r`` and
-rises (a ball bouncing off the ground) flies: it lands when it comes back down to ``z = r``, or,
-if it never rises above ``z = r``, at the top of its rise. Within the step where ``g`` changes
-sign, the state is the cubic Hermite interpolant of the two end states and their derivatives
-(fourth-order accurate, like the step), and the landing time is its root of ``z = r`` (or of
-``v_z = 0``), found by safeguarded Newton iterations; the landing point then lies on ``z = r``.
+at or below ``z = r`` and is not rising (rolling, resting or sunk into the ground) has landed at
+``t = 0`` where it is; one that rises (bouncing off the ground) lands when it comes back down to
+``z = r``, or at the top of its rise if that stays below ``z = r``. Within the step where ``g``
+changes sign, the state is the cubic Hermite interpolant of the two end states and their
+derivatives (fourth-order accurate, like the step), and the landing time is its root of
+``z = r`` (or of ``v_z = 0``), found by safeguarded Newton iterations.
 """
 
 from __future__ import annotations
@@ -34,20 +31,16 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.tball.aerodynamics import BaseballAero
 
 DEFAULT_TIME_STEP_S = 0.05
-"""Integration step [s], chosen from the landing error per step size measured against a fine
-reference (a large margin on 1 cm, kept for the kink of C_L); the cost per ball scales with
-1 / step."""
+"""Integration step [s]: a landing error well below 1 cm against a fine reference, with a margin
+for the kink of C_L; the cost per ball scales with 1 / step."""
 
 _MAX_ROOT_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
 class FlightResult:
-    """Outcome of a batch of flights: each ball's state where its flight ended.
-
-    A flight ends when the ball lands (``landed``) or at the time limit. Shapes: B balls;
-    T recorded samples.
-    """
+    """Each ball's state where its flight ended: when it landed, or at the time limit (B balls,
+    T recorded samples)."""
 
     landed: np.ndarray
     """(B,) bool: the ball reached the ground within the time limit."""
@@ -60,15 +53,12 @@ class FlightResult:
     spin_radps: np.ndarray
     """(B, 3) angular velocity at the end [rad/s]."""
     path_time_s: np.ndarray | None = None
-    """(T,) times of the recorded samples [s], every ``record_every`` steps from 0; None if
-    no path was asked for. The last sample is the end of the integration."""
+    """(T,) times of the recorded samples [s], every ``record_every`` steps from 0 and the end of
+    the integration; None if no path was asked for."""
     path_position_m: np.ndarray | None = None
-    """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, a ball stays at its
-    landing point."""
+    """(T, B, 3) ball centres at ``path_time_s`` [m]; from its landing on, its landing point."""
     path_velocity_mps: np.ndarray | None = None
-    """(T, B, 3) ball velocities at ``path_time_s`` [m/s] (from its landing on: the landing
-    velocity); with the positions they give the path between samples by cubic Hermite
-    interpolation, as accurate as the integration."""
+    """(T, B, 3) ball velocities at ``path_time_s`` [m/s]; from its landing on, the landing's."""
 
     @property
     def landing_position_m(self) -> np.ndarray:
@@ -99,25 +89,17 @@ def integrate_flight(
     """Integrates the free flights of a batch of balls until each lands or the time limit.
 
     Args:
-        position_m: (B, 3) ball centres at t = 0 [m] (world frame, z up, ground at z = 0).
-        velocity_mps: (B, 3) velocities at t = 0 [m/s].
-        spin_radps: (B, 3) angular velocities at t = 0 [rad/s] (right-hand rule: backspin of a
-            ball flying along +x is along -y).
+        position_m, velocity_mps, spin_radps: (B, 3) ball centres [m] (world frame, z up, ground
+            at z = 0), velocities [m/s] and angular velocities [rad/s] (backspin of a ball
+            flying along +x is along -y) at t = 0.
         model: ball and air; ``BaseballAero()`` (the published model) if None.
         time_limit_s: the flights end at this time [s] if the ball has not landed; > 0.
-        time_step_s: Runge-Kutta 4 step [s]; > 0 (the last step is shortened to end at the
-            time limit).
+        time_step_s: Runge-Kutta 4 step [s]; > 0 (the last step ends at the time limit).
         record_every: record the ball centres and velocities every this many steps (and at the
-            end) into ``path_time_s`` / ``path_position_m`` / ``path_velocity_mps``; None
-            records nothing.
+            end) into the result's ``path_*`` fields; None records nothing.
 
-    Returns:
-        A FlightResult: per ball the landed flag and the state at the landing (or the time
-        limit), optionally the decimated path.
-
-    Raises:
-        InvalidInputError: arrays not (B, 3) with the same B, non-finite values, or a time limit,
-            step or recording interval out of range.
+    Raises :class:`InvalidInputError` for arrays not (B, 3) with one B, non-finite values, or a
+    time limit, step or recording interval out of range.
     """
     model = BaseballAero() if model is None else model
     if not isinstance(model, BaseballAero):
@@ -134,9 +116,8 @@ def integrate_flight(
 
     r = model.radius_m
     y = np.concatenate([p0, v0, w0], axis=1).T.copy()  # (9, B)
-    n_balls = y.shape[1]
     end_state = y.copy()
-    end_time = np.full(n_balls, time_limit)
+    end_time = np.full(y.shape[1], time_limit)
     landed = _has_landed(y, r)
     end_time[landed] = 0.0
     active = ~landed
@@ -145,8 +126,7 @@ def integrate_flight(
     path_t: list[float] = [0.0]
     path_p: list[np.ndarray] = [y[0:6].copy()]
     f0 = model.derivative(y) if active.any() else y
-    t = 0.0
-    n_step = 0
+    t, n_step = 0.0, 0
     while active.any() and time_limit - t > 1e-12 * time_limit:
         h = min(step, time_limit - t)
         k2 = model.derivative(y + (0.5 * h) * f0)
@@ -199,19 +179,11 @@ def interpolate_path(
     path_position_m: np.ndarray,
     path_velocity_mps: np.ndarray,
 ) -> np.ndarray:
-    """One ball's position between the samples of its recorded path.
+    """One ball's positions (K, 3) [m] at ``time_s`` (K,) [s] between the samples of its path:
+    times ``path_time_s`` (T,) [s], increasing, positions (T, 3) [m], velocities (T, 3) [m/s].
 
     Cubic Hermite interpolation of the positions with the velocities as slopes (fourth-order
     accurate, like the integration); times outside the path give its first or last sample.
-
-    Args:
-        time_s: When [s]. # (K,)
-        path_time_s: The path's sample times [s], increasing. # (T,)
-        path_position_m: Its positions [m]. # (T, 3)
-        path_velocity_mps: Its velocities [m/s]. # (T, 3)
-
-    Returns:
-        The positions [m]. # (K, 3)
     """
     t = np.clip(np.asarray(time_s, dtype=float), path_time_s[0], path_time_s[-1])
     if path_time_s.size == 1:
@@ -230,27 +202,21 @@ def _has_landed(y: np.ndarray, r: float) -> np.ndarray:
 
 
 def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Landing time and state of every ball that landed, from the steps where each landed.
-
-    Each step is interpolated by the cubic Hermite polynomial in ``s = (t - t0) / h`` through the
-    end states ``y0, y1`` with slopes ``h f0, h f1``. The landing is its root of ``z = r`` when the
-    ball was above ``z = r`` at the start of the step, else of ``v_z = 0`` (a ball rising from
-    below ``z = r`` that tops out there); all balls are solved together.
-    """
+    """Landing time and state of every ball that landed, from the steps where each landed: the
+    root in ``s = (t - t0) / h`` of the step's cubic Hermite interpolant (module docstring), all
+    balls solved together."""
     idx = np.concatenate([c[0] for c in crossings])
     t0 = np.concatenate([np.full(len(c[0]), c[1]) for c in crossings])
     h = np.concatenate([np.full(len(c[0]), c[2]) for c in crossings])
     y0, f0, y1, f1 = (np.concatenate([c[k] for c in crossings], axis=1) for k in (3, 4, 5, 6))
-    d0 = h * f0
-    d1 = h * f1
+    d0, d1 = h * f0, h * f1
     above = y0[2] > r
     # The scalar whose root is the landing: z - r (above) or v_z (rising from below).
     row = np.where(above, 2, 5)
     cols = np.arange(len(idx))
     g0 = y0[row, cols] - np.where(above, r, 0.0)
     g1 = y1[row, cols] - np.where(above, r, 0.0)
-    gd0 = d0[row, cols]
-    gd1 = d1[row, cols]
+    gd0, gd1 = d0[row, cols], d1[row, cols]
     lo = np.zeros(len(idx))  # g(lo) > 0
     hi = np.ones(len(idx))  # g(hi) <= 0
     s = np.clip(g0 / np.where(g0 - g1 > 0, g0 - g1, 1.0), 0.0, 1.0)
@@ -279,11 +245,8 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
 
 def _hermite_scalar(s, p0, d0, p1, d1):
     s2 = s * s
-    s3 = s2 * s
-    value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * d0 + (3 * s2 - 2 * s3) * p1
-    value += (s3 - s2) * d1
     slope = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
-    return value, slope
+    return _hermite_state(s, p0, d0, p1, d1), slope
 
 
 def _hermite_state(s, y0, d0, y1, d1):

@@ -2,18 +2,14 @@
 
 **Launch.** The ball leaves the swing when nothing but the air can act on it any more: the
 launch is the state right after the last physics step in which the ball touched the robot (bat,
-arm or the arm's pedestal) or the tee, before its first ground contact. Its position, velocity
-and spin (world frame) determine the rest of the flight: :func:`fly_from_launch` integrates the
-published baseball aerodynamics (:mod:`~nac_robot.tball.aerodynamics`,
-:func:`~nac_robot.tball.free_flight.integrate_flight`) from it to the first ground touch.
+arm or the arm's pedestal) or the tee, before its first ground contact. From its position,
+velocity and spin (world frame) :func:`fly_from_launch` integrates the published baseball
+aerodynamics (:func:`~nac_robot.tball.free_flight.integrate_flight`) to the first ground touch.
 
 Contact read-outs follow MuJoCo's order: the sensor data of step ``k`` are computed from the
 state *before* step ``k``, so a contact sensed at step ``k`` acts during it and the state after
-step ``k`` is its result. The launch state is the state after the last sensed touch; the next
-step senses none.
-
-Pure numpy over per-step arrays (no simulator), so that any source of the same arrays
-(the swing phase, a continuation, a test) gives the same launch.
+step ``k`` (the launch state, for the last sensed touch) is its result. Pure numpy over per-step
+arrays, so that any source of them (the swing phase, a continuation, a test) gives one launch.
 """
 
 from __future__ import annotations
@@ -26,43 +22,28 @@ from nac_robot.errors import InvalidInputError
 from nac_robot.tball.free_flight import integrate_flight
 
 BALL_STATE_SIZE = 13
-"""A ball state row: position (3) [m], orientation quaternion w, x, y, z (4), linear velocity
-(3) [m/s, world frame], angular velocity (3) [rad/s, the ball's body frame], as in the ``qpos``
-and ``qvel`` of MuJoCo's free joint."""
+"""A ball state row as in MuJoCo's free joint: position (3) [m], quaternion w, x, y, z (4), linear
+velocity (3) [m/s, world frame], angular velocity (3) [rad/s, the ball's body frame]."""
 
 SECOND_CONTACT_GAP_S = 0.001
-"""Bat-ball contacts that start at least this long [s] after the previous one ended count as a
-new contact (a gap of a step or two within one impact is the contact chattering)."""
+"""Bat-ball contacts at least this long [s] after the previous one ended are a new contact (a gap
+of a step or two within one impact is the contact chattering)."""
 
 
 class Launch(NamedTuple):
     """The launch of each ball of a batch of B (NaN rows and step -1 where there is none)."""
 
-    step: np.ndarray
-    """(B,) index of the step after which the ball was launched, -1 if it never was."""
-    time_s: np.ndarray
-    """(B,) time of the launch state [s]."""
-    position_m: np.ndarray
-    """(B, 3) ball centre [m]."""
-    velocity_mps: np.ndarray
-    """(B, 3) ball velocity [m/s]."""
-    spin_radps: np.ndarray
-    """(B, 3) ball angular velocity in the world frame [rad/s]."""
+    step: np.ndarray  # (B,) the step after which the ball was launched, -1 if it never was
+    time_s: np.ndarray  # (B,) time of the launch state [s]
+    position_m: np.ndarray  # (B, 3) ball centre [m]
+    velocity_mps: np.ndarray  # (B, 3) ball velocity [m/s]
+    spin_radps: np.ndarray  # (B, 3) ball angular velocity in the world frame [rad/s]
 
 
 def world_spin(quat_wxyz: np.ndarray, body_spin_radps: np.ndarray) -> np.ndarray:
-    """Angular velocities rotated from the body frame into the world frame.
-
-    MuJoCo's free joint holds the angular velocity in the body's own frame; the world frame's is
-    ``R(q) omega_body``.
-
-    Args:
-        quat_wxyz: Unit orientation quaternions (w, x, y, z). # (..., 4)
-        body_spin_radps: Angular velocities in the body frame [rad/s]. # (..., 3)
-
-    Returns:
-        The angular velocities in the world frame [rad/s]. # (..., 3)
-    """
+    """Angular velocities (..., 3) [rad/s] rotated from the body frame into the world frame,
+    ``R(q) omega_body``, by unit quaternions (w, x, y, z) (..., 4): MuJoCo's free joint holds the
+    angular velocity in the body's own frame."""
     q = np.asarray(quat_wxyz, dtype=float)
     v = np.asarray(body_spin_radps, dtype=float)
     w, u = q[..., :1], q[..., 1:]
@@ -78,16 +59,9 @@ def first_true(a: np.ndarray) -> np.ndarray:
 
 
 def last_touch_step(touch: np.ndarray, ground: np.ndarray) -> np.ndarray:
-    """The step of each ball's last touch before its first ground contact.
-
-    Args:
-        touch: The ball touches the robot or the tee at each step. # (B, N)
-        ground: The ball touches the ground at each step. # (B, N)
-
-    Returns:
-        Per ball the last step ``k`` with ``touch[k]`` and no ground contact at any step up to
-        ``k``, -1 if there is none. # (B,)
-    """
+    """Per ball (B,) the last step ``k`` with ``touch[k]`` (the ball touches the robot or the
+    tee) and no ``ground`` contact at any step up to ``k``, -1 if there is none; ``touch`` and
+    ``ground`` are (B, N)."""
     touch = np.asarray(touch, dtype=bool)
     ground = np.asarray(ground, dtype=bool)
     if touch.ndim != 2 or touch.shape != ground.shape:
@@ -102,16 +76,8 @@ def last_touch_step(touch: np.ndarray, ground: np.ndarray) -> np.ndarray:
 
 
 def contact_onsets(contact: np.ndarray, min_gap_steps: int) -> np.ndarray:
-    """How many separate contacts each row holds: onsets at least ``min_gap_steps`` free steps
-    after the previous contact ended (the first contact counts too).
-
-    Args:
-        contact: In contact at each step. # (B, N)
-        min_gap_steps: Contact-free steps (>= 1) that separate two contacts.
-
-    Returns:
-        The number of contacts per row. # (B,)
-    """
+    """How many separate contacts (B,) each row of ``contact`` (B, N) holds: onsets at least
+    ``min_gap_steps`` (>= 1) free steps after the previous contact ended, and the first."""
     c = np.asarray(contact, dtype=bool)
     if c.ndim != 2:
         raise InvalidInputError(f"contact must be a (B, N) array, got shape {c.shape}")
@@ -129,17 +95,8 @@ def contact_onsets(contact: np.ndarray, min_gap_steps: int) -> np.ndarray:
 def launch_from_track(
     time_s: np.ndarray, ball: np.ndarray, touch: np.ndarray, ground: np.ndarray
 ) -> Launch:
-    """The launches of B balls from their tracks of N steps.
-
-    Args:
-        time_s: Time after each step [s]. # (B, N)
-        ball: Ball state after each step (:data:`BALL_STATE_SIZE` columns). # (B, N, 13)
-        touch: The ball touched the robot or the tee in each step. # (B, N)
-        ground: The ball touched the ground in each step. # (B, N)
-
-    Returns:
-        :class:`Launch` (step -1 and NaN where the ball was never touched before the ground).
-    """
+    """The launches of B balls from their tracks of N steps (the fields of
+    :class:`~nac_robot.tball.continuation.Track`, each with a leading batch axis)."""
     k = last_touch_step(touch, ground)
     rows = np.arange(k.shape[0])
     has = k >= 0
@@ -157,40 +114,23 @@ def launch_from_track(
 class FreeFlights(NamedTuple):
     """The free flights of E balls from their launches; times are the episode's [s]."""
 
-    landed: np.ndarray
-    """(E,) the ball touched the ground before the episode's time limit."""
-    end_time_s: np.ndarray
-    """(E,) its landing time, else the time limit [s]."""
-    position_m: np.ndarray
-    """(E, 3) the ball centre at that time [m] (the landing point of a ball that landed)."""
-    spin_radps: np.ndarray
-    """(E, 3) its angular velocity then, world frame [rad/s]."""
+    landed: np.ndarray  # (E,) the ball touched the ground before the episode's time limit
+    end_time_s: np.ndarray  # (E,) its landing time, else the time limit [s]
+    position_m: np.ndarray  # (E, 3) the ball centre then [m] (the landing point if landed)
+    spin_radps: np.ndarray  # (E, 3) its angular velocity then, world frame [rad/s]
+    # per ball, its path from the launch to the end, every integration step and the end itself
+    # (empty unless recorded): times [s] (M,), ball centres [m] (M, 3), velocities [m/s] (M, 3)
     path_time_s: list[np.ndarray]
-    """Per ball, its path's times [s] from the launch to the end, every integration step and
-    the end itself (empty lists unless recorded). # (M,)"""
     path_position_m: list[np.ndarray]
-    """Per ball, the ball centre on that path [m]. # (M, 3)"""
     path_velocity_mps: list[np.ndarray]
-    """Per ball, its velocity on that path [m/s]. # (M, 3)"""
 
 
 def fly_from_launch(
     launch: Launch, idx: np.ndarray, *, time_limit_s: float, record: bool
 ) -> FreeFlights:
-    """Integrate the free flights of balls ``idx`` from their launches to the first ground touch.
-
-    Each flight ends at its first ground touch or at the episode's time limit, whichever comes
-    first (the limit is a time of the episode: a ball launched later has less of it left).
-
-    Args:
-        launch: The launches of a batch.
-        idx: The balls to fly, each launched before the time limit. # (E,)
-        time_limit_s: The episode's time limit [s].
-        record: Record each path (every integration step).
-
-    Returns:
-        :class:`FreeFlights` of the E balls.
-    """
+    """Integrate the free flights of balls ``idx`` (E,), each launched before the episode's
+    ``time_limit_s`` [s], to their first ground touch or that limit (a ball launched later has
+    less of it left); ``record`` keeps each path, every integration step."""
     t0 = launch.time_s[idx]
     if np.any(~np.isfinite(t0)) or np.any(t0 >= time_limit_s):
         raise InvalidInputError("every ball to fly needs a launch before the time limit")
@@ -221,17 +161,13 @@ def fly_from_launch(
         out.position_m[rows] = res.position_m
         out.spin_radps[rows] = res.spin_radps
         if record:
-            assert res.path_time_s is not None and res.path_position_m is not None
-            assert res.path_velocity_mps is not None
+            pt, pp, pv = res.path_time_s, res.path_position_m, res.path_velocity_mps
+            assert pt is not None and pp is not None and pv is not None
             for j, i in enumerate(rows):
-                keep = res.path_time_s < res.time_s[j]  # up to the end, then the end itself
-                out.path_time_s[i] = t0[i] + np.append(res.path_time_s[keep], res.time_s[j])
-                out.path_position_m[i] = np.vstack(
-                    [res.path_position_m[keep, j], res.position_m[j]]
-                )
-                out.path_velocity_mps[i] = np.vstack(
-                    [res.path_velocity_mps[keep, j], res.velocity_mps[j]]
-                )
+                keep = pt < res.time_s[j]  # up to the end, then the end itself
+                out.path_time_s[i] = t0[i] + np.append(pt[keep], res.time_s[j])
+                out.path_position_m[i] = np.vstack([pp[keep, j], res.position_m[j]])
+                out.path_velocity_mps[i] = np.vstack([pv[keep, j], res.velocity_mps[j]])
     return out
 
 

@@ -11,35 +11,27 @@ from nac_robot.storage.json_io import jsonable
 
 
 class SwingOutcome(NamedTuple):
-    """What happened in one episode. Units in the names; NaN where a quantity does not exist.
-
-    ``to_dict()`` gives a JSON-ready dict (NaN -> None, arrays -> lists).
-    """
+    """What happened in one episode. Units in the names; NaN where a quantity does not exist."""
 
     valid: bool
-    """False if the state became non-finite or implausibly fast (unstable); then the other
-    fields are not to be trusted (they are NaN / False where they could not be computed)."""
+    """False if the state became non-finite or implausibly fast: then the other fields are not to
+    be trusted (NaN / False where they could not be computed)."""
     hit: bool
     """The bat touched the ball."""
     landed: bool
     """The ball touched the ground before the time limit."""
     landing_point_m: tuple[float, float, float]
-    """Ball centre at the first ground touch [m] (NaN if not landed): of the free flight from the
-    launch (``flight_model`` ``"ode"``), else of the MuJoCo model named there, interpolated
-    between time steps."""
+    """Ball centre at the first ground touch [m] (NaN if not landed) in the ``flight_model``,
+    interpolated between time steps."""
     distance_m: float
-    """The distance the swing scores [m]: ``carry_m`` for a fair ball, 0 for a foul one (NaN for
-    an invalid episode). If the ball did not land: the same for its final position (0 for a ball
-    left on the tee)."""
+    """The distance the swing scores [m]: ``carry_m`` if fair, else 0 (NaN: invalid episode); for a
+    ball that did not land, the same for its final position (0 for a ball left on the tee)."""
     carry_m: float
-    """Horizontal distance from the tee to the landing point (or final position) [m], fair or
-    foul."""
+    """Horizontal distance from the tee to the landing point (or final position) [m], any way."""
     fair: bool
-    """The ball landed (or, not landed, lies) in fair territory: between the foul lines at
-    +-45 deg from the field direction +x, the lines included."""
+    """The ball landed (or, not landed, lies) between the foul lines, the lines included."""
     landing_azimuth_deg: float
-    """Direction of the landing point (or final position) from the tee, from +x towards +y
-    [deg], in (-180, 180]."""
+    """Direction of the landing point (or final position) from the tee, +x towards +y [deg]."""
     flight_time_s: float
     """From the launch to the first ground touch [s] (NaN if not hit or not landed)."""
     launch_speed_mps: float
@@ -49,33 +41,28 @@ class SwingOutcome(NamedTuple):
     launch_direction_deg: float
     """Azimuth of the launch velocity from +x towards +y [deg] (NaN: no hit)."""
     launch_time_s: float
-    """Time of the launch [s]: the state right after the last step in which the ball touched the
-    robot or the tee before its first ground contact (:mod:`nac_robot.tball.launch`; NaN: no
-    hit)."""
+    """Time of the launch [s] (:mod:`nac_robot.tball.launch`; NaN: no hit)."""
     launch_position_m: tuple[float, float, float]
     """Ball centre at the launch, world frame [m] (NaN: no hit)."""
     launch_velocity_mps: tuple[float, float, float]
     """Ball velocity at the launch, world frame [m/s] (NaN: no hit)."""
     launch_spin_radps: tuple[float, float, float]
-    """Ball angular velocity at the launch, world frame [rad/s] (NaN: no hit); backspin of a
-    ball flying along +x points along -y."""
+    """Ball angular velocity at the launch, world frame [rad/s] (NaN: no hit); backspin of a ball
+    flying along +x points along -y."""
     landing_spin_radps: tuple[float, float, float]
-    """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN if not
-    landed)."""
+    """Ball angular velocity at the first ground touch, world frame [rad/s] (NaN: not landed)."""
     flight_model: str
-    """What gave the flight: ``"ode"`` (the baseball aerodynamics integrated from the launch,
-    :mod:`nac_robot.tball.free_flight`), ``"mujoco_ball_only"`` (MuJoCo's ball-only model) or
-    ``"mujoco_full"`` (the full MuJoCo model: a ball never launched, or the full-model flight)."""
+    """What gave the flight: ``"ode"`` (:mod:`nac_robot.tball.free_flight` from the launch),
+    ``"mujoco_ball_only"`` or ``"mujoco_full"`` (also a ball never launched)."""
     peak_sweet_spot_speed_mps: float
     """Largest speed of the bat's sweet-spot site during the swing phase [m/s]."""
     sweet_spot_speed_at_contact_mps: float
     """Speed of the sweet-spot site at the first bat-ball contact [m/s] (NaN: no hit)."""
     torque_saturation_fraction: float
-    """Fraction of (time step, joint) pairs of the swing phase in which a joint's drive torque
-    (servo + gravity compensation) sits at its limit, in [0, 1]."""
+    """Fraction of (time step, joint) pairs of the swing phase with a joint's drive torque at its
+    limit, in [0, 1]."""
     joint_limit_hits: int
-    """Number of times a joint ran into one of its limits during the swing phase (onsets of an
-    active limit constraint, summed over the 7 joints)."""
+    """Onsets of an active joint-limit constraint in the swing phase, summed over the 7 joints."""
     tee_or_ground_contact: bool
     """Arm or bat touched the tee or the ground (robot_tee_contact or robot_ground_contact)."""
     robot_tee_contact: bool
@@ -83,20 +70,19 @@ class SwingOutcome(NamedTuple):
     robot_ground_contact: bool
     """Arm or bat touched the ground."""
     tee_strike: bool
-    """Arm or bat touched the tee before or during ball contact (any touch, if no hit); see
-    :func:`nac_robot.tball.tee_contact.classify_tee_contact`."""
+    """Arm or bat touched the tee before or during ball contact (any touch, if no hit;
+    :func:`nac_robot.tball.tee_contact.classify_tee_contact`)."""
     tee_touch_after_launch: bool
     """Arm or bat touched the tee after the ball had left the bat for the last time."""
     ball_arm_contact: bool
     """The ball touched the arm itself (not the bat) in the swing phase."""
     second_bat_contact: bool
-    """The bat touched the ball again after a first contact had ended (contacts separated by at
-    least :data:`nac_robot.tball.launch.SECOND_CONTACT_GAP_S`), before the ball left the arm's
-    reach or landed."""
+    """The bat touched the ball again, :data:`nac_robot.tball.launch.SECOND_CONTACT_GAP_S` after a
+    first contact had ended, before the ball left the arm's reach or landed."""
     final_ball_position_m: tuple[float, float, float]
     """Ball centre at the end of the simulation (landing step or time limit) [m]."""
     sim_time_s: float
-    """Simulated time of the episode: end of swing phase, flight or continuation [s]."""
+    """Simulated time at the end of the episode [s]."""
     warnings: tuple[str, ...]
     """Simulator warnings (MuJoCo's, and this module's checks), empty if none."""
 
@@ -111,21 +97,15 @@ class SwingBatch:
 
     Recorded arrays (empty, shape ``(B, 0, ...)``, when ``record_every == 0``):
 
-    * ``time_s`` (N,): times of the recorded states [s]; index 0 is the initial state (t = 0),
-      then every ``record_every``-th physics step of the swing phase.
-    * ``qpos`` (B, N, nq): full-model ``qpos`` at those times; any body pose follows from
-      ``mujoco.mj_kinematics`` (e.g. for logging to rerun).
+    * ``time_s`` (N,): times of the recorded states [s]: the initial state (t = 0), then every
+      ``record_every``-th physics step of the swing phase.
+    * ``qpos`` (B, N, nq): full-model ``qpos`` at those times (body poses by
+      ``mujoco.mj_kinematics``); the ball in it is the free flight's after the launch.
     * ``q_arm_rad`` (B, N, 7): executed arm joint angles; ``q_des_rad`` (B, N, 7): the targets
       (interpolated) at the same times, so ``q_des_rad - q_arm_rad`` is the servo tracking lag.
     * ``ball_time_s`` / ``ball_pos_m``: per episode, the ball's path, ``(M,)`` and ``(M, 3)``:
-      for a flight by the ODE (``flight_model == "ode"``) the free flight from the launch, every
-      integration step, ending at the landing point; else MuJoCo's path after the swing phase
-      (flight or continuation), every physics step, ending at the landing step. In ``qpos`` the
-      ball is MuJoCo's up to the launch and the free flight's after it, so the recorded ball
-      lands where ``distance_m`` says.
-
-    Always filled: ``n_swing_steps`` (the same for every episode), ``n_flight_steps`` and
-    ``n_continuation_steps`` (B,).
+      the free flight from the launch (``flight_model == "ode"``), every integration step, else
+      MuJoCo's path after the swing phase, every physics step, each up to the landing.
     """
 
     outcomes: list[SwingOutcome]
@@ -155,18 +135,10 @@ def append_flight(
     flight_ball_m: np.ndarray,
     ball_qpos_adr: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Swing-phase frames followed by flight frames: the arm holds its last pose, the ball moves.
-
-    Args:
-        time_s: Times of the swing-phase frames [s]. # (N,)
-        qpos: Full-model ``qpos`` of those frames. # (N, nq)
-        flight_time_s: Times of the ball's flight samples after the swing phase [s]. # (M,)
-        flight_ball_m: Ball centre at those times [m]. # (M, 3)
-        ball_qpos_adr: Index of the ball's position in ``qpos``.
-
-    Returns:
-        The times ``(N + M,)`` and ``qpos`` ``(N + M, nq)`` of all frames.
-    """
+    """Swing-phase frames (``time_s`` (N,) [s], full-model ``qpos`` (N, nq)) followed by flight
+    frames at ``flight_time_s`` (M,) [s], in which the arm holds its last pose and the ball's
+    centre (at ``ball_qpos_adr`` in ``qpos``) is ``flight_ball_m`` (M, 3) [m]: times (N + M,) and
+    ``qpos`` (N + M, nq)."""
     flight = np.repeat(qpos[-1:], flight_time_s.size, axis=0)
     flight[:, ball_qpos_adr : ball_qpos_adr + 3] = flight_ball_m
     return np.concatenate([time_s, flight_time_s]), np.concatenate([qpos, flight])

@@ -1,18 +1,7 @@
 """Probes of the T-ball world's physics: set-ups that fire the ball, or a barrel, at one part of
-the world and return what a physical figure is read from.
-
-The tests of the world bound these read-outs and ``experiments/world_figures.py`` and
-``benchmarks/bench_physics.py`` report them, from the same code:
-
-* the ball launched in the full or the ball-only model (:func:`free_flight`, :func:`landing`),
-  against quadratic drag integrated by scipy (:func:`quadratic_drag_landing`);
-* the ball fired straight down at the fixed bat (:func:`fire_at_fixed_bat`): restitution and
-  penetration;
-* the arm-and-bat's effective mass at the sweet spot (:func:`effective_mass`) and a square
-  sweet-spot hit with the arm holding the bat (:func:`square_hit`);
-* the bare tee's free decays (:func:`bare_tee`, :func:`roll_on`, :func:`frequency_and_damping`)
-  and a barrel fired at its tube (:func:`strike_tee`);
-* the roughness of a read-out along a line through parameter space (:func:`roughness`).
+the world (the ball in flight, the fixed bat, the arm holding the bat, the bare tee) and return
+what a physical figure is read from. The tests of the world bound these read-outs and
+``experiments/world_figures.py`` and ``benchmarks/bench_physics.py`` report them.
 """
 
 from __future__ import annotations
@@ -30,6 +19,7 @@ from scipy.optimize import curve_fit
 from nac_robot.errors import NacRobotError
 from nac_robot.tball import constants as C
 from nac_robot.tball import world
+from nac_robot.tball.readouts import first_crossing, interpolate_landing
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 G = C.GRAVITY_MPS2
@@ -118,14 +108,10 @@ def free_flight(
 def landing(times: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
     """The interpolated position (3,) [m] and time [s] at which the ball's centre first comes
     down to its radius above the ground."""
-    z = pos[:, 2] - C.BALL_RADIUS_M
-    k = int(np.argmax((z[1:] <= 0) & (z[:-1] > 0))) + 1
-    if not z[k] <= 0 < z[k - 1]:
+    k = int(first_crossing(pos[None, :, 2], C.BALL_RADIUS_M)[0])
+    if k < 0:
         raise ProbeError("the ball did not land")
-    a = z[k - 1] / (z[k - 1] - z[k])
-    return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(
-        times[k - 1] + a * (times[k] - times[k - 1])
-    )
+    return interpolate_landing(times, pos, k)
 
 
 def quadratic_drag_landing(p0: np.ndarray, v0: np.ndarray, cd: float) -> np.ndarray:
@@ -185,22 +171,26 @@ def fire_at_fixed_bat(
     return FixedBatShots(v_all, st[:, -1, 1 + 7 + 2] / v_all, gap.min(axis=1), rsum)
 
 
-def _arm(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    q = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
-    v = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
-    return q, v
+def _at_pose(
+    model: mujoco.MjModel, q_arm: Sequence[float] | np.ndarray
+) -> tuple[mujoco.MjData, np.ndarray, np.ndarray, np.ndarray]:
+    """Data with the arm at ``q_arm`` (7,) after ``mj_forward``, the sweet spot's translational
+    Jacobian (3, nv) there, and the arm's qpos and dof addresses (7,)."""
+    qa = np.array([model.joint(j).qposadr[0] for j in C.ARM_JOINTS])
+    va = np.array([model.joint(j).dofadr[0] for j in C.ARM_JOINTS])
+    d = mujoco.MjData(model)
+    d.qpos[qa] = q_arm
+    mujoco.mj_forward(model, d)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    return d, jacp, qa, va
 
 
 def effective_mass(model: mujoco.MjModel, q_arm: Sequence[float], direction: Sequence[float]):
     """The arm-and-bat's effective mass [kg] at the sweet spot along ``direction`` (3,) in the arm
     pose ``q_arm`` (7,): ``1 / (n^T J M^-1 J^T n)``, J the sweet spot's translational Jacobian
     over the arm's joints, M their inertia (rotor armature included)."""
-    d = mujoco.MjData(model)
-    qa, va = _arm(model)
-    d.qpos[qa] = q_arm
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    d, jacp, _qa, va = _at_pose(model, q_arm)
     full = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, d, full)
     j, m = jacp[:, va], full[np.ix_(va, va)]
@@ -223,12 +213,7 @@ def square_hit(model: mujoco.MjModel, speed_mps: float, phase: float) -> SquareH
     """The arm in the contact pose sweeps about the shoulder-yaw axis at ``speed_mps`` of the
     sweet spot, starting 2 ms (plus ``phase`` of a time step) before contact, the servos tracking
     the yaw ramp and holding the other joints."""
-    qa, va = _arm(model)
-    d = mujoco.MjData(model)
-    d.qpos[qa] = C.CONTACT_POSE_RAD
-    mujoco.mj_forward(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(C.SWEET_SPOT_SITE).id)
+    d, jacp, qa, va = _at_pose(model, C.CONTACT_POSE_RAD)
     radius = jacp[0, va[0]]  # sweet-spot speed per yaw rate [m/rad], the swing's radius
     omega = speed_mps / radius
     dt = model.opt.timestep

@@ -1,11 +1,10 @@
-"""The recorded states of a simulated batch: every n-th swing-phase state, and the ball's path.
-
-The recorded ball is MuJoCo's until its launch and the free flight's after it (for a flight by
-the aerodynamics ODE), so that a recording shows the ball landing where the outcome says.
-"""
+"""The recorded states of a simulated batch: every n-th swing-phase state, and the ball's path,
+MuJoCo's until its launch and the free flight's after it, so that a recording shows the ball
+landing where the outcome says."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -17,8 +16,7 @@ from nac_robot.tball.readouts import QPOS_IN_STATE
 
 
 class Recorded(NamedTuple):
-    """The recorded states of one part of a batch (the fields of
-    :class:`~nac_robot.tball.outcome.SwingBatch` of the same names)."""
+    """The recorded states of one part of a batch (:class:`~nac_robot.tball.outcome.SwingBatch`)."""
 
     time_s: np.ndarray  # (N,)
     qpos: np.ndarray  # (B, N, nq)
@@ -42,27 +40,20 @@ def join_parts(parts: list[Part], *, timestep_s: float, n_swing_steps: int) -> S
     outcomes = [o for p in parts for o in p.outcomes]
     n_flight = np.concatenate([p.n_flight for p in parts])
     n_cont = np.concatenate([p.n_continuation for p in parts])
+    batch = SwingBatch(
+        outcomes, timestep_s, n_swing_steps, n_flight_steps=n_flight, n_continuation_steps=n_cont
+    )
     rec = [p.recorded for p in parts if p.recorded is not None]
     if not rec:
-        return SwingBatch(
-            outcomes,
-            timestep_s,
-            n_swing_steps,
-            n_flight_steps=n_flight,
-            n_continuation_steps=n_cont,
-        )
-    return SwingBatch(
-        outcomes,
-        timestep_s,
-        n_swing_steps,
+        return batch
+    return replace(
+        batch,
         time_s=rec[0].time_s,
         qpos=np.concatenate([r.qpos for r in rec]),
         q_arm_rad=np.concatenate([r.q_arm for r in rec]),
         q_des_rad=np.concatenate([r.q_des for r in rec]),
         ball_time_s=[x for r in rec for x in r.ball_t],
         ball_pos_m=[x for r in rec for x in r.ball_p],
-        n_flight_steps=n_flight,
-        n_continuation_steps=n_cont,
     )
 
 
@@ -78,32 +69,18 @@ def record_states(
     arm_qpos: np.ndarray,
     ball_qpos: int,
 ) -> Recorded:
-    """Every ``every``-th swing-phase state of a part: times, ``qpos``, arm angles and targets.
+    """Every ``every``-th swing-phase state of a part: times, ``qpos``, arm angles and targets;
+    after a free flight's launch the ball's position is that flight's (cubic Hermite between its
+    steps, at rest at its landing point once landed).
 
-    For a ball whose flight is the free flight's, the ball's position in the frames after its
-    launch is the free flight's (cubic Hermite between its steps; it rests at its landing point
-    once landed), and its path (``ball_t``, ``ball_p``) is that flight from the launch on.
-
-    Args:
-        init: The initial full-physics states. # (B, nstate)
-        state: The states after each swing step. # (B, n_swing, nstate)
-        q_at_steps: The servo targets at each step [rad]. # (B, n_swing, 7)
-        every: Physics steps between recorded states (>= 1).
-        dt: The physics time step [s].
-        ends: How the part's episodes ended (their paths after the swing phase or the launch).
-        nq: The full model's ``nq``.
-        arm_qpos: Indices of the arm's joints in ``qpos``. # (7,)
-        ball_qpos: Index of the ball's position in ``qpos``.
+    ``init`` (B, nstate) are the initial full-physics states, ``state`` (B, n_swing, nstate) those
+    after each swing step and ``q_at_steps`` (B, n_swing, 7) [rad] the servo targets at each step;
+    ``arm_qpos`` (7,) and ``ball_qpos`` index ``qpos``.
     """
     n_swing = state.shape[1]
     idx = np.arange(every - 1, n_swing, every)
-    qpos = np.concatenate(
-        [
-            init[:, None, QPOS_IN_STATE : QPOS_IN_STATE + nq],
-            state[:, idx, QPOS_IN_STATE : QPOS_IN_STATE + nq],
-        ],
-        axis=1,
-    )
+    qs = slice(QPOS_IN_STATE, QPOS_IN_STATE + nq)
+    qpos = np.concatenate([init[:, None, qs], state[:, idx, qs]], axis=1)
     time_s = np.concatenate([[0.0], (idx + 1) * dt])
     for b, model in enumerate(ends.flight_model):
         if model != FLIGHT_ODE or ends.ball_t[b].size == 0:
@@ -115,14 +92,7 @@ def record_states(
     q_des = np.concatenate(
         [q_at_steps[:, :1], q_at_steps[:, np.minimum(idx + 1, n_swing - 1)]], axis=1
     )
-    return Recorded(
-        time_s=time_s,
-        qpos=qpos,
-        q_arm=qpos[:, :, arm_qpos],
-        q_des=q_des,
-        ball_t=ends.ball_t,
-        ball_p=ends.ball_p,
-    )
+    return Recorded(time_s, qpos, qpos[:, :, arm_qpos], q_des, ends.ball_t, ends.ball_p)
 
 
 __all__ = ["Part", "Recorded", "join_parts", "record_states"]

@@ -4,41 +4,37 @@ An episode has up to three phases. The MuJoCo phases run natively in ``mujoco.ro
 precomputed control sequence (:mod:`~nac_robot.tball.targets`), never a Python loop per step:
 
 1. **Swing** (full model: arm + bat + ball + tee): the position servos track the targets on the
-   time grid ``t_s``, then hold the last target for ``post_swing_s`` more seconds; its states
-   and sensors are read out by :mod:`~nac_robot.tball.readouts`.
+   time grid ``t_s``, then hold the last target for ``post_swing_s`` more seconds
+   (:mod:`~nac_robot.tball.readouts`).
 2. **Continuation** (full model, servos holding the last target): a ball still within the arm's
-   reach at the end of the swing phase (a dribble, a ball falling off the tee) goes on in chunks
-   until it is out of reach (``flight="ode"``) or lands (:mod:`~nac_robot.tball.continuation`).
+   reach (a dribble, a ball falling off the tee) goes on in chunks until it is out of reach
+   (``flight="ode"``) or lands (:mod:`~nac_robot.tball.continuation`).
 3. **Flight**, one of (``flight``):
 
-   * ``"ode"`` (default): a hit ball's **launch** is the state right after the last step in which
-     it touched the robot or the tee before its first ground contact
-     (:mod:`~nac_robot.tball.launch`); from it the published baseball aerodynamics are
-     integrated as an ODE to the first ground touch (:mod:`~nac_robot.tball.free_flight`). A
-     ball never launched (left on the tee, a miss) keeps the full model's result.
-   * ``"mujoco"``: once the ball is out of the arm's reach, nothing but gravity, air, the tee and
-     the ground can act on it, so its remaining flight is integrated in MuJoCo's scene without
-     the robot (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time
-     step, cheaper per step), with MuJoCo's own fluid model on the ball.
+   * ``"ode"`` (default): from a hit ball's launch (:mod:`~nac_robot.tball.launch`) the published
+     baseball aerodynamics are integrated to the first ground touch
+     (:mod:`~nac_robot.tball.free_flight`); a ball never launched (left on the tee, a miss)
+     keeps the full model's result.
+   * ``"mujoco"``: once out of the arm's reach (only gravity, air, the tee and the ground can act
+     on it) the ball flies on in MuJoCo's scene without the robot, with MuJoCo's fluid model
+     (:func:`~nac_robot.tball.world.build_flight_model`; same integrator and time step).
    * ``"full"``: the whole flight in the full model (slow; for tests).
 
-Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*:
-a lane is a Python worker thread with its own ``MjData`` that runs each phase of its part through
-``mujoco.rollout`` on its own thread (the GIL is released while it steps). A lane's numpy work
-between its phases (read-outs, landing checks, the next phase's inputs) then overlaps the other
-lanes' physics. One ``mujoco.rollout`` thread pool over the whole batch instead leaves cores idle
-during that serial work and while the last episodes of each phase finish, and two such pools side
-by side cost more CPU time than they save (``make bench`` measures it; the README has the figures).
+Threads. The batch is split in ``n_threads`` equal parts, simulated at once on as many *lanes*,
+Python worker threads with their own ``MjData`` that run each phase through ``mujoco.rollout``
+on their own thread (the GIL is released while it steps), so a lane's numpy work between phases
+overlaps the other lanes' physics, where one ``mujoco.rollout`` pool would leave cores idle.
 
 Determinism: every episode starts from a full physics state with a zeroed warm start, on its own
-``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"`` runs that
-loop, :func:`~nac_robot.tball.stepping.python_rollout`), so the same inputs give bit-identical
-outcomes.
+``MjData``; the rollout equals a plain ``mj_step`` loop bit for bit (``backend="python"``,
+:func:`~nac_robot.tball.stepping.python_rollout`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import functools
 import math
 import queue
 from concurrent.futures import ThreadPoolExecutor
@@ -94,8 +90,7 @@ FLIGHTS = ("ode", "mujoco", "full")
 
 
 class _Lane(NamedTuple):
-    """One stream of rollouts (module docstring, Threads): a rollout object without a thread
-    pool (it steps on the calling thread) and its own ``MjData`` of each model."""
+    """A rollout object stepping on the calling thread, and its own ``MjData`` of each model."""
 
     runner: rollout.Rollout
     datas: list[mujoco.MjData]  # [full model]
@@ -106,17 +101,13 @@ class TBallSimulator:
     """Simulates batches of swings in the T-ball world.
 
     Args:
-        model: the full world (default :func:`~nac_robot.tball.world.build_model`). The simulator
-            works on a copy with MuJoCo's automatic reset on divergence disabled, so that an
-            unstable episode shows up as a non-finite state (and is flagged invalid) instead of
-            silently restarting.
-        n_threads: threads, i.e. lanes simulating parts of a batch at once (default: the
-            cores available to this process; see the module docstring).
+        model: the full world (default :func:`~nac_robot.tball.world.build_model`), copied with
+            MuJoCo's automatic reset disabled, so that an unstable episode shows up as a
+            non-finite state (flagged invalid) instead of silently restarting.
+        n_threads: lanes simulating parts of a batch at once (default: the cores available).
         post_swing_s: how long [s] the servos hold the last target in the swing phase.
         time_limit_s: the episode ends at this simulated time [s] if the ball has not landed.
-        flight: how the ball flies (module docstring): ``"ode"`` (the baseball aerodynamics from
-            the launch), ``"mujoco"`` (MuJoCo's ball-only model once out of reach) or
-            ``"full"`` (the full model throughout).
+        flight: ``"ode"``, ``"mujoco"`` or ``"full"`` (module docstring).
         flight_timestep_s: time step of the ball-only flight model [s] (default: the full
             model's, which makes its flight identical to the full model's).
         max_batch: episodes simulated together (bounds memory: ~B * steps * 50 doubles).
@@ -160,9 +151,17 @@ class TBallSimulator:
         ball_joint = self.flight_model.joint(C.BALL_JOINT)
         self._flight_ball_qpos = QPOS_IN_STATE + int(ball_joint.qposadr[0])
         self._flight_ball_qvel = QPOS_IN_STATE + self.flight_model.nq + int(ball_joint.dofadr[0])
-        # one lane per thread (see _Lane); each part of a batch is simulated whole (all its
-        # phases) on whichever lane is free
-        self._lanes = [self._make_lane() for _ in range(self.n_threads)]
+        self._ball_qpos = QPOS_IN_STATE + self._layout.ball_qpos
+        self._ball_qvel = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
+        # one lane per thread; each part of a batch is simulated whole on whichever lane is free
+        self._lanes = [
+            _Lane(
+                runner=rollout.Rollout(nthread=0),
+                datas=[mujoco.MjData(self.model)],
+                flight_datas=[mujoco.MjData(self.flight_model)],
+            )
+            for _ in range(self.n_threads)
+        ]
         self._free_lanes: queue.SimpleQueue[_Lane] = queue.SimpleQueue()
         for lane in self._lanes:
             self._free_lanes.put(lane)
@@ -173,26 +172,19 @@ class TBallSimulator:
         )
         # the first lane's MjData, for the single-lane paths (python backend, initial states)
         self._datas = self._lanes[0].datas
-        self._flight_datas = self._lanes[0].flight_datas
         self._closed = False
-        kp = self.model.actuator_gainprm[:, 0]
-        kv = -self.model.actuator_biasprm[:, 2]
-        self._kv_over_kp = kv / kp  # (7,) [s]
+        # (7,) [s]: kv = -biasprm[2], kp = gainprm[0]
+        self._kv_over_kp = -self.model.actuator_biasprm[:, 2] / self.model.actuator_gainprm[:, 0]
         self._torque_limit = self.model.jnt_actfrcrange[
             [self.model.joint(n).id for n in C.ARM_JOINTS], 1
         ]
-        self._shoulder = self._shoulder_position()
+        d = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, d)
+        self._shoulder = d.body(C.ARM_PREFIX + "shoulder_yaw_link").xpos.copy()
 
     # -- lifecycle ---------------------------------------------------------------------------
-    def _make_lane(self) -> _Lane:
-        return _Lane(
-            runner=rollout.Rollout(nthread=0),
-            datas=[mujoco.MjData(self.model)],
-            flight_datas=[mujoco.MjData(self.flight_model)],
-        )
-
     def close(self) -> None:
-        """Stop the lanes' threads (also done when the simulator is garbage-collected)."""
+        """Stop the lanes' threads (also on garbage collection)."""
         if getattr(self, "_closed", True):
             return
         self._closed = True
@@ -202,10 +194,8 @@ class TBallSimulator:
             lane.runner.close()
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown: nothing left to report to
             self.close()
-        except Exception:  # noqa: BLE001 (interpreter shutdown: nothing left to report to)
-            pass
 
     def __enter__(self) -> TBallSimulator:
         return self
@@ -213,33 +203,21 @@ class TBallSimulator:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _shoulder_position(self) -> np.ndarray:
-        d = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, d)
-        return d.body(C.ARM_PREFIX + "shoulder_yaw_link").xpos.copy()
-
     # -- input checks ------------------------------------------------------------------------
     def validate(
         self, t_s: np.ndarray, q_des_rad: np.ndarray, qd_des_radps: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Checked float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)`` of the targets
         (:func:`~nac_robot.tball.targets.checked_targets`)."""
-        return checked_targets(
-            t_s,
-            q_des_rad,
-            qd_des_radps,
-            post_swing_s=self.post_swing_s,
-            time_limit_s=self.time_limit_s,
-        )
+        limits = {"post_swing_s": self.post_swing_s, "time_limit_s": self.time_limit_s}
+        return checked_targets(t_s, q_des_rad, qd_des_radps, **limits)
 
     # -- building blocks ---------------------------------------------------------------------
     def control_sequence(
         self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_steps: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Servo controls for ``n_steps`` physics steps, (B, n_steps, 7), and the targets.
-
-        (:func:`~nac_robot.tball.targets.servo_controls`). Returns ``(ctrl, q_des_at_steps)``.
-        """
+        """``(ctrl, q_des_at_steps)``, each (B, n_steps, 7), for ``n_steps`` physics steps
+        (:func:`~nac_robot.tball.targets.servo_controls`)."""
         return servo_controls(t, q, qd, np.arange(n_steps) * self.dt, self._kv_over_kp)
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> np.ndarray:
@@ -250,12 +228,11 @@ class TBallSimulator:
         self, q0: np.ndarray, qd0: np.ndarray | None, d: mujoco.MjData
     ) -> np.ndarray:
         out = np.empty((q0.shape[0], self._nstate))
-        L = self._layout
         for b in range(q0.shape[0]):
             mujoco.mj_resetData(self.model, d)
-            d.qpos[L.arm_qpos] = q0[b]
+            d.qpos[self._layout.arm_qpos] = q0[b]
             if qd0 is not None:
-                d.qvel[L.arm_qvel] = qd0[b]
+                d.qvel[self._layout.arm_qvel] = qd0[b]
             mujoco.mj_getState(self.model, d, out[b], STATE_SPEC)
         return out
 
@@ -269,10 +246,8 @@ class TBallSimulator:
         *,
         runner: rollout.Rollout | None = None,
     ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
-        """One rollout chunk; returns states, sensordata and per-episode MuJoCo warnings.
-
-        ``datas`` and ``runner`` belong to one lane (default: the first lane's thread pool).
-        """
+        """One rollout chunk on one lane's ``datas`` and ``runner`` (default: the first lane's):
+        states, sensordata and per-episode MuJoCo warnings."""
         for d in datas:
             for w in d.warning:
                 w.number = 0
@@ -283,12 +258,7 @@ class TBallSimulator:
             if self._closed:
                 raise SimulationError("this TBallSimulator was closed; create a new one")
             state, sens = (runner or self._lanes[0].runner).rollout(
-                model,
-                datas,
-                init,
-                control,
-                control_spec=_CTRL_SPEC,
-                initial_warmstart=warm,
+                model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
             )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
         if any(w.number for d in datas for w in d.warning):
@@ -304,17 +274,15 @@ class TBallSimulator:
         record_every: int = 0,
         backend: str = "rollout",
     ) -> SwingBatch:
-        """Simulate a batch of swings.
+        """Simulate a batch of swings: one :class:`SwingOutcome` per episode.
 
         Args:
             t_s: (T,) strictly increasing time grid [s], t_s[0] >= 0.
-            q_des_rad: (B, T, 7) (or (T, 7)) desired joint angles [rad], within the joint limits.
-                The arm starts at rest at ``q_des_rad[:, 0]``.
+            q_des_rad: (B, T, 7) (or (T, 7)) desired joint angles [rad], within the joint limits;
+                the arm starts at rest at ``q_des_rad[:, 0]``.
             qd_des_radps: (B, T, 7) desired joint velocities [rad/s]; default ``np.gradient``.
             record_every: if > 0, keep every ``record_every``-th state of the swing phase.
             backend: ``"rollout"`` (native, threaded) or ``"python"`` (plain mj_step loop).
-        Returns:
-            A :class:`SwingBatch` with one :class:`SwingOutcome` per episode.
         """
         if backend not in ("rollout", "python"):
             raise InvalidInputError(f"backend must be 'rollout' or 'python', got {backend!r}")
@@ -322,9 +290,8 @@ class TBallSimulator:
             raise InvalidInputError(f"record_every must be >= 0, got {record_every}")
         t, q, qd = self.validate(t_s, q_des_rad, qd_des_radps)
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
-        # parts of at most max_batch episodes, each max_batch split in one part per lane (an
-        # episode's outcome does not depend on the batch it is simulated in); more, smaller parts
-        # only add numpy calls per episode
+        # each max_batch episodes split in one part per lane (an episode's outcome does not
+        # depend on its batch); more, smaller parts only add numpy calls per episode
         n_lanes = len(self._lanes) if backend == "rollout" else 1
         bounds: list[tuple[int, int]] = []
         for s in range(0, q.shape[0], self.max_batch):
@@ -370,27 +337,64 @@ class TBallSimulator:
         """All phases of one part of a batch on one lane: outcomes, records, step counts."""
         ctrl, q_at_steps = self.control_sequence(t, q, qd, n_swing)
         init = self._initial_states(q[:, 0], None, lane.datas[0])
-
-        def rollout(
-            model: mujoco.MjModel, datas: list[mujoco.MjData], x0: np.ndarray, u: np.ndarray
-        ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
-            return self._rollout(model, datas, x0, u, backend, runner=lane.runner)
+        rollout: Rollout = functools.partial(self._rollout, backend=backend, runner=lane.runner)
 
         state, sens, warns = rollout(self.model, lane.datas, init, ctrl)
         warnings = [list(w) + c for w, c in zip(warns, control_warnings(ctrl), strict=True)]
         r = read_swing(state, sens, self._layout, self.model.nq, self._torque_limit)
 
         # ---- landing within the swing phase, or hand over -------------------------------------
-        bq = QPOS_IN_STATE + self._layout.ball_qpos
-        bv = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
+        bq, bv = self._ball_qpos, self._ball_qvel
         # (B, n_swing + 1, 13): position, quaternion, velocity, body-frame spin
         ball = np.concatenate([ball_rows(init, bq, bv)[:, None], ball_rows(state, bq, bv)], axis=1)
         times_swing = np.concatenate([[0.0], (np.arange(n_swing) + 1) * self.dt])
         valid: np.ndarray = r.finite & ~r.fast & ~np.array([is_fatal(w) for w in warnings], bool)
         ends = EpisodeEnds.after_swing(times_swing, ball, valid, warnings)
-        self._continue(
-            rollout, lane, hit=r.hit, last=state[:, -1], ctrl_hold=ctrl[:, -1], ends=ends
+
+        # ---- the MuJoCo phases after the swing phase (module docstring) ----------------------
+        last, end = state[:, -1], ball[:, -1]  # the last swing-phase state, its ball's
+        out_of_reach = np.linalg.norm(end[:, 0:3] - self._shoulder, axis=1) > ARM_REACH_M
+        at_rest = (np.linalg.norm(end[:, 7:10], axis=1) < 1e-3) & (
+            np.linalg.norm(end[:, 0:3] - C.BALL_REST_POSITION_M, axis=1) < 0.01
         )
+        pending = ends.valid & ~ends.landed() & ~at_rest
+        full = Phase(
+            self.model,
+            lane.datas,
+            ball_qpos=bq,
+            ball_qvel=bv,
+            ctrl_hold=ctrl[:, -1],
+            steps=ends.n_continuation,
+            flight_model=FLIGHT_FULL,
+            sensors=self._layout,
+        )
+        # (episodes, phase): a hit ball in the "ode" flight continues only while within reach
+        if self.flight == "ode":
+            to_reach = replace(full, reach=(self._shoulder, ARM_REACH_M), chunk_s=REACH_CHUNK_S)
+            phases = [(pending & r.hit & ~out_of_reach, to_reach), (pending & ~r.hit, full)]
+        elif self.flight == "mujoco":
+            ball_only = Phase(
+                self.flight_model,
+                lane.flight_datas,
+                ball_qpos=self._flight_ball_qpos,
+                ball_qvel=self._flight_ball_qvel,
+                ctrl_hold=None,
+                steps=ends.n_flight,
+                flight_model=FLIGHT_BALL_ONLY,
+            )
+            phases = [(pending & out_of_reach, ball_only), (pending & ~out_of_reach, full)]
+        else:
+            phases = [(pending, full)]
+        for which, phase in phases:
+            idx = np.flatnonzero(which)
+            if idx.size == 0:
+                continue
+            start = last[idx].copy()
+            if phase.model is self.flight_model:  # the same joints' states, by name
+                src, dst = self._flight_state_map
+                start = np.zeros((idx.size, mujoco.mj_stateSize(self.flight_model, STATE_SPEC)))
+                start[:, dst] = last[idx][:, src]
+            continue_episodes(rollout, phase, idx, start, ends, time_limit_s=self.time_limit_s)
 
         # ---- the launch, and the free flight from it ----------------------------------------
         swing = Track(state[:, :, 0], ball[:, 1:], *ball_contacts(sens, self._layout))
@@ -418,72 +422,6 @@ class TBallSimulator:
                 ball_qpos=self._layout.ball_qpos,
             )
         return Part(outcomes, rec, ends.n_flight, ends.n_continuation)
-
-    def _continue(
-        self,
-        rollout: Rollout,
-        lane: _Lane,
-        *,
-        hit: np.ndarray,
-        last: np.ndarray,
-        ctrl_hold: np.ndarray,
-        ends: EpisodeEnds,
-    ) -> None:
-        """The MuJoCo phases after the swing phase of a part (module docstring).
-
-        Args:
-            rollout: Runs a chunk on the part's lane.
-            lane: The part's lane.
-            hit: The bat touched the ball in the swing phase. # (B,)
-            last: The last swing-phase state. # (B, nstate)
-            ctrl_hold: The control the servos hold. # (B, nu)
-            ends: The part's ends (updated in place).
-        """
-        bq = QPOS_IN_STATE + self._layout.ball_qpos
-        bv = QPOS_IN_STATE + self.model.nq + self._layout.ball_qvel
-        ball = ball_rows(last, bq, bv)
-        out_of_reach = np.linalg.norm(ball[:, 0:3] - self._shoulder, axis=1) > ARM_REACH_M
-        at_rest = (np.linalg.norm(ball[:, 7:10], axis=1) < 1e-3) & (
-            np.linalg.norm(ball[:, 0:3] - C.BALL_REST_POSITION_M, axis=1) < 0.01
-        )
-        pending = ends.valid & ~ends.landed() & ~at_rest
-        full = Phase(
-            self.model,
-            lane.datas,
-            ball_qpos=bq,
-            ball_qvel=bv,
-            ctrl_hold=ctrl_hold,
-            steps=ends.n_continuation,
-            flight_model=FLIGHT_FULL,
-            sensors=self._layout,
-        )
-        # (episodes, phase): a hit ball in the "ode" flight continues only while within reach
-        if self.flight == "ode":
-            to_reach = replace(full, reach=(self._shoulder, ARM_REACH_M), chunk_s=REACH_CHUNK_S)
-            phases = [(pending & hit & ~out_of_reach, to_reach), (pending & ~hit, full)]
-        elif self.flight == "mujoco":
-            ball_only = Phase(
-                self.flight_model,
-                lane.flight_datas,
-                ball_qpos=self._flight_ball_qpos,
-                ball_qvel=self._flight_ball_qvel,
-                ctrl_hold=None,
-                steps=ends.n_flight,
-                flight_model=FLIGHT_BALL_ONLY,
-            )
-            phases = [(pending & out_of_reach, ball_only), (pending & ~out_of_reach, full)]
-        else:
-            phases = [(pending, full)]
-        for which, phase in phases:
-            idx = np.flatnonzero(which)
-            if idx.size == 0:
-                continue
-            start = last[idx].copy()
-            if phase.model is self.flight_model:  # the same joints' states, by name
-                src, dst = self._flight_state_map
-                start = np.zeros((idx.size, mujoco.mj_stateSize(self.flight_model, STATE_SPEC)))
-                start[:, dst] = last[idx][:, src]
-            continue_episodes(rollout, phase, idx, start, ends, time_limit_s=self.time_limit_s)
 
 
 def simulate_one(

@@ -1,8 +1,5 @@
-"""Stepping episodes one by one: the plain ``mj_step`` loop, and which episode raised a warning.
-
-``mujoco.rollout`` steps a batch natively; :func:`python_rollout` is the loop it replaces (the
-reference it equals bit for bit, and the benchmark's baseline).
-"""
+"""Stepping episodes one by one: the plain ``mj_step`` loop that ``mujoco.rollout`` replaces (the
+reference it equals bit for bit, the benchmark's baseline), and which episode raised a warning."""
 
 from __future__ import annotations
 
@@ -24,19 +21,11 @@ def default_n_threads() -> int:
 
 
 def python_rollout(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    initial_state: np.ndarray,
-    control: np.ndarray,
+    model: mujoco.MjModel, data: mujoco.MjData, initial_state: np.ndarray, control: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The plain ``mj_step`` loop that ``mujoco.rollout`` replaces (reference and benchmark).
-
-    Args:
-        initial_state: (B, nstate) full physics states.
-        control: (B, nstep, nu) controls; step k applies ``control[:, k]``.
-    Returns:
-        state (B, nstep, nstate) after each step, sensordata (B, nstep, nsensordata).
-    """
+    """The plain ``mj_step`` loop from full physics states (B, nstate) under controls
+    (B, nstep, nu), step k applying ``control[:, k]``: states (B, nstep, nstate) after each step
+    and sensordata (B, nstep, nsensordata)."""
     nbatch, nstep, _ = control.shape
     nstate = mujoco.mj_stateSize(model, STATE_SPEC)
     state = np.empty((nbatch, nstep, nstate))
@@ -56,12 +45,9 @@ def python_rollout(
 def shared_state_indices(
     source: mujoco.MjModel, target: mujoco.MjModel
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Where ``target``'s full-physics state lies in ``source``'s: index arrays ``(src, dst)``.
-
-    ``state_target[dst] = state_source[src]`` copies the time and the ``qpos``/``qvel`` of every
-    joint of ``target``, found by name in ``source`` (e.g. the tee's and the ball's joints of the
-    ball-only flight model in the full model). Neither model may have actuator activations.
-    """
+    """Index arrays ``(src, dst)``: ``state_target[dst] = state_source[src]`` copies the time and
+    the ``qpos``/``qvel`` of every joint of ``target``, found by name in ``source`` (full-physics
+    states; neither model may have actuator activations)."""
     n_qpos = {int(mujoco.mjtJoint.mjJNT_FREE): 7, int(mujoco.mjtJoint.mjJNT_BALL): 4}
     n_qvel = {int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3}
     src, dst = [0], [0]
@@ -82,12 +68,10 @@ def attribute_warnings(
 ) -> list[tuple[str, ...]]:
     """Rare path: rerun episode by episode on one MjData to know whose step warned.
 
-    ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so
-    after a batch they show only the last episode each thread ran: a warning seen there
-    triggers this rerun, but one raised earlier on the same thread is not seen. The
-    per-episode checks that do not depend on the counters are in the simulator:
-    non-finite or implausibly fast states (auto-reset is off, so a diverged episode keeps
-    its bad state) and controls beyond ``mujoco.mjMAXVAL`` (which MuJoCo would zero)."""
+    ``mujoco.rollout`` clears an MjData's warning counters at the start of each episode, so after
+    a batch they show only the last episode each thread ran: a warning seen there triggers this
+    rerun, but one raised earlier on the same thread is not seen. The simulator's per-episode
+    checks of non-finite or implausibly fast states and of controls do not need the counters."""
     d = mujoco.MjData(model)
     out = []
     for b in range(init.shape[0]):

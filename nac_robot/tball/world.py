@@ -1,9 +1,8 @@
 """Compose the T-ball world from its three MJCF files and compile it.
 
-``assets/arm.xml``, ``assets/bat.xml`` and ``assets/scene.xml`` are separate models, attached to
-each other here with ``dm_control.mjcf`` (as dm_control composes its own models): the bat at the
-arm's ``grip`` site, the arm at the scene's ``arm_mount`` site. :func:`build_model` then adds the
-sensors the simulator reads (:data:`SENSORS`) and compiles to a ``mujoco.MjModel``.
+``assets/arm.xml``, ``assets/bat.xml`` and ``assets/scene.xml`` are separate models, attached here
+with ``dm_control.mjcf``: the bat at the arm's ``grip`` site, the arm at the scene's
+``arm_mount`` site. :func:`build_model` adds the sensors the simulator reads (:data:`SENSORS`).
 """
 
 from __future__ import annotations
@@ -20,18 +19,14 @@ from nac_robot.tball import constants as C
 
 
 def build_mjcf() -> mjcf.RootElement:
-    """Return the composed scene (scene + arm + bat) as an ``mjcf.RootElement``.
-
-    Users who build their own scenes can edit the returned tree (add objects, cameras) before
-    compiling it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`.
-    """
-    for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML):
+    """The composed scene (scene + arm + bat), to edit (add objects, cameras) before compiling
+    it with ``mjcf.Physics.from_mjcf_model`` or :func:`compile_mjcf`."""
+    paths = (C.SCENE_XML, C.ARM_XML, C.BAT_XML)
+    for path in paths:
         if not path.is_file():
             raise SimulationError(f"asset file {path} is missing; reinstall the package")
     try:
-        scene = mjcf.from_path(str(C.SCENE_XML))
-        arm = mjcf.from_path(str(C.ARM_XML))
-        bat = mjcf.from_path(str(C.BAT_XML))
+        scene, arm, bat = (mjcf.from_path(str(path)) for path in paths)
     except Exception as exc:  # malformed XML: report which file set-up failed
         raise SimulationError(f"could not parse the T-ball assets: {exc}") from exc
     arm.find("site", "grip").attach(bat)
@@ -46,11 +41,8 @@ def add_ball_bat_pairs(scene: mjcf.RootElement, bat: mjcf.RootElement) -> None:
     The pair class sets the bat-ball restitution and a contact onset ramped over 20 mm of
     penetration (scene.xml explains both); the ball's own geom parameters keep a stiff onset for
     its contacts with the tee, the ground and the arm. The dynamic bat-ball contacts that
-    contype/conaffinity would generate are excluded, so each touch is counted once.
-
-    Args:
-        scene: the scene tree (scene.xml) to which ``bat`` (bat.xml) is already attached.
-        bat: the attached bat tree.
+    contype/conaffinity would generate are excluded, so each touch is counted once. ``bat``
+    (bat.xml) is already attached to ``scene`` (scene.xml).
     """
     ball_body = scene.find("body", C.BALL_BODY)
     ball_geom = scene.find("geom", C.BALL_GEOM)
@@ -76,106 +68,33 @@ class SensorSpec(NamedTuple):
 
 
 def _sensor_specs() -> tuple[SensorSpec, ...]:
-    specs = [
-        SensorSpec(
-            "sweet_spot_linvel",
-            mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-            mujoco.mjtObj.mjOBJ_SITE,
-            C.SWEET_SPOT_SITE,
-            3,
-        ),
+    sens, obj = mujoco.mjtSensor, mujoco.mjtObj
+    site_vel = SensorSpec(
+        "sweet_spot_linvel", sens.mjSENS_FRAMELINVEL, obj.mjOBJ_SITE, C.SWEET_SPOT_SITE, 3
+    )
+    kinds = {"torque": sens.mjSENS_JOINTACTFRC, "limit": sens.mjSENS_JOINTLIMITFRC}
+    joints = [
+        SensorSpec(f"{prefix}_{j.split('/')[-1]}", kind, obj.mjOBJ_JOINT, j, 1)
+        for prefix, kind in kinds.items()
+        for j in C.ARM_JOINTS
     ]
-    for j in C.ARM_JOINTS:
-        short = j.split("/")[-1]
-        specs.append(
-            SensorSpec(
-                f"torque_{short}",
-                mujoco.mjtSensor.mjSENS_JOINTACTFRC,
-                mujoco.mjtObj.mjOBJ_JOINT,
-                j,
-                1,
-            )
-        )
-    for j in C.ARM_JOINTS:
-        short = j.split("/")[-1]
-        specs.append(
-            SensorSpec(
-                f"limit_{short}",
-                mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
-                mujoco.mjtObj.mjOBJ_JOINT,
-                j,
-                1,
-            )
-        )
-    # contact sensors, data = "found" (number of matching contacts, 0 if none)
-    specs += [
-        SensorSpec(
-            "contact_ball_bat",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_BODY,
-            C.BAT_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_arm",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_robot_tee",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.TEE_BODY,
-        ),
-        SensorSpec(
-            "contact_robot_ground",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.ARM_BASE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.GROUND_GEOM,
-        ),
-        # the ball's other contacts: with the tee (base, tube and cup), the arm's pedestal and the
-        # ground; with contact_ball_arm they say when the ball was last touched before it landed
-        SensorSpec(
-            "contact_ball_tee",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_XBODY,
-            C.TEE_BODY,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_pedestal",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.PEDESTAL_GEOM,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-        SensorSpec(
-            "contact_ball_ground",
-            mujoco.mjtSensor.mjSENS_CONTACT,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.GROUND_GEOM,
-            1,
-            mujoco.mjtObj.mjOBJ_GEOM,
-            C.BALL_GEOM,
-        ),
-    ]
-    return tuple(specs)
+    # contact sensors, data = "found" (number of matching contacts, 0 if none); the ball's
+    # contacts with the arm, the tee (base, tube and cup), the pedestal and the ground say when
+    # the ball was last touched before it landed
+    contacts = (
+        ("contact_ball_bat", obj.mjOBJ_BODY, C.BAT_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_arm", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_robot_tee", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_XBODY, C.TEE_BODY),
+        ("contact_robot_ground", obj.mjOBJ_XBODY, C.ARM_BASE_BODY, obj.mjOBJ_GEOM, C.GROUND_GEOM),
+        ("contact_ball_tee", obj.mjOBJ_XBODY, C.TEE_BODY, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_pedestal", obj.mjOBJ_GEOM, C.PEDESTAL_GEOM, obj.mjOBJ_GEOM, C.BALL_GEOM),
+        ("contact_ball_ground", obj.mjOBJ_GEOM, C.GROUND_GEOM, obj.mjOBJ_GEOM, C.BALL_GEOM),
+    )
+    return (
+        site_vel,
+        *joints,
+        *(SensorSpec(n, sens.mjSENS_CONTACT, t1, o1, 1, t2, o2) for n, t1, o1, t2, o2 in contacts),
+    )
 
 
 SENSORS: tuple[SensorSpec, ...] = _sensor_specs()
@@ -184,25 +103,17 @@ sensor matches the whole subtree of that body (the arm and the bat it holds; the
 tube)."""
 
 
-def _add_sensors(spec: mujoco.MjSpec) -> None:
-    for s in SENSORS:
-        sensor = spec.add_sensor(name=s.name, type=s.type, objtype=s.objtype, objname=s.objname)
-        if s.type == mujoco.mjtSensor.mjSENS_CONTACT:
-            sensor.reftype = s.objtype2
-            sensor.refname = s.objname2
-            sensor.intprm[0] = 1  # data = found
-            sensor.intprm[1] = 0  # reduce = none
-            sensor.intprm[2] = 1  # num = 1 slot
-
-
 def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjModel:
     """Compile an mjcf tree to an ``MjModel`` (optionally with the simulator's sensors)."""
-    xml = root.to_xml_string()
-    assets = root.get_assets()
+    xml, assets = root.to_xml_string(), root.get_assets()
     try:
         spec = mujoco.MjSpec.from_string(xml, assets=assets)
-        if add_sensors:
-            _add_sensors(spec)
+        for s in SENSORS if add_sensors else ():
+            sensor = spec.add_sensor(name=s.name, type=s.type, objtype=s.objtype, objname=s.objname)
+            if s.type == mujoco.mjtSensor.mjSENS_CONTACT:
+                sensor.reftype = s.objtype2
+                sensor.refname = s.objname2
+                sensor.intprm[:3] = [1, 0, 1]  # data = found, reduce = none, num = 1 slot
         return spec.compile()
     except Exception as exc:
         raise SimulationError(f"the T-ball model does not compile: {exc}") from exc
@@ -211,10 +122,9 @@ def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjM
 def build_model(*, robot_tee_collisions: bool = True) -> mujoco.MjModel:
     """Compile the full T-ball world (scene + arm + bat + sensors) to a ``mujoco.MjModel``.
 
-    Args:
-        robot_tee_collisions: False builds the same world in which arm and bat pass through the
-            tee (base, tube and cup) while the ball still rests on it: the reference for
-            measuring what a tee strike does to a swing (:func:`disable_robot_tee_collisions`).
+    ``robot_tee_collisions=False`` builds the same world in which arm and bat pass through the
+    tee while the ball still rests on it: the reference for measuring what a tee strike does to a
+    swing (:func:`disable_robot_tee_collisions`).
     """
     model = compile_mjcf(build_mjcf())
     if not robot_tee_collisions:
@@ -252,14 +162,11 @@ def build_flight_model(timestep_s: float | None = None) -> mujoco.MjModel:
     """The ball-only world for the flight after the bat has left the ball.
 
     The scene (ground, tee, pedestal, ball, air) without arm and bat. By default it keeps the
-    scene's integrator and time step, so that the ball's flight is integrated exactly as in the
-    full model (the ball's dynamics do not couple to the robot's once they cannot touch) at a
-    fraction of the cost per step; ``timestep_s`` [s] overrides the step (then the landing point
-    differs from the full model's by the integrator's O(dt) error).
-    Its ``qpos``/``qvel`` are those of the scene's joints: the tee's three (two bending hinges and
-    the squash slide) and the ball's free joint, ``(x, y, z, qw, qx, qy, qz)`` /
-    ``(vx, vy, vz, wx, wy, wz)`` (linear velocity in the world frame, angular velocity in the
-    ball's body frame); find them by name (``model.joint(C.BALL_JOINT).qposadr``).
+    scene's integrator and time step, so that the ball flies exactly as in the full model (its
+    dynamics do not couple to the robot's once they cannot touch) at a fraction of the cost per
+    step; ``timestep_s`` [s] overrides the step (then the landing point differs by the
+    integrator's O(dt) error). Its joints are the tee's three (two bending hinges, the squash
+    slide) and the ball's free joint (angular velocity in the ball's body frame), found by name.
     """
     if not C.SCENE_XML.is_file():
         raise SimulationError(f"asset file {C.SCENE_XML} is missing; reinstall the package")
@@ -274,12 +181,9 @@ FIXED_BAT_ORIGIN_M = (-0.6, 0.0, 1.0)
 
 
 def world_digest() -> str:
-    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``.
-
-    Everything that decides what a swing's outcome is (geometry, contact, air, the simulator and
-    its read-outs) lives there, so cached results (the comparison's jobs) carry this digest and
-    are recomputed when the world changes.
-    """
+    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``, which
+    decide a swing's outcome: cached results (the comparison's jobs) carry it and are recomputed
+    when the world changes."""
     h = hashlib.sha256()
     package = Path(__file__).resolve().parent
     for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML, *sorted(package.glob("*.py"))):
@@ -290,10 +194,9 @@ def world_digest() -> str:
 
 def build_fixed_bat_model() -> mujoco.MjModel:
     """The bat welded to the world, horizontal along +x with its grip at
-    :data:`FIXED_BAT_ORIGIN_M`, and the free ball (no tee, no arm): for restitution and
-    tunnelling checks. The ball's ``qpos``/``qvel`` are the model's first 7 / 6 entries; the bat's
-    sweet spot is at ``FIXED_BAT_ORIGIN_M + (0.60, 0, 0)``. Same options (time step, air) as the
-    scene."""
+    :data:`FIXED_BAT_ORIGIN_M` (sweet spot at ``+ (0.60, 0, 0)``), and the free ball (its
+    ``qpos``/``qvel`` the model's first 7 / 6 entries), with the scene's options: for restitution
+    and tunnelling checks."""
     scene = mjcf.from_path(str(C.SCENE_XML))
     scene.find("body", C.TEE_BODY).remove()
     bat = mjcf.from_path(str(C.BAT_XML))
