@@ -1,11 +1,11 @@
-"""The ``nac-robot`` command line: one sub-command per job, one vocabulary of options."""
+"""The ``nac-robot`` command line: one sub-command per job, one vocabulary of options.
 
-# Each sub-command lives in its own module here (COMMANDS) and exposes parse(argv, prog) -> its
-# arguments, a dataclass whose fields are the options (nac_robot.cli.options), and run(args) ->
-# exit code. Only the sub-command that runs is imported, after the process settings are made
-# (configure_process), so `nac-robot --help` needs no simulator. Errors the user caused are raised
-# as NacRobotError and printed here as one line ("nac-robot COMMAND: error: ...") with exit
-# code 2, never as a traceback.
+Each sub-command's module here (:data:`COMMANDS`) has ``parse(argv, prog)``, giving a dataclass
+whose fields are the options (:mod:`nac_robot.cli.options`), and ``run(args)`` -> exit code. Only
+the sub-command that runs is imported, after :func:`configure_process`, so ``nac-robot --help``
+needs no simulator. A :class:`~nac_robot.errors.NacRobotError` is printed as one line
+(``nac-robot COMMAND: error: ...``) with exit code 2, never as a traceback.
+"""
 
 from __future__ import annotations
 
@@ -70,15 +70,13 @@ BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THR
 def configure_process() -> None:
     """The process settings of the command line, made before any sub-command is imported.
 
-    * ``MUJOCO_GL``: nac_robot simulates headlessly and never renders. dm_control picks an OpenGL
-      backend when its rendering module is imported (``dm_control.mjcf`` imports it) and, with
-      ``MUJOCO_GL`` unset, tries GLFW first, which warns on machines with no display; with
-      ``MUJOCO_GL=egl`` it fails where libEGL is missing. Unless the user chose a backend: none.
-    * BLAS threads: the numerical core's linear algebra is on matrices of at most a few hundred
-      rows, where BLAS threads gain nothing; on a loaded machine they spin against the
-      simulator's lanes and each other. Unless the user chose a thread count, use one: the
-      libraries already loaded (numpy's BLAS, imported with nac_robot) are limited through
-      threadpoolctl, those loaded later and every worker process read the environment variables.
+    * ``MUJOCO_GL=disable`` unless the user chose a backend: nac_robot never renders, and
+      dm_control (imported by ``dm_control.mjcf``) otherwise tries GLFW, which warns where there is
+      no display, or with ``egl`` fails where libEGL is missing.
+    * One BLAS thread unless the user chose a count: the linear algebra is on matrices of at most a
+      few hundred rows, where threads gain nothing and spin against the simulator's lanes. The
+      libraries already loaded (numpy's BLAS) are limited through threadpoolctl; those loaded
+      later and every worker process read the environment variables.
     """
     os.environ.setdefault("MUJOCO_GL", "disable")
     user_chose = any(name in os.environ for name in BLAS_THREAD_VARIABLES)
@@ -106,15 +104,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``nac-robot`` with ``argv`` (default: the process's); returns the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
     configure_process()
+    prog = "nac-robot"
     try:
         name = build_parser().parse_args(args[:1]).command
-    except SystemExit as exc:  # --help, or a usage error already printed
-        return exc.code if isinstance(exc.code, int) else 0
-    prog = f"nac-robot {name}"
-    module = importlib.import_module(f"nac_robot.cli.{COMMANDS[name].module}")
-    try:
+        prog = f"nac-robot {name}"
+        module = importlib.import_module(f"nac_robot.cli.{COMMANDS[name].module}")
         return int(module.run(module.parse(args[1:], prog=prog)))
-    except SystemExit as exc:  # --help
+    except SystemExit as exc:  # --help, or a usage error already printed
         return exc.code if isinstance(exc.code, int) else 0
     except UsageError as exc:
         print(f"{prog}: error: {exc} (see {prog} --help)", file=sys.stderr)

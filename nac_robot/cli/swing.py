@@ -54,29 +54,24 @@ def parse(argv: Sequence[str], prog: str = "nac-robot swing") -> SwingArgs:
 
 
 def load_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Read ``t (T,)``, ``q (T, 7)`` and optional ``qd (T, 7)`` from an ``.npz`` file.
-
-    Raises :class:`InvalidInputError` naming what is wrong (missing file or array, not an npz,
-    wrong shape, non-numeric). Values (NaN, monotonic time, joint limits) are checked by the
-    simulator's :meth:`~nac_robot.tball.TBallSimulator.validate`.
-    """
+    """Read ``t (T,)``, ``q (T, 7)`` and optional ``qd (T, 7)`` from an ``.npz`` file, or raise
+    :class:`InvalidInputError` naming what is wrong (missing file or array, not an npz, wrong
+    shape, non-numeric). :meth:`~nac_robot.tball.TBallSimulator.validate` checks the values."""
     if not path.exists():
         raise InvalidInputError(f"trajectory file {path} does not exist")
     if not path.is_file():
         raise InvalidInputError(f"trajectory path {path} is not a file")
     try:
         loaded = np.load(path, allow_pickle=False)
+        if isinstance(loaded, np.lib.npyio.NpzFile):
+            with loaded as npz:
+                arrays = {k: npz[k] for k in npz.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         raise InvalidInputError(f"{path} is not a readable .npz archive ({exc})") from exc
     if not isinstance(loaded, np.lib.npyio.NpzFile):
         raise InvalidInputError(
             f"{path} is a single .npy array; expected an .npz archive with arrays t and q"
         )
-    try:
-        with loaded as npz:
-            arrays = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise InvalidInputError(f"{path} is not a readable .npz archive ({exc})") from exc
     for name in ("t", "q"):
         if name not in arrays:
             raise InvalidInputError(
@@ -86,12 +81,11 @@ def load_trajectory(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | No
     out: list[np.ndarray | None] = []
     for name in ("t", "q", "qd"):
         a = arrays.get(name)
-        if a is None:
-            out.append(None)
-            continue
-        if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
+        if a is not None and (
+            not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating)
+        ):
             raise InvalidInputError(f"array '{name}' must be real numbers, got dtype {a.dtype}")
-        out.append(np.asarray(a, dtype=float))
+        out.append(None if a is None else np.asarray(a, dtype=float))
     t, q, qd = out
     assert t is not None and q is not None
     if t.ndim != 1:

@@ -18,12 +18,10 @@ TIMELINE_EPISODE = "episode"
 """Sequence timeline: the episode number of every row."""
 
 TIMELINE_SIM_TIME = "sim_time"
-"""Duration timeline: the run's simulated clock; the rollouts follow one another on it, each
-lasting as long as it was simulated (see :mod:`nac_robot.recording.writer`)."""
+"""Duration timeline: the run's simulated clock (see :mod:`nac_robot.recording.writer`)."""
 
 TIMELINE_UPDATE = "update"
-"""Sequence timeline: the learning update a row belongs to (per-update curves, the mean policy's
-rollouts)."""
+"""Sequence timeline: the learning update a row belongs to."""
 
 LOOPBACK = "127.0.0.1"
 """Every server a recording tool starts binds this interface only."""
@@ -61,9 +59,10 @@ def is_scalar_joint(model: mujoco.MjModel, j: int) -> bool:
 
 def rerun_executable() -> Path:
     """The ``rerun`` command-line binary shipped with rerun-sdk (``rerun_cli`` package)."""
-    exe = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform == "win32" else "rerun")
+    here = Path(rerun_cli.__file__).parent
+    exe = here / ("rerun.exe" if sys.platform == "win32" else "rerun")
     if sys.platform == "darwin":
-        app = Path(rerun_cli.__file__).parent / "Rerun.app" / "Contents" / "MacOS" / "Rerun"
+        app = here / "Rerun.app" / "Contents" / "MacOS" / "Rerun"
         if app.exists():
             return app
     if not exe.exists():
@@ -73,13 +72,8 @@ def rerun_executable() -> Path:
 
 def run_rerun_cli(args: Sequence[str], *, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
     """Run ``rerun ARGS...`` (the binary), capturing its output as text."""
-    return subprocess.run(
-        [str(rerun_executable()), *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout_s,
-        check=False,
-    )
+    command = [str(rerun_executable()), *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
 
 
 __all__ = [

@@ -62,11 +62,8 @@ class Flight:
 
 
 def free_body_adr(model: mujoco.MjModel, body: str) -> int:
-    """The index in ``qpos`` of the position of ``body``'s free joint.
-
-    Raises:
-        InvalidInputError: no such body, or it has no free joint.
-    """
+    """The index in ``qpos`` of the position of ``body``'s free joint (:class:`InvalidInputError`
+    where there is no such body or it has no free joint)."""
     b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
     if b < 0:
         raise InvalidInputError(f"flight: the model has no body {body!r}")
@@ -86,20 +83,11 @@ def departure(path_m: np.ndarray) -> int | None:
 def cut_at_landing(
     time_s: np.ndarray, qpos: np.ndarray, adr: int, landing_m: np.ndarray, after: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The frames up to the landing: those before the first frame (after ``after``) whose centre
-    height is at or below the landing point's, then one at the landing time, interpolated in
-    height, with the body on the landing point. Unchanged if no frame comes down that far.
-
-    Args:
-        time_s: Frame times [s]. # (N,)
-        qpos: The frames. # (N, nq)
-        adr: Index of the body's position in ``qpos``.
-        landing_m: Where it landed [m]. # (3,)
-        after: The frame it started moving at.
-
-    Returns:
-        The times ``(K,)`` and frames ``(K, nq)``.
-    """
+    """The times ``(K,)`` and frames ``(K, nq)`` up to the landing, out of ``time_s`` (N,) [s] and
+    ``qpos`` (N, nq): those before the first frame after ``after`` (the frame the body started
+    moving at) whose centre height is at or below that of ``landing_m`` (3,) [m], then one at the
+    landing time, interpolated in height, with the body on the landing point. Unchanged if no frame
+    comes down that far. ``adr`` is the index of the body's position in ``qpos``."""
     z, z_land = qpos[:, adr + 2], float(landing_m[2])
     down = np.flatnonzero(z[after:] <= z_land + 1e-9)
     if not down.size:
@@ -133,18 +121,10 @@ def _even_in_time(time_s: np.ndarray, lo: int, hi: int, n: int) -> np.ndarray:
 def flight_frames(
     time_s: np.ndarray, qpos: np.ndarray, adr: int, max_frames: int | None, start: int | None
 ) -> np.ndarray:
-    """Indices of the frames a rollout with a flight keeps (see the module docstring).
-
-    Args:
-        time_s: Frame times [s]. # (N,)
-        qpos: The frames. # (N, nq)
-        adr: Index of the flying body's position in ``qpos``.
-        max_frames: About this many frames (plus the contact frames and the last); None: all.
-        start: The frame the body starts moving at (None: it never does).
-
-    Returns:
-        Sorted unique indices. # (K,)
-    """
+    """Sorted unique indices (K,) of the frames a rollout with a flight keeps (see the module
+    docstring) out of ``time_s`` (N,) [s] and ``qpos`` (N, nq): about ``max_frames`` (plus the
+    contact frames and the last; None: all). ``adr`` is the index of the flying body's position in
+    ``qpos``, ``start`` the frame it starts moving at (None: it never does)."""
     n = time_s.size
     if max_frames is None or max_frames >= n:
         return np.arange(n, dtype=np.int64)
@@ -170,10 +150,8 @@ def trail_columns(
     body starts moving at; from there on a row holds the line from the frame before ``start`` to
     the row's frame. At most ``max_rows`` rows after the start are kept (evenly spaced, the last
     always), and each line runs through at most ``max_rows`` of the frames (plus the row's own),
-    so a full-rate rollout stores ``max_rows**2`` points, not the square of its frames.
-
-    Returns:
-        The kept frames' indices into ``path_m`` (one per row) and the rows.
+    so a full-rate rollout stores ``max_rows**2`` points, not the square of its frames. Returns the
+    kept frames' indices into ``path_m`` (one per row) and the rows.
     """
     k = path_m.shape[0]
     if start is None:

@@ -46,18 +46,8 @@ class DrawnGeoms(NamedTuple):
 
 
 def material_rgba(m: mujoco.MjModel, mat: int) -> np.ndarray:
-    """A material's colour as rerun can draw it: its rgba times the mean colour of its RGB texture.
-
-    rerun draws no MuJoCo textures; without this a textured ground (rgba 1, texture grass) comes
-    out white.
-
-    Args:
-        m: The model.
-        mat: The material's id.
-
-    Returns:
-        rgba in [0, 1], shape (4,).
-    """
+    """Material ``mat``'s colour as rerun can draw it, rgba (4,) in [0, 1]: its rgba times the mean
+    colour of its RGB texture (rerun draws no MuJoCo textures; a textured ground would be white)."""
     rgba = np.array(m.mat_rgba[mat], dtype=np.float64)
     tex = int(m.mat_texid[mat, int(mujoco.mjtTextureRole.mjTEXROLE_RGB)])
     if tex >= 0 and int(m.tex_nchannel[tex]) >= 3:
@@ -88,12 +78,9 @@ def collect_geoms(
 ) -> DrawnGeoms:
     """The geoms to draw and the entity of each body (see the module docstring).
 
-    Args:
-        m: The model.
-        body_filter: Which bodies to draw: a collection of body names, or ``name -> bool``;
-            None: every body.
-        groups: The geom groups drawn.
-        plane_half_size_m: Half side [m] used to draw an infinite MuJoCo plane.
+    ``body_filter`` names the bodies to draw, or is ``name -> bool`` (None: every body);
+    ``groups`` are the geom groups drawn; an infinite plane is drawn ``plane_half_size_m`` [m] wide
+    on each side.
     """
     if body_filter is None:
         keep_body: Callable[[str], bool] = lambda _name: True  # noqa: E731
@@ -108,10 +95,9 @@ def collect_geoms(
             )
         keep_body = names.__contains__
 
-    body_entities: dict[int, str] = {}
     skipped: list[str] = []
     # Drawn geoms first (group, alpha, a type rerun can draw), then names for their bodies.
-    drawn: list[tuple[int, np.ndarray, rr.AsComponents]] = []
+    drawn: list[tuple[int, rr.AsComponents]] = []
     for g in range(m.ngeom):
         body = int(m.geom_bodyid[g])
         if not keep_body(m.body(body).name) or int(m.geom_group[g]) not in groups:
@@ -125,20 +111,18 @@ def collect_geoms(
         if archetype is None:
             skipped.append(m.geom(g).name or f"geom_{g}")
             continue
-        drawn.append((g, rgba, archetype))
+        drawn.append((g, archetype))
 
-    # Body entities: MuJoCo's '/' namespaces (mjcf attachment, e.g. "arm/bat/bat") become entity
-    # levels, as long as no drawn body's entity is an ancestor of another's (rerun would chain
-    # their transforms, which are all world-frame here); otherwise flat names ("arm_bat_bat").
-    bodies = sorted({int(m.geom_bodyid[g]) for g, _, _ in drawn} - {0})
+    bodies = sorted({int(m.geom_bodyid[g]) for g, _ in drawn} - {0})
     nested = {b: f"world/{entity_path(m.body(b).name, f'body_{b}')}" for b in bodies}
     paths = sorted(nested.values())
     clash = len(set(paths)) < len(paths) or any(
         q.startswith(p + "/") for p in paths for q in paths if p != q
     )
-    for b in bodies:
-        name = entity_name(m.body(b).name, f"body_{b}")
-        body_entities[b] = f"world/{name}" if clash else nested[b]
+    body_entities = {
+        b: f"world/{entity_name(m.body(b).name, f'body_{b}')}" if clash else nested[b]
+        for b in bodies
+    }
     if clash and len(set(body_entities.values())) < len(bodies):
         body_entities.update({b: f"world/body_{b}" for b in bodies})
     static_root = "world/static"
@@ -148,7 +132,7 @@ def collect_geoms(
 
     used: set[str] = set()
     visuals = []
-    for g, _rgba, archetype in drawn:
+    for g, archetype in drawn:
         body = int(m.geom_bodyid[g])
         leaf = entity_name(m.geom(g).name.split("/")[-1], f"geom_{g}")
         entity, k = f"{body_entities[body]}/{leaf}", 1

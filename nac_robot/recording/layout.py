@@ -31,22 +31,13 @@ white, like a baseball; a known solid colour also lets a screenshot check find t
 
 
 def eye_from_camera(model: mujoco.MjModel, camera: str) -> rrb.EyeControls3D:
-    """The 3D view's eye at a MuJoCo camera.
+    """The 3D view's eye at the MuJoCo camera named ``camera`` (:class:`InvalidInputError` if the
+    model has none of that name).
 
     The eye sits at the camera's position (at ``qpos0``) with its up axis, and looks along its
     optical axis (-z of the camera frame) at the point of that axis nearest to the mean position
-    of the model's bodies (the world body left out), at least 0.5 m ahead. It orbits about that
+    of the model's bodies (the world body left out), at least 0.5 m ahead; it orbits about that
     point.
-
-    Args:
-        model: The compiled model.
-        camera: The camera's name.
-
-    Returns:
-        The blueprint's eye controls.
-
-    Raises:
-        InvalidInputError: the model has no camera of that name.
     """
     cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
     if cam < 0:
@@ -71,13 +62,9 @@ def eye_from_camera(model: mujoco.MjModel, camera: str) -> rrb.EyeControls3D:
 
 @dataclass(frozen=True)
 class Series:
-    """One series of a plot: an entity of ``Scalars`` and how it is drawn.
-
-    Attributes:
-        entity: The entity path, e.g. ``"curves/episode/distance_m"``.
-        label: The name in the plot's legend.
-        rgb: Its colour, sRGB 0-255 (None: the viewer's choice).
-        points: Draw markers (one per value, e.g. per episode) instead of a line.
+    """One series of a plot: an entity of ``Scalars`` (e.g. ``"curves/episode/distance_m"``), its
+    ``label`` in the legend, its colour ``rgb`` (sRGB 0-255; None: the viewer's choice), and
+    whether it is drawn as ``points`` (one marker per value, e.g. per episode) instead of a line.
     """
 
     entity: str
@@ -95,15 +82,13 @@ class Series:
 
 @dataclass(frozen=True)
 class Plot:
-    """A time-series view: a title with units, and its series (or every series under ``subtree``).
+    """A time-series view: a title with units (e.g. ``"distance per episode [m]"``) and its series.
 
     Attributes:
-        title: The view's name, e.g. ``"distance per episode [m]"``.
-        series: The series it draws.
-        subtree: An entity path whose every ``Scalars`` descendant is drawn too (for series whose
+        subtree: an entity path whose every ``Scalars`` descendant is drawn too (for series whose
             names are known only when they are logged, e.g. the return's terms).
-        y_range: A fixed range of the value axis (None: fitted to the data).
-        legend: The legend's corner (None: no legend, for a plot its title names).
+        y_range: a fixed range of the value axis (None: fitted to the data).
+        legend: the legend's corner (None: no legend, for a plot its title names).
     """
 
     title: str
@@ -119,11 +104,9 @@ class Plot:
         if not contents:
             raise InvalidInputError(f"plot {self.title!r} has no series")
         axis = None if self.y_range is None else rrb.ScalarAxis(range=self.y_range)
-        legend = (
-            rrb.PlotLegend(visible=False)
-            if self.legend is None
-            else rrb.PlotLegend(corner=self.legend)
-        )
+        legend = rrb.PlotLegend(visible=False)
+        if self.legend is not None:
+            legend = rrb.PlotLegend(corner=self.legend)
         return rrb.TimeSeriesView(
             origin="/", contents=contents, name=self.title, axis_y=axis, plot_legend=legend
         )
@@ -131,13 +114,8 @@ class Plot:
 
 @dataclass(frozen=True)
 class Tab:
-    """A tab beside the joint angles under the stacked plots: one plot, or a grid of them.
-
-    Attributes:
-        name: The tab's name.
-        plots: Its plots (more than one: a grid).
-        columns: The grid's columns (None: rerun's choice).
-    """
+    """A tab beside the joint angles under the stacked plots: one plot, or a grid of them with
+    ``columns`` columns (None: rerun's choice)."""
 
     name: str
     plots: tuple[Plot, ...]
@@ -155,11 +133,10 @@ class Layout:
     """What a recording opens with besides its 3D view.
 
     Attributes:
-        plots: Views stacked beside the 3D view, top to bottom.
-        tabs: Tabs under them (e.g. a grid of a learner's figures); the joint angles are the
-            last tab.
-        timeline: The timeline the time panel opens on (every plot is drawn against it).
-        view_camera: The MuJoCo camera the 3D view opens from (None: rerun frames the scene).
+        plots: views stacked beside the 3D view, top to bottom.
+        tabs: tabs under them (e.g. a grid of a learner's figures); the joint angles are the last.
+        timeline: the timeline the time panel opens on (every plot is drawn against it).
+        view_camera: the MuJoCo camera the 3D view opens from (None: rerun frames the scene).
     """
 
     plots: tuple[Plot, ...] = (Plot("per episode", subtree="metrics"),)
@@ -177,15 +154,9 @@ def blueprint(
     layout: Layout, eye: rrb.EyeControls3D | None, joints_window_s: float | None
 ) -> rrb.Blueprint:
     """The blueprint of ``layout``: the 3D view of ``world`` (three fifths of the width) from
-    ``eye``, the plots beside it, and under them the tabs and one with the joint angles
-    (``joints/*``); the blueprint and selection panels and the time panel's tree collapsed.
-
-    Args:
-        layout: The plots and the time panel's timeline.
-        eye: The 3D view's eye (None: rerun frames the scene).
-        joints_window_s: On ``sim_time``, the joint plot shows this many seconds before the time
-            cursor (None: everything).
-    """
+    ``eye`` (None: rerun frames the scene), the plots beside it, and under them the tabs and one
+    with the joint angles (``joints/*``), which on ``sim_time`` shows ``joints_window_s`` [s]
+    before the time cursor (None: everything); the other panels collapsed."""
     window = None
     if joints_window_s is not None:
         window = rrb.VisibleTimeRange(
@@ -220,12 +191,4 @@ def blueprint(
     )
 
 
-__all__ = [
-    "VIEW_BACKGROUND_RGB",
-    "Layout",
-    "Plot",
-    "Series",
-    "Tab",
-    "blueprint",
-    "eye_from_camera",
-]
+__all__ = ["VIEW_BACKGROUND_RGB", "Layout", "Plot", "Series", "Tab", "blueprint", "eye_from_camera"]

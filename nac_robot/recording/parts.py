@@ -34,6 +34,7 @@ import mujoco
 from nac_robot.errors import InvalidInputError, NacRobotError
 from nac_robot.recording.common import run_rerun_cli
 from nac_robot.recording.writer import EpisodeRecorder
+from nac_robot.storage.atomic import atomic_write_text
 
 
 class PartRecorder(EpisodeRecorder):
@@ -48,23 +49,16 @@ class PartRecorder(EpisodeRecorder):
         if self._closed:
             return
         super().close()
-        tmp = self.clock_file.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"sim_time_end_s": self.clock_s}) + "\n")
-        os.replace(tmp, self.clock_file)
+        atomic_write_text(self.clock_file, json.dumps({"sim_time_end_s": self.clock_s}) + "\n")
 
 
 class RecordingParts:
     """One recording kept as numbered part files in a folder, for runs that may be killed.
 
-    Each part (e.g. one learning update's episodes) is its own ``.rrd`` with the static geometry
-    and blueprint, all parts under one recording id (kept in ``recording_id.txt`` so a resumed
-    process reuses it). Re-opening part ``i`` truncates it, so an update that was cut off by a kill
-    and is re-run on resume is logged exactly once; :meth:`discard_from` drops parts past the
-    resume point. :meth:`merge` writes the completed parts into one ``.rrd`` atomically.
-
-    Args:
-        directory: folder of the part files (created).
-        application_id: rerun application id of every part.
+    Each part (e.g. one learning update's episodes) is its own ``.rrd``, all under one recording
+    id (kept in ``recording_id.txt`` so a resumed process reuses it). Re-opening part ``i``
+    truncates it, so an update cut off by a kill and re-run on resume is logged exactly once;
+    :meth:`discard_from` drops parts past the resume point. ``directory`` is created.
     """
 
     PATTERN = "part_{index:05d}.rrd"
@@ -83,9 +77,7 @@ class RecordingParts:
                 )
         else:
             self.recording_id = uuid.uuid4().hex
-            tmp = id_file.with_suffix(".tmp")
-            tmp.write_text(self.recording_id + "\n")
-            os.replace(tmp, id_file)
+            atomic_write_text(id_file, self.recording_id + "\n")
 
     def part_path(self, index: int) -> Path:
         """Path of part ``index`` (>= 0)."""
@@ -158,9 +150,8 @@ class RecordingParts:
 
 
 def merge_recordings(paths: Sequence[str | Path], out_path: str | Path) -> Path:
-    """Merge ``.rrd`` files into one, its chunks compacted, with ``rerun rrd optimize``, written to
-    a temporary file in the same folder and renamed over ``out_path``, so readers never see a
-    half-written file. One file is compacted alone.
+    """Merge ``.rrd`` files (or compact one) with ``rerun rrd optimize`` into a temporary file in
+    the same folder, renamed over ``out_path``, so readers never see a half-written file.
 
     Files without a footer (from a killed writer) are read as far as they are intact
     (``--continue-on-error``); the output has a footer.
@@ -222,11 +213,8 @@ def _integer(text: str) -> int:
 
 
 def parse_chunk_stats(text: str) -> ChunkStats:
-    """The chunk figures in the output of ``rerun rrd stats``.
-
-    Raises:
-        NacRobotError: the text has no "theoretical lower bound" / "effective" lines.
-    """
+    """The chunk figures in the output of ``rerun rrd stats`` (its "theoretical lower bound" and
+    "effective" lines; a :class:`NacRobotError` without them)."""
     lower = re.search(r"theoretical lower bound:\s*" + _NUMBER + r"\s*chunks", text)
     eff = re.search(r"effective:\s*" + _NUMBER + r"\s*chunks\s*\(([0-9.]+)\s*\u00d7\)", text)
     if lower is None or eff is None:
@@ -235,11 +223,8 @@ def parse_chunk_stats(text: str) -> ChunkStats:
 
 
 def chunk_stats(path: str | Path) -> ChunkStats:
-    """``rerun rrd stats`` of one file: its chunks against the lower bound.
-
-    Raises:
-        InvalidInputError: no such file, or rerun cannot read it.
-    """
+    """``rerun rrd stats`` of one file: its chunks against the lower bound (an
+    :class:`InvalidInputError` where there is no such file or rerun cannot read it)."""
     p = Path(path)
     if not p.is_file():
         raise InvalidInputError(f"recording {p} does not exist")

@@ -80,22 +80,12 @@ class RecordingContents:
         return int(self.episodes.get(entity, np.empty(0)).size)
 
 
-def _strip(entity_path: str) -> str:
-    return entity_path.lstrip("/")
-
-
 def read_recording(path: str | Path | Sequence[str | Path]) -> RecordingContents:
     """Read an ``.rrd`` (or a folder of them, or a list) back through a local catalog server.
 
-    The server (``rr.server.Server``) binds 127.0.0.1 on a free port and is shut down before
-    returning. Several files are first merged (:func:`merge_recordings`) into a temporary file,
-    because the server keeps only the first file of each recording id. A killed writer's
-    footer-less file reads back with every chunk that was completely written.
-
-    Returns:
-        Entity paths, static/temporal entities, per temporal entity the number of rows and the
-        distinct ``episode`` values, every ``Scalars`` entity as a :class:`ScalarSeries` and every
-        ``Transform3D`` entity with temporal data as :class:`BodyPoses`.
+    The server binds 127.0.0.1 on a free port and is shut down before returning. Several files are
+    first merged (:func:`merge_recordings`) into a temporary file. A killed writer's footer-less
+    file reads back with every chunk that was completely written.
     """
     if isinstance(path, str | Path):
         p = Path(path)
@@ -114,8 +104,7 @@ def read_recording(path: str | Path | Sequence[str | Path]) -> RecordingContents
         except Exception as exc:  # the server raises plain exceptions on unreadable files
             raise InvalidInputError(f"rerun cannot load {[str(f) for f in files]}: {exc}") from exc
         with server:
-            contents = _query(server, tuple(files))
-    return contents
+            return _query(server, tuple(files))
 
 
 def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingContents:
@@ -129,7 +118,7 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
     for col in schema.component_columns():
         if col.is_property or col.entity_path.startswith("/__properties"):
             continue
-        entity = _strip(col.entity_path)
+        entity = col.entity_path.lstrip("/")
         components.setdefault(entity, []).append(col.component)
         if col.is_static:
             static_entities.add(entity)
@@ -190,10 +179,9 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
                     quaternion = static.first_values(q_col, row, 4)[0]
                 static_poses[entity] = StaticPose(translation, quaternion)
 
-    segment_ids = tuple(dataset.segment_ids())
     return RecordingContents(
         paths=files,
-        recording_ids=segment_ids,
+        recording_ids=tuple(dataset.segment_ids()),
         timelines=timelines,
         entity_paths=tuple(sorted(components)),
         static_entities=frozenset(static_entities),
@@ -214,15 +202,13 @@ class _IndexedTable:
         self.table = table
         names = set(table.column_names)
         n = table.num_rows
-        self.episode = np.full(n, -1, dtype=np.int64)  # (R,)
-        self.update = np.full(n, -1, dtype=np.int64)  # (R,)
+        self.episode, self.update = (  # (R,) each; -1 where a row has no value
+            table.column(t).cast(pa.int64()).fill_null(-1).to_numpy()
+            if t in names
+            else np.full(n, -1, dtype=np.int64)
+            for t in (TIMELINE_EPISODE, TIMELINE_UPDATE)
+        )
         self.sim_time_s = np.full(n, np.nan)  # (R,) [s]
-        if TIMELINE_EPISODE in names:
-            col = table.column(TIMELINE_EPISODE).cast(pa.int64())
-            self.episode = col.fill_null(-1).to_numpy()
-        if TIMELINE_UPDATE in names:
-            col = table.column(TIMELINE_UPDATE).cast(pa.int64())
-            self.update = col.fill_null(-1).to_numpy()
         if TIMELINE_SIM_TIME in names:
             col = table.column(TIMELINE_SIM_TIME).cast(pa.int64())  # [ns]
             ns = col.to_numpy(zero_copy_only=False).astype(np.float64)
@@ -259,8 +245,7 @@ class _IndexedTable:
                 flat = first.flatten().to_numpy(zero_copy_only=False)
                 return flat.astype(np.float64).reshape(-1, width)
         out = np.full((len(cells), width), np.nan)
-        cells = cells.to_pylist()
-        for i, cell in enumerate(cells):
+        for i, cell in enumerate(cells.to_pylist()):
             if cell:
                 out[i] = cell[0]
         return out

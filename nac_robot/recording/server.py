@@ -61,15 +61,8 @@ def port_is_free(port: int) -> bool:
 def resolve_port(port: int | None, default: int, option: str) -> tuple[int, bool]:
     """The port to use and whether it was picked here (free, so it may be replaced on a retry).
 
-    Args:
-        port: The port asked for: None (the default if it is free, else a free one), 0 (a free
-            one) or a port number (must be free).
-        default: The port used when none is asked for and it is free.
-        option: The option that sets it, for the error message (e.g. ``"--web-port"``).
-
-    Raises:
-        InvalidInputError: not a port number.
-        PortInUseError: the port asked for is taken.
+    ``port`` None is ``default`` if that is free, else a free one; 0 is a free one; a number must
+    be free (else :class:`PortInUseError`). ``option`` names the flag in messages (``--web-port``).
     """
     if port is None:
         return (default, False) if port_is_free(default) else (free_port(), True)
@@ -132,14 +125,13 @@ def stop_group(proc: subprocess.Popen, *, grace_s: float = 5.0) -> None:
 
 
 class WebViewerServer:
-    """``rerun --serve-web`` for one file on 127.0.0.1; a context manager.
+    """``rerun --serve-web`` for one ``.rrd`` file on 127.0.0.1; a context manager.
 
     Args:
-        path: The ``.rrd`` file.
-        web_port: The page's port (None: 9090 if free, else a free one; 0: a free one).
-        grpc_port: The data server's port (same choices; default 9876).
-        start_timeout_s: How long to wait for both ports to answer [s].
-        attempts: Tries with fresh ports when the server exits at start (ports picked here only).
+        web_port: the page's port (None: 9090 if free, else a free one; 0: a free one).
+        grpc_port: the data server's port (the same choices; default 9876).
+        start_timeout_s: how long to wait for both ports to answer [s].
+        attempts: tries with fresh ports when the server exits at start (ports picked here only).
     """
 
     def __init__(
@@ -180,12 +172,8 @@ class WebViewerServer:
         return picked_web and picked_grpc
 
     def start(self) -> WebViewerServer:
-        """Start the server and wait until its page and its data port answer.
-
-        Raises:
-            PortInUseError: a port asked for is taken.
-            ViewerStartError: it did not start within ``start_timeout_s``.
-        """
+        """Start the server and wait until its page and its data port answer (else
+        :class:`PortInUseError` or, past ``start_timeout_s``, :class:`ViewerStartError`)."""
         for attempt in range(self.attempts):
             retry = self._ports()
             self._log.seek(0)

@@ -28,6 +28,16 @@ from nac_robot.recording.server import (
 )
 
 
+def _unix_socket_answers(address: str) -> bool:
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        s.settimeout(1.0)
+        try:
+            s.connect(address)
+        except OSError:
+            return False
+    return True
+
+
 def _x_server_reachable(display: str) -> bool:
     """Whether an X server answers at ``display`` (``[host]:N[.S]``): its Unix socket (also in
     Linux's abstract namespace) for a local display, TCP port 6000 + N for a remote one."""
@@ -37,15 +47,7 @@ def _x_server_reachable(display: str) -> bool:
     host, n = m["host"], int(m["n"])
     if host in ("", "unix") or host.endswith("/unix"):
         path = f"/tmp/.X11-unix/X{n}"
-        for address in (path, "\0" + path):
-            with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
-                s.settimeout(1.0)
-                try:
-                    s.connect(address)
-                    return True
-                except OSError:
-                    continue
-        return False
+        return any(_unix_socket_answers(address) for address in (path, "\0" + path))
     try:
         with socket.create_connection((host, 6000 + n), timeout=1.0):
             return True
@@ -55,14 +57,7 @@ def _x_server_reachable(display: str) -> bool:
 
 def _wayland_reachable(name: str) -> bool:
     runtime = Path(os.environ.get("XDG_RUNTIME_DIR", ""))
-    path = Path(name) if name.startswith("/") else runtime / name
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
-        s.settimeout(1.0)
-        try:
-            s.connect(str(path))
-            return True
-        except OSError:
-            return False
+    return _unix_socket_answers(str(Path(name) if name.startswith("/") else runtime / name))
 
 
 def display_problem() -> str | None:
@@ -100,11 +95,8 @@ def serve_instructions(
     grpc_port: int = DEFAULT_GRPC_PORT,
     why: str = "No display here",
 ) -> str:
-    """How to look at a recording in a browser, from a machine without a display.
-
-    rerun's bundled web viewer is served on this machine's loopback interface only; from your
-    own computer an SSH tunnel forwards both ports (web page and gRPC data).
-    """
+    """How to look at a recording in a browser, from a machine without a display: rerun's web
+    viewer served on this machine's loopback only, both ports forwarded by an SSH tunnel."""
     p = Path(path)
     args = serve_web_command(p, web_port=web_port, grpc_port=grpc_port)
     cmd = shlex.join([_rerun_command_name(), *args[1:]])
@@ -122,21 +114,9 @@ def serve_instructions(
 def serve_web(
     path: str | Path, *, web_port: int | None = None, grpc_port: int | None = None
 ) -> int:
-    """Serve a recording with rerun's web viewer on 127.0.0.1 until interrupted (Ctrl-C).
-
-    Args:
-        path: The ``.rrd`` file.
-        web_port: The page's port: None (9090 if free, else a free one), 0 (a free one) or a
-            port that must be free.
-        grpc_port: The data server's port, likewise (default 9876).
-
-    Returns:
-        The exit code: 0 after Ctrl-C, else the server's.
-
-    Raises:
-        InvalidInputError: no such file.
-        PortInUseError: a port asked for is taken.
-    """
+    """Serve a recording with rerun's web viewer on 127.0.0.1 until interrupted (Ctrl-C); returns
+    the exit code (0 after Ctrl-C, else the server's). The ports are chosen as
+    :func:`~nac_robot.recording.server.resolve_port` says (defaults 9090 and 9876)."""
     p = Path(path)
     if not p.is_file():
         raise InvalidInputError(f"recording {p} does not exist")
@@ -158,11 +138,7 @@ def serve_web(
 
 def open_viewer(path: str | Path) -> int:
     """Open a recording in the native rerun viewer; where it cannot start, print how to serve it
-    to a browser (:func:`serve_instructions`) instead.
-
-    Returns:
-        The exit code: the viewer's, or 0 when the instructions were printed.
-    """
+    to a browser (:func:`serve_instructions`) instead. Returns 0 either way."""
     p = Path(path)
     if not p.is_file():
         raise InvalidInputError(f"recording {p} does not exist; run `make learn-swing` first")
@@ -185,10 +161,4 @@ def open_viewer(path: str | Path) -> int:
     return 0
 
 
-__all__ = [
-    "display_available",
-    "display_problem",
-    "open_viewer",
-    "serve_instructions",
-    "serve_web",
-]
+__all__ = ["display_available", "display_problem", "open_viewer", "serve_instructions", "serve_web"]

@@ -15,24 +15,15 @@ Entity tree:
                             its own entity path, e.g. ``curves/episode/distance_m``
 ``world/<path name>``       line strips from :meth:`EpisodeRecorder.log_path`
 
-Timelines:
-
-``sim_time`` (duration)  the simulated clock of the whole recording. The rollouts follow one another
-                         on it, each as long as it was simulated (to its landing, when it has a
-                         flight) and :attr:`RecorderOptions.gap_s` apart; a frame at time ``t``
-                         [s] into a rollout sits at the rollout's start plus ``t``. Playing
-                         ``sim_time`` plays the rollouts one after the other, at their real speed.
-``episode`` (sequence)   the episode number of an exploration episode's rows.
-``update`` (sequence)    the learning update of a row (per-update values, the mean policy's
-                         rollouts).
-
-Where a rollout sits is a :class:`Slot`: its start on ``sim_time`` and its ``episode`` and
-``update`` values, either of which may be absent. A value meant for a plot carries every timeline
-it is to be read against (rerun plots against the timeline selected in its time panel).
+Timelines: ``sim_time`` (duration), on which the rollouts follow one another, each as long as it
+was simulated (to its landing, with a flight) and :attr:`RecorderOptions.gap_s` apart, so playing
+it plays them at their real speed; ``episode`` (sequence), an exploration episode's number;
+``update`` (sequence), the learning update of a row. Where a rollout sits is a :class:`Slot`. A
+value meant for a plot carries every timeline it is to be read against (rerun plots against the
+timeline selected in its time panel).
 
 The recorder flushes after every ``log_*`` call, so a writer killed with SIGKILL leaves a file
-holding every completed call (:mod:`~nac_robot.recording.parts` says how such files are read and
-merged).
+holding every completed call (:mod:`~nac_robot.recording.parts` reads and merges such files).
 """
 
 from __future__ import annotations
@@ -42,7 +33,6 @@ import uuid
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import TracebackType
 from typing import NamedTuple
 
 import mujoco
@@ -102,7 +92,7 @@ class Slot(NamedTuple):
     update: int | None  # its value on the update timeline (None: it has none)
 
     def indexes(self, time_s: np.ndarray) -> list[rr.TimeColumn]:
-        """Index columns of rows at ``time_s`` [s] into the slot. # (K,)"""
+        """Index columns of rows at ``time_s`` (K,) [s] into the slot."""
         k = time_s.size
         cols = [rr.TimeColumn(TIMELINE_SIM_TIME, duration=self.start_s + time_s)]
         for name, value in ((TIMELINE_EPISODE, self.episode), (TIMELINE_UPDATE, self.update)):
@@ -112,19 +102,9 @@ class Slot(NamedTuple):
 
 
 def decimate_indices(n_frames: int, max_frames: int | None, keep: Iterable[int] = ()) -> np.ndarray:
-    """Indices of the frames to log out of ``n_frames``: at most ``max_frames`` evenly spaced ones.
-
-    The first and last frames are always kept, and so is every index in ``keep`` (e.g. the frame of
-    bat-ball contact), so the result may hold up to ``max_frames + len(keep)`` indices.
-
-    Args:
-        n_frames: number of simulated frames, >= 1.
-        max_frames: the most frames to keep (>= 2), or ``None`` to keep all.
-        keep: frame indices that must be kept, each in ``[0, n_frames)``.
-
-    Returns:
-        Sorted unique indices, shape ``(K,)`` int64.
-    """
+    """Sorted unique indices ``(K,)`` int64 of the frames to log out of ``n_frames`` (>= 1): at
+    most ``max_frames`` (>= 2; None: all) evenly spaced ones, the first and last always, plus every
+    index in ``keep`` (e.g. the bat-ball contact frame), so up to ``max_frames + len(keep)``."""
     if n_frames < 1:
         raise InvalidInputError(f"an episode needs at least 1 frame, got {n_frames}")
     keep_arr = np.asarray(list(keep), dtype=np.int64)
@@ -140,6 +120,11 @@ def decimate_indices(n_frames: int, max_frames: int | None, keep: Iterable[int] 
     return np.unique(np.concatenate([idx, keep_arr]))
 
 
+def _transform(pos: np.ndarray, quat_wxyz: np.ndarray) -> rr.Transform3D:
+    """A pose: ``pos`` (3,) [m], ``quat_wxyz`` (4,) in MuJoCo's order."""
+    return rr.Transform3D(translation=pos, quaternion=rr.Quaternion(xyzw=xyzw(quat_wxyz)))
+
+
 def _sequence_value(name: str, value: int | None) -> int | None:
     if value is None:
         return None
@@ -151,24 +136,18 @@ def _sequence_value(name: str, value: int | None) -> int | None:
 class EpisodeRecorder:
     """Writes rollouts of one MuJoCo model to an ``.rrd`` file.
 
-    Static geometry is logged once (every drawn geom, grouped by body as ``world/<body>/<geom>``),
-    body poses per logged frame, scalars per rollout or per update. See the module docstring for
-    the entity tree and the timelines. Use as a context manager, or call :meth:`close`.
+    Static geometry is logged once, body poses per logged frame, scalars per rollout or per
+    update (the module docstring has the entity tree). A context manager, or call :meth:`close`.
 
     Args:
-        path: the ``.rrd`` file to write (created or truncated; parent folders are created).
-        model: the compiled MuJoCo model the rollouts are simulated with.
-        application_id: rerun application id (the viewer groups recordings by it).
-        recording_id: rerun recording id; files written with the same id open as one recording.
-            Default: a fresh random id.
+        path: the ``.rrd`` file to write (created or truncated, with its parent folders).
+        recording_id: files written with the same id open as one recording (default: a fresh one).
         sim_time_start_s: where the first rollout starts on ``sim_time`` [s] (a later part of a
             recording continues where the one before ended).
-        body_filter: which bodies to draw: a collection of body names, or a callable
-            ``name -> bool``. Default: every body that has a drawn geom.
-        write_static: write the static data (geometry, fixed bodies' poses, series names) and the
-            blueprint. :class:`~nac_robot.recording.parts.RecordingParts` writes them into the
-            first part only, so a merged recording holds them once.
-        options: layout, joints, geom groups, plane size and flushing (:class:`RecorderOptions`).
+        body_filter: the bodies to draw, as names or ``name -> bool`` (default: every body that
+            has a drawn geom).
+        write_static: write the geometry, fixed bodies' poses, series names and the blueprint
+            (:class:`~nac_robot.recording.parts.RecordingParts` writes them into its first part).
     """
 
     def __init__(
@@ -199,11 +178,10 @@ class EpisodeRecorder:
         self._closed = False
 
         drawn = collect_geoms(model, body_filter, set(opts.geom_groups), opts.plane_half_size_m)
-        geoms = drawn.visuals
         self.body_entities: dict[int, str] = drawn.body_entities  # body id -> entity path
         self.skipped_geoms: list[str] = drawn.skipped  # geoms of a type rerun cannot draw
-        self.geom_entities: dict[int, str] = {g.geom_id: g.entity for g in geoms}  # geom id -> path
-        drawn_bodies = sorted({g.body_id for g in geoms if g.body_id != 0})
+        self.geom_entities: dict[int, str] = {g.geom_id: g.entity for g in drawn.visuals}
+        drawn_bodies = sorted({g.body_id for g in drawn.visuals if g.body_id != 0})
         self.moving_bodies = [b for b in drawn_bodies if self._is_moving(b)]
         self.static_bodies = [b for b in drawn_bodies if not self._is_moving(b)]
         self.joints = self._joints(opts.joint_names)  # (name, qpos address) of logged joints
@@ -216,15 +194,13 @@ class EpisodeRecorder:
             layout = blueprint(opts.layout, self.eye, joints_window_s=JOINTS_WINDOW_S)
         self._rec.save(self.path, default_blueprint=layout)
         if write_static:
-            self._log_static(geoms)
+            self._log_static(drawn.visuals)
         self.flush()
 
     @property
     def clock_s(self) -> float:
         """Where the next rollout starts on ``sim_time`` [s]."""
         return self._clock_s
-
-    # --- model inspection ------------------------------------------------------------------------
 
     def _is_moving(self, body_id: int) -> bool:
         """A body moves unless it is welded to the world (and is not a mocap body)."""
@@ -233,8 +209,9 @@ class EpisodeRecorder:
 
     def _joints(self, names: Sequence[str] | None) -> list[tuple[str, int]]:
         m = self.model
-        allowed = [m.joint(j).name for j in range(m.njnt) if is_scalar_joint(m, j)]
-        allowed = [n for n in allowed if n]
+        allowed = [
+            m.joint(j).name for j in range(m.njnt) if is_scalar_joint(m, j) and m.joint(j).name
+        ]
         out = []
         for name in allowed if names is None else names:
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
@@ -246,36 +223,22 @@ class EpisodeRecorder:
             out.append((name, int(m.jnt_qposadr[j])))
         return out
 
-    # --- static data -----------------------------------------------------------------------------
-
     def _log_static(self, geoms: list[GeomVisual]) -> None:
         rec = self._rec
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for g in geoms:
-            rec.log(
-                g.entity,
-                rr.Transform3D(translation=g.pos, quaternion=rr.Quaternion(xyzw=xyzw(g.quat_wxyz))),
-                static=True,
-            )
+            rec.log(g.entity, _transform(g.pos, g.quat_wxyz), static=True)
             rec.log(g.entity, g.archetype, static=True)
         # Bodies welded to the world: one static pose, from the reference configuration.
         d = self._data
         d.qpos[:] = self.model.qpos0
         mujoco.mj_kinematics(self.model, d)
         for b in self.static_bodies:
-            rec.log(
-                self.body_entities[b],
-                rr.Transform3D(
-                    translation=d.xpos[b], quaternion=rr.Quaternion(xyzw=xyzw(d.xquat[b]))
-                ),
-                static=True,
-            )
+            rec.log(self.body_entities[b], _transform(d.xpos[b], d.xquat[b]), static=True)
         for name, _ in self.joints:
             rec.log(f"joints/{entity_path(name, name)}", rr.SeriesLines(names=name), static=True)
         for series in self.options.layout.series():
             rec.log(series.entity, series.style(), static=True)
-
-    # --- rollouts --------------------------------------------------------------------------------
 
     def _check_open(self) -> None:
         if self._closed:
@@ -321,30 +284,26 @@ class EpisodeRecorder:
         keep_frames: Iterable[int] = (),
         flight: fl.Flight | None = None,
     ) -> Slot:
-        """Log one simulated rollout: the pose of every moving drawn body and the joint angles.
+        """Log one simulated rollout: the pose of every moving drawn body and the joint angles;
+        returns where it sits (for its scalars: :meth:`log_scalars`).
 
         The rollout starts at :attr:`clock_s` on ``sim_time``, which then moves on by its duration
-        and :attr:`RecorderOptions.gap_s`. Frames are first decimated (:func:`decimate_indices`,
-        or with a flight :func:`~nac_robot.recording.flight.flight_frames`), then each kept frame
-        goes through ``mj_kinematics``; each entity gets one ``send_columns`` call.
+        and :attr:`RecorderOptions.gap_s`. Frames are decimated (:func:`decimate_indices`, or with
+        a flight :func:`~nac_robot.recording.flight.flight_frames`), each kept one goes through
+        ``mj_kinematics``, and each entity gets one ``send_columns`` call.
 
         Args:
             episode: the ``episode`` timeline value (None: not an exploration episode).
-            time_s: time of each frame since the rollout's start [s], shape ``(N,)``, strictly
-                increasing, from >= 0.
-            qpos: joint positions per frame, shape ``(N, nq)``.
+            time_s: time of each frame since the rollout's start [s] ``(N,)``, increasing from >= 0.
+            qpos: joint positions per frame ``(N, nq)``.
             update: the ``update`` timeline value (None: none).
-            max_frames: log at most about this many frames (plus ``keep_frames`` and, with a
-                flight, its contact frames); ``None`` logs all.
+            max_frames: log about this many frames (plus ``keep_frames`` and, with a flight, its
+                contact frames); None logs all.
             keep_frames: frame indices always logged (without a flight).
-            flight: a flying body to draw with its trail and landing marker; the rollout's
-                recording ends where it lands.
-
-        Returns:
-            Where the rollout sits (for its scalars: :meth:`log_scalars`).
+            flight: a flying body drawn with its trail and landing marker; the rollout's recording
+                ends where it lands.
         """
-        self._check_open()
-        slot = self.slot(episode, update)
+        slot = self.slot(episode, update)  # checks that the recorder is open
         what = f"episode {episode}" if episode is not None else f"rollout of update {update}"
         time_s, qpos = self._checked_frames(time_s, qpos, what)
         start = None
@@ -403,18 +362,12 @@ class EpisodeRecorder:
         adr = fl.free_body_adr(self.model, flight.body)
         rows, trail = fl.trail_columns(frames[:, adr : adr + 3], start)
         self._rec.send_columns(f"{entity}_trail", indexes=slot.indexes(t[rows]), columns=trail)
-        marker = f"{entity}_landing"
         if flight.landing_m is not None and start is not None:
             landing = np.asarray(flight.landing_m, dtype=np.float64)
-            self._rec.send_columns(
-                marker,
-                indexes=slot.indexes(np.array([t[0], t[-1]])),
-                columns=fl.marker_columns(landing, flight.label),
-            )
+            at, marker = np.array([t[0], t[-1]]), fl.marker_columns(landing, flight.label)
         else:
-            self._rec.send_columns(
-                marker, indexes=slot.indexes(t[:1]), columns=fl.empty_marker_column()
-            )
+            at, marker = t[:1], fl.empty_marker_column()
+        self._rec.send_columns(f"{entity}_landing", indexes=slot.indexes(at), columns=marker)
 
     def log_scalars(self, at: Slot, values: Mapping[str, float]) -> None:
         """Log one value per name at a slot's start, e.g. ``{"return": -1.2, "distance_m": 3.4}``.
@@ -430,9 +383,8 @@ class EpisodeRecorder:
         indexes = at.indexes(np.zeros(1))
         for name, value in checked.items():
             entity = name if "/" in name else f"metrics/{name}"
-            self._rec.send_columns(
-                entity, indexes=indexes, columns=rr.Scalars.columns(scalars=[value])
-            )
+            scalars = rr.Scalars.columns(scalars=[value])
+            self._rec.send_columns(entity, indexes=indexes, columns=scalars)
         if self.flush_each:
             self.flush()
 
@@ -445,16 +397,9 @@ class EpisodeRecorder:
         color: Sequence[float] | None = None,
         radius_m: float = 0.004,
     ) -> None:
-        """Log a 3D polyline, e.g. the demonstrated sweet-spot path.
-
-        Args:
-            entity: entity path, e.g. ``"world/demonstration"`` (drawn in the 3D view when under
-                ``world/``).
-            points_m: points in the world frame [m], shape ``(P, 3)``.
-            at: where it appears (None: static, for the whole recording).
-            color: rgba (or rgb) in [0, 1].
-            radius_m: line radius [m].
-        """
+        """Log a 3D polyline through ``points_m`` (P, 3) [m], world frame, e.g. the demonstrated
+        sweet-spot path, at ``entity`` (drawn in the 3D view when under ``world/``), at a slot
+        (None: static), coloured rgba (or rgb) in [0, 1]."""
         self._check_open()
         pts = np.asarray(points_m, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
@@ -489,12 +434,7 @@ class EpisodeRecorder:
     def __enter__(self) -> EpisodeRecorder:
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 
@@ -18,12 +18,8 @@ def atomic_replace(path: str | Path, suffix: str = "") -> Iterator[Path]:
     """A temporary path beside ``path`` that replaces ``path`` when the block ends without error.
 
     Write the new file to the yielded path (e.g. ``fig.savefig(tmp)``); it is renamed over
-    ``path`` on success and deleted on failure.
-
-    Args:
-        path: The destination file; its folder is created.
-        suffix: Ending of the temporary file's name (e.g. ``".png"``, for writers that choose
-            the format from the name).
+    ``path`` (whose folder is created) on success and deleted on failure. ``suffix`` ends the
+    temporary name (e.g. ``".png"``, for writers that choose the format from the name).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -34,19 +30,12 @@ def atomic_replace(path: str | Path, suffix: str = "") -> Iterator[Path]:
     finally:
         if tmp.exists():
             tmp.unlink()
-    _sync_folder(path.parent)
-
-
-def _sync_folder(folder: Path) -> None:
-    """Make a rename in ``folder`` durable (best effort: not every file system allows it)."""
-    try:
-        fd = os.open(folder, os.O_RDONLY)
+    with suppress(OSError):  # the rename made durable; not every file system allows it
+        fd = os.open(path.parent, os.O_RDONLY)
         try:
             os.fsync(fd)
         finally:
             os.close(fd)
-    except OSError:
-        pass
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:

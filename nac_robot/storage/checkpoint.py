@@ -6,13 +6,11 @@ A checkpoint is one ``.npz`` file (a zip archive, no pickles) holding
   SHA-256 digest of the payload, and the JSON-able part of the state (update index, history ...);
 * one array per named numpy array of the state (e.g. the learner's ``theta``).
 
-Writing is atomic: the file is written under a temporary name in the same folder, flushed to disk
-(``fsync``) and moved over the old one with :func:`os.replace`, so a process killed at any instant
-leaves either the previous complete checkpoint or the new complete one, never a torn file.
-
-Reading verifies everything and raises :class:`~nac_robot.errors.CheckpointError` (never a silent
-restart) for a truncated or corrupt file (zip CRC, payload digest), a file of another format
-version, or one written by a run with a different configuration (fingerprint mismatch).
+Writing is atomic (:mod:`nac_robot.storage.atomic`): a process killed at any instant leaves the
+previous complete checkpoint or the new one, never a torn file. Reading verifies everything and
+raises :class:`~nac_robot.errors.CheckpointError` (never a silent restart) for a truncated or
+corrupt file (zip CRC, payload digest), a file of another format version, or one written by a
+run with a different configuration (fingerprint mismatch).
 """
 
 from __future__ import annotations
@@ -88,26 +86,21 @@ def save_checkpoint(
     arrays: Mapping[str, np.ndarray],
     meta: Mapping[str, JSON],
 ) -> None:
-    """Write a checkpoint atomically.
-
-    Args:
-        path: destination ``.npz`` file.
-        fingerprint: :func:`config_fingerprint` of the run's configuration.
-        arrays: named numpy arrays (names must not start with ``__``).
-        meta: JSON-serialisable state (numbers, strings, lists, dicts; no NaN).
-    """
+    """Write a checkpoint atomically: ``fingerprint`` is :func:`config_fingerprint` of the run's
+    configuration, ``arrays`` named numpy arrays (no name starting with ``__``), ``meta`` the
+    JSON-serialisable state (numbers, strings, lists, dicts; no NaN)."""
     for name in arrays:
         if name.startswith("__"):
             raise CheckpointError(
                 f"array name {name!r} is reserved (names must not start with '__')"
             )
     arrays = {k: np.asarray(v) for k, v in arrays.items()}
-    meta_state = dict(meta)
+    state = dict(meta)
     header = {
         "format_version": FORMAT_VERSION,
         "fingerprint": fingerprint,
-        "digest": _payload_digest(arrays, meta_state),
-        "state": meta_state,
+        "digest": _payload_digest(arrays, state),
+        "state": state,
     }
     try:
         meta_bytes = json.dumps(header, sort_keys=True, allow_nan=False).encode()
@@ -120,16 +113,12 @@ def save_checkpoint(
 
 
 def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Checkpoint:
-    """Read and verify a checkpoint written by :func:`save_checkpoint`.
-
-    Args:
-        path: the ``.npz`` file.
-        fingerprint: if given, the checkpoint must have been written by a run with this
-            configuration fingerprint.
+    """Read and verify a checkpoint written by :func:`save_checkpoint`, by a run with the
+    configuration ``fingerprint`` if one is given.
 
     Raises:
         CheckpointError: missing, truncated or corrupt file, unknown format version, digest or
-            fingerprint mismatch. The message names the file and says what to do.
+            fingerprint mismatch; the message names the file and says what to do.
     """
     path = Path(path)
     if not path.is_file():
@@ -165,8 +154,7 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
             f"checkpoint {path} was written by a run with a different configuration "
             f"(fingerprint {str(header.get('fingerprint'))[:12]}... != {fingerprint[:12]}...): "
             "use the same settings (seed, batch size, step size, exploration, primitive) to "
-            "resume, "
-            "or choose another output folder"
+            "resume, or choose another output folder"
         )
     return Checkpoint(fingerprint=str(header["fingerprint"]), arrays=data, meta=state)
 

@@ -38,8 +38,6 @@ def jsonable(value: object) -> JSON:
     if isinstance(value, float | np.floating):
         v = float(value)
         return v if math.isfinite(v) else None
-    if isinstance(value, Path):
-        return str(value)
     if value is None or isinstance(value, str):
         return value
     return str(value)

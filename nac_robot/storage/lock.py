@@ -17,7 +17,6 @@ import socket
 import sys
 import time
 from pathlib import Path
-from types import TracebackType
 
 from nac_robot.errors import NacRobotError
 
@@ -42,15 +41,8 @@ def _holder_text(info: dict[str, object]) -> str:
 
 
 class RunLock:
-    """An exclusive lock on a run folder; a context manager.
-
-    Args:
-        folder: The run folder (created).
-        command: What to record as the holder's command line (default: this process's).
-
-    Raises:
-        RunFolderLockedError: on :meth:`acquire`, when another process holds the lock.
-    """
+    """An exclusive lock on a run ``folder`` (created); a context manager. ``command`` is recorded
+    as the holder's command line (default: this process's)."""
 
     def __init__(self, folder: str | Path, *, command: str | None = None) -> None:
         self.folder = Path(folder)
@@ -119,12 +111,7 @@ class RunLock:
     def __enter__(self) -> RunLock:
         return self.acquire()
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.release()
 
 
