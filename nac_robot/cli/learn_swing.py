@@ -60,9 +60,7 @@ def run(config: LearnSwingConfig) -> int:
             file=sys.stderr,
         )
         return 130
-    fo = summary.final_outcome
-    init = summary.initial_distance_m
-    final = summary.final_distance_m
+    fo, init, final = summary.final_outcome, summary.initial_distance_m, summary.final_distance_m
     factor = f"{final / init:.2f}x" if init > 0 else "the imitation did not send the ball forward"
     print(
         f"learn-swing: {summary.updates} updates, {summary.episodes} episodes, "

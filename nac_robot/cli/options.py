@@ -46,19 +46,17 @@ def parse(
     description: str | None = None,
     prefixed: Collection[str] = (),
 ) -> T:
-    """The instance of the dataclass ``cls`` that the command-line arguments ``args`` describe.
+    """The instance of the dataclass ``cls`` that ``args`` (those after the sub-command's name)
+    describe; each field of ``cls`` is an option (see the module docstring).
 
     Args:
-        cls: The dataclass; each of its fields is an option (see the module docstring).
-        args: The arguments after the sub-command's name.
-        prog: The program name shown in the help and in errors (``nac-robot learn-swing``).
-        description: The help's description (default: the class docstring).
-        prefixed: The dataclass fields of ``cls`` whose options keep the field's name as their
-            prefix (``reward`` -> ``--reward.miss``); the options of every other dataclass field
-            have none.
+        prog: the program name shown in the help and in errors (``nac-robot learn-swing``).
+        description: the help's description (default: the class docstring).
+        prefixed: the dataclass fields of ``cls`` whose options keep the field's name as their
+            prefix (``reward`` -> ``--reward.miss``); those of every other one have none.
 
     Raises:
-        UsageError: The arguments do not describe a valid instance; the message is one line.
+        UsageError: the arguments do not describe a valid instance; the message is one line.
         SystemExit: ``--help`` was given (the help is printed, exit code 0).
     """
     captured = io.StringIO()

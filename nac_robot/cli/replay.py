@@ -126,16 +126,14 @@ def _report(res: ReplayResult, run_dir: Path, args: ReplayArgs) -> None:
     else:
         print(f"  DIFFERS from the recorded outcome in: {', '.join(res.differences) or 'return'}")
     if res.recording is not None:
-        which = (
-            f"--episode {res.episode}"
-            if args.episode is not None
-            else f"--update {res.update}"
-            if args.update is not None
-            else "--final"
-        )
-        again = shlex.join(["nac-robot", "replay", "--out-dir", str(run_dir)]) + f" {which}"
         print(f"  full-rate recording: {res.recording}")
         if not args.serve:
+            which = "--final"
+            if args.episode is not None:
+                which = f"--episode {res.episode}"
+            elif args.update is not None:
+                which = f"--update {res.update}"
+            again = shlex.join(["nac-robot", "replay", "--out-dir", str(run_dir)]) + f" {which}"
             native = shlex.join(["rerun", str(res.recording)])
             print(f"  open it: {native}   (in a browser: {again} --serve)")
 

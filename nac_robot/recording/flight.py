@@ -160,11 +160,10 @@ def trail_columns(
     rows = np.unique(np.round(np.linspace(start, k - 1, min(max_rows, k - start))).astype(int))
     points = np.unique(np.round(np.linspace(first, k - 1, min(max_rows, k - first))).astype(int))
     strips = [path_m[np.append(points[points < r], r)] for r in rows]
-    lengths = [0, *([1] * len(strips))]
     n = len(strips)
-    columns = rr.LineStrips3D.columns(
-        strips=strips, colors=[TRAIL_RGB] * n, radii=[TRAIL_RADIUS_M] * n
-    ).partition(lengths)
+    colors, radii = [TRAIL_RGB] * n, [TRAIL_RADIUS_M] * n
+    columns = rr.LineStrips3D.columns(strips=strips, colors=colors, radii=radii)
+    columns = columns.partition([0] + [1] * n)
     return np.concatenate([[0], rows]).astype(np.int64), columns
 
 
@@ -173,9 +172,7 @@ def marker_columns(landing_m: np.ndarray, label: str | None) -> rr.ComponentColu
     ground under ``landing_m`` (raised by half its thickness so it does not z-fight the ground),
     with ``label``."""
     centre = np.array([landing_m[0], landing_m[1], MARKER_THICKNESS_M / 2.0])
-    fields: dict[str, object] = {}
-    if label is not None:
-        fields = {"labels": [label], "show_labels": [True]}
+    fields: dict[str, object] = {} if label is None else {"labels": [label], "show_labels": [True]}
     return rr.Cylinders3D.columns(
         lengths=[MARKER_THICKNESS_M],
         radii=[MARKER_RADIUS_M],

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -159,7 +159,8 @@ def geom_archetype(
     """The rerun archetype drawing MuJoCo geom ``g`` in its own frame (MuJoCo: half sizes)."""
     size = np.array(m.geom_size[g], dtype=np.float64)
     gt = mujoco.mjtGeom
-    solid = rr.components.FillMode.Solid
+    # Solid: rerun's default draws capsules as wireframes.
+    style: dict[str, Any] = {"colors": [color], "fill_mode": rr.components.FillMode.Solid}
     kind = int(m.geom_type[g])
     if kind == gt.mjGEOM_PLANE:
         hx = size[0] if size[0] > 0 else plane_half_size_m
@@ -172,28 +173,17 @@ def geom_archetype(
             albedo_factor=color,
         )
     if kind == gt.mjGEOM_SPHERE:
-        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode=solid)
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], **style)
     if kind == gt.mjGEOM_ELLIPSOID:
-        return rr.Ellipsoids3D(half_sizes=[size[:3]], colors=[color], fill_mode=solid)
+        return rr.Ellipsoids3D(half_sizes=[size[:3]], **style)
     if kind == gt.mjGEOM_BOX:
-        return rr.Boxes3D(half_sizes=[size[:3]], colors=[color], fill_mode=solid)
-    if kind == gt.mjGEOM_CAPSULE:
-        # MuJoCo: centred, along local z, half-length size[1]; rerun: starts at `translation`.
-        return rr.Capsules3D(
-            lengths=[2.0 * size[1]],
-            radii=[size[0]],
-            translations=[[0.0, 0.0, -size[1]]],
-            colors=[color],
-            fill_mode=solid,  # rerun's default draws capsules as wireframes
-        )
+        return rr.Boxes3D(half_sizes=[size[:3]], **style)
+    length, radius = [2.0 * size[1]], [size[0]]  # MuJoCo: centred on the local z axis
+    if kind == gt.mjGEOM_CAPSULE:  # rerun: starts at `translations`
+        shift = [[0.0, 0.0, -size[1]]]
+        return rr.Capsules3D(lengths=length, radii=radius, translations=shift, **style)
     if kind == gt.mjGEOM_CYLINDER:
-        return rr.Cylinders3D(
-            lengths=[2.0 * size[1]],
-            radii=[size[0]],
-            centers=[[0.0, 0.0, 0.0]],
-            colors=[color],
-            fill_mode=solid,
-        )
+        return rr.Cylinders3D(lengths=length, radii=radius, centers=[[0.0, 0.0, 0.0]], **style)
     if kind == gt.mjGEOM_MESH:
         mesh = int(m.geom_dataid[g])
         v0, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])

@@ -5,18 +5,17 @@ How rerun-sdk 0.41.0 behaves here (``tests/test_recording.py`` checks it):
 * A writer killed with SIGKILL leaves a file with no RRD footer: ``rerun rrd verify`` fails on the
   missing footer, ``rerun rrd verify --check-footers false`` passes, ``rerun rrd stats`` and the
   catalog server read it; a chunk cut off mid-write is dropped, the ones before it are kept.
-* rerun cannot append to an existing ``.rrd``: ``save`` truncates, and concatenated files are
-  rejected by the catalog server ("More than one RRD manifest"). A resumed run therefore writes one
-  part file per chunk of work into a folder (:class:`RecordingParts`), every part under the same
-  recording id, and :func:`merge_recordings` assembles them into one file, atomically. The viewer
-  also opens the parts directly (``rerun parts/*.rrd``) as one recording.
+* rerun cannot append to an ``.rrd``: ``save`` truncates, and the catalog server rejects
+  concatenated files ("More than one RRD manifest"). A resumed run therefore writes one part file
+  per chunk of work into a folder (:class:`RecordingParts`), all under one recording id, and
+  :func:`merge_recordings` assembles them into one file, atomically. The viewer also opens the
+  parts directly (``rerun parts/*.rrd``) as one recording.
 * Every ``send_columns`` call is a chunk of its own (the SDK's batcher does not merge them), so a
-  file written rollout by rollout holds hundreds of times more chunks than it needs, which makes
-  it larger and slower to load. :func:`merge_recordings` therefore merges with
-  ``rerun rrd optimize``, which compacts the chunks to the lower bound ``rerun rrd stats`` reports
-  (:func:`chunk_stats`) and keeps the recording id and the blueprint.
-* Each part also stores where it ended on the ``sim_time`` timeline (``part_NNNNN.json``), so the
-  next part, written by a resumed process too, continues the clock there.
+  file written rollout by rollout holds hundreds of times more chunks than it needs (larger,
+  slower to load). ``rerun rrd optimize`` compacts them to the lower bound ``rerun rrd stats``
+  reports (:func:`chunk_stats`), keeping the recording id and the blueprint.
+* Each part stores where it ended on ``sim_time`` (``part_NNNNN.json``), so the next part, from a
+  resumed process too, continues the clock there.
 """
 
 from __future__ import annotations
@@ -126,12 +125,8 @@ class RecordingParts:
 
     def indices(self) -> list[int]:
         """Indices of the part files present, ascending."""
-        found = []
-        for p in self.directory.glob("part_*.rrd"):
-            m = re.fullmatch(r"part_(\d+)\.rrd", p.name)
-            if m:
-                found.append(int(m.group(1)))
-        return sorted(found)
+        found = (re.fullmatch(r"part_(\d+)\.rrd", p.name) for p in self.directory.glob("part_*"))
+        return sorted(int(m[1]) for m in found if m)
 
     def paths(self) -> list[Path]:
         """The part files present, in index order."""

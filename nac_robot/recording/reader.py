@@ -136,17 +136,12 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
         # share an index value, and with them their other timelines' values.
         cols = temporal_columns[entity]
         only = dataset.filter_contents([f"/{entity}"])
-        table = None
-        for timeline in order_of:
-            candidate = _IndexedTable(only.reader(index=timeline).to_arrow_table())
-            if candidate.mask(cols).any():
-                table = candidate
-                break
+        tables = (_IndexedTable(only.reader(index=t).to_arrow_table()) for t in order_of)
+        table = next((t for t in tables if t.mask(cols).any()), None)  # the first with its rows
         if table is None:
             rows[entity], episodes[entity] = 0, np.empty(0, dtype=np.int64)
             continue
-        mask = table.mask(cols)
-        order = np.flatnonzero(mask)
+        order = np.flatnonzero(table.mask(cols))
         order = order[np.lexsort((table.episode[order], table.sim_time_s[order]))]
         rows[entity] = int(order.size)
         ep, sim_t, upd = table.episode[order], table.sim_time_s[order], table.update[order]

@@ -86,17 +86,9 @@ def viewer_url(web_port: int, grpc_port: int, *, host: str = "localhost") -> str
 
 def serve_web_command(path: str | Path, *, web_port: int, grpc_port: int) -> list[str]:
     """The command serving ``path`` with rerun's bundled web viewer on 127.0.0.1 only."""
-    return [
-        str(rerun_executable()),
-        "--serve-web",
-        "--bind",
-        LOOPBACK,
-        "--web-viewer-port",
-        str(web_port),
-        "--port",
-        str(grpc_port),
-        str(Path(path).resolve()),
-    ]
+    exe, rrd = str(rerun_executable()), str(Path(path).resolve())
+    ports = ["--web-viewer-port", str(web_port), "--port", str(grpc_port)]
+    return [exe, "--serve-web", "--bind", LOOPBACK, *ports, rrd]
 
 
 def stop_group(proc: subprocess.Popen, *, grace_s: float = 5.0) -> None:

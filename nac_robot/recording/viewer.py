@@ -82,12 +82,6 @@ def display_available() -> bool:
     return display_problem() is None
 
 
-def _rerun_command_name() -> str:
-    """``rerun`` as a user would type it: the venv's console script if there is one."""
-    script = Path(sys.executable).parent / "rerun"
-    return str(script) if script.exists() else str(rerun_executable())
-
-
 def serve_instructions(
     path: str | Path,
     *,
@@ -99,7 +93,9 @@ def serve_instructions(
     viewer served on this machine's loopback only, both ports forwarded by an SSH tunnel."""
     p = Path(path)
     args = serve_web_command(p, web_port=web_port, grpc_port=grpc_port)
-    cmd = shlex.join([_rerun_command_name(), *args[1:]])
+    script = Path(sys.executable).parent / "rerun"  # the venv's console script, as a user types it
+    rerun = str(script) if script.exists() else args[0]
+    cmd = shlex.join([rerun, *args[1:]])
     return (
         f"{why}: serve {p} to a browser with rerun's web viewer.\n"
         f"  1. On this machine:  {cmd}\n"
