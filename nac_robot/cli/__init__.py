@@ -93,8 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Natural Actor-Critic for motor-skill learning: a 7-DOF arm hits a T-ball.",
         epilog="nac-robot COMMAND --help lists the options of COMMAND.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineErrorParser)
-    sub.required = True
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=_OneLineErrorParser, required=True
+    )
     for name, command in COMMANDS.items():
         sub.add_parser(name, help=command.help, add_help=False)
     return parser
@@ -112,11 +113,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(module.run(module.parse(args[1:], prog=prog)))
     except SystemExit as exc:  # --help, or a usage error already printed
         return exc.code if isinstance(exc.code, int) else 0
-    except UsageError as exc:
-        print(f"{prog}: error: {exc} (see {prog} --help)", file=sys.stderr)
-        return 2
     except NacRobotError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        see = f" (see {prog} --help)" if isinstance(exc, UsageError) else ""
+        print(f"{prog}: error: {exc}{see}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

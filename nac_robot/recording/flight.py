@@ -47,14 +47,9 @@ MARKER_THICKNESS_M = 0.004
 
 @dataclass(frozen=True)
 class Flight:
-    """A body of the model that flies (e.g. the ball), as a rollout's recording draws it.
-
-    Attributes:
-        body: A body with a free joint.
-        landing_m: Where its centre came down, world frame [m]; the rollout's recording ends
-            there. None: it did not land.
-        label: Text beside the landing marker (e.g. ``"7.88 m"``).
-    """
+    """A body of the model with a free joint that flies (e.g. the ball), as a rollout's recording
+    draws it: ``landing_m`` is where its centre came down, world frame [m], and where the
+    recording ends (None: it did not land), ``label`` the text beside the landing marker."""
 
     body: str
     landing_m: tuple[float, float, float] | None = None

@@ -140,16 +140,9 @@ def collect_geoms(
             k += 1
             entity = f"{body_entities[body]}/{leaf}_{k}"
         used.add(entity)
-        visuals.append(
-            GeomVisual(
-                entity=entity,
-                geom_id=g,
-                body_id=body,
-                pos=np.array(m.geom_pos[g], dtype=np.float64),
-                quat_wxyz=np.array(m.geom_quat[g], dtype=np.float64),
-                archetype=archetype,
-            )
-        )
+        pos = np.array(m.geom_pos[g], dtype=np.float64)
+        quat_wxyz = np.array(m.geom_quat[g], dtype=np.float64)
+        visuals.append(GeomVisual(entity, g, body, pos, quat_wxyz, archetype))
     return DrawnGeoms(visuals, body_entities, skipped)
 
 

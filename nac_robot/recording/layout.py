@@ -124,8 +124,7 @@ class Tab:
     def container(self) -> rrb.Container | rrb.View:
         if len(self.plots) == 1:
             return self.plots[0].view()
-        views = [p.view() for p in self.plots]
-        return rrb.Grid(*views, name=self.name, grid_columns=self.columns)
+        return rrb.Grid(*(p.view() for p in self.plots), name=self.name, grid_columns=self.columns)
 
 
 @dataclass(frozen=True)
@@ -157,21 +156,14 @@ def blueprint(
     ``eye`` (None: rerun frames the scene), the plots beside it, and under them the tabs and one
     with the joint angles (``joints/*``), which on ``sim_time`` shows ``joints_window_s`` [s]
     before the time cursor (None: everything); the other panels collapsed."""
-    window = None
+    windows = None
     if joints_window_s is not None:
-        window = rrb.VisibleTimeRange(
-            TIMELINE_SIM_TIME,
-            start=rrb.TimeRangeBoundary.cursor_relative(seconds=-joints_window_s),
-            end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0),
-        )
-    joints = rrb.TimeSeriesView(
-        origin="joints", name="joint angles [rad]", time_ranges=None if window is None else [window]
-    )
-    tabs = [*(t.container() for t in layout.tabs), joints]
-    column: Sequence[rrb.Container | rrb.View] = [
-        *(p.view() for p in layout.plots),
-        rrb.Tabs(*tabs),
-    ]
+        cursor = rrb.TimeRangeBoundary.cursor_relative
+        start, end = cursor(seconds=-joints_window_s), cursor(seconds=0.0)
+        windows = [rrb.VisibleTimeRange(TIMELINE_SIM_TIME, start=start, end=end)]
+    joints = rrb.TimeSeriesView(origin="joints", name="joint angles [rad]", time_ranges=windows)
+    tabs = rrb.Tabs(*(t.container() for t in layout.tabs), joints)
+    column: Sequence[rrb.Container | rrb.View] = [*(p.view() for p in layout.plots), tabs]
     shares = [1.0] * len(layout.plots) + [1.6 if layout.tabs else 1.0]
     return rrb.Blueprint(
         rrb.Horizontal(

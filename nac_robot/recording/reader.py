@@ -148,18 +148,12 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
         episodes[entity] = np.unique(ep[ep >= 0])
         scalar_col = f"/{entity}:Scalars:scalars"
         if scalar_col in cols:
-            scalars[entity] = ScalarSeries(
-                ep, sim_t, table.first_values(scalar_col, order, 1)[:, 0], upd
-            )
+            values = table.first_values(scalar_col, order, 1)[:, 0]
+            scalars[entity] = ScalarSeries(ep, sim_t, values, upd)
         t_col, q_col = f"/{entity}:Transform3D:translation", f"/{entity}:Transform3D:quaternion"
         if t_col in cols and q_col in cols:
-            poses[entity] = BodyPoses(
-                ep,
-                sim_t,
-                table.first_values(t_col, order, 3),
-                table.first_values(q_col, order, 4),
-                upd,
-            )
+            trans, quat = table.first_values(t_col, order, 3), table.first_values(q_col, order, 4)
+            poses[entity] = BodyPoses(ep, sim_t, trans, quat, upd)
 
     static_poses: dict[str, StaticPose] = {}
     if static_entities:
@@ -209,22 +203,14 @@ class _IndexedTable:
             ns = col.to_numpy(zero_copy_only=False).astype(np.float64)
             valid = ~col.is_null().to_numpy(zero_copy_only=False)
             self.sim_time_s = np.where(valid, ns * 1e-9, np.nan)
-        self._masks: dict[str, np.ndarray] = {}
-
-    def _column_mask(self, col: str) -> np.ndarray:
-        if col not in self._masks:
-            if col in self.table.column_names:
-                null = self.table.column(col).is_null().to_numpy(zero_copy_only=False)
-                self._masks[col] = ~np.asarray(null, dtype=bool)
-            else:
-                self._masks[col] = np.zeros(self.table.num_rows, dtype=bool)
-        return self._masks[col]
 
     def mask(self, cols: Sequence[str]) -> np.ndarray:
         """Rows where any of ``cols`` holds data. -> (R,) bool."""
         out = np.zeros(self.table.num_rows, dtype=bool)
         for c in cols:
-            out |= self._column_mask(c)
+            if c in self.table.column_names:
+                null = self.table.column(c).is_null().to_numpy(zero_copy_only=False)
+                out |= ~np.asarray(null, dtype=bool)
         return out
 
     def first_values(self, col: str, rows: np.ndarray, width: int) -> np.ndarray:

@@ -66,9 +66,7 @@ def display_problem() -> str | None:
     if sys.platform in ("darwin", "win32"):
         return None
     wayland, x11 = os.environ.get("WAYLAND_DISPLAY"), os.environ.get("DISPLAY")
-    if wayland and _wayland_reachable(wayland):
-        return None
-    if x11 and _x_server_reachable(x11):
+    if (wayland and _wayland_reachable(wayland)) or (x11 and _x_server_reachable(x11)):
         return None
     if x11:
         return f"no X server answers at DISPLAY={x11}"

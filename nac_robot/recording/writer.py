@@ -320,11 +320,9 @@ class EpisodeRecorder:
         indexes = slot.indexes(t)
         self._log_bodies(qpos[idx], indexes)
         for name, adr in self.joints:
-            self._rec.send_columns(
-                f"joints/{entity_path(name, name)}",
-                indexes=indexes,
-                columns=rr.Scalars.columns(scalars=qpos[idx, adr]),
-            )
+            angles = rr.Scalars.columns(scalars=qpos[idx, adr])
+            entity = f"joints/{entity_path(name, name)}"
+            self._rec.send_columns(entity, indexes=indexes, columns=angles)
         if flight is not None:
             kept_start = None if start is None else int(np.searchsorted(idx, start))
             self._log_flight(flight, slot, t, qpos[idx], kept_start)
@@ -345,13 +343,8 @@ class EpisodeRecorder:
             xpos[row] = d.xpos[self.moving_bodies]
             xquat[row] = d.xquat[self.moving_bodies]
         for col, b in enumerate(self.moving_bodies):
-            self._rec.send_columns(
-                self.body_entities[b],
-                indexes=indexes,
-                columns=rr.Transform3D.columns(
-                    translation=xpos[:, col], quaternion=xyzw(xquat[:, col])
-                ),
-            )
+            pose = rr.Transform3D.columns(translation=xpos[:, col], quaternion=xyzw(xquat[:, col]))
+            self._rec.send_columns(self.body_entities[b], indexes=indexes, columns=pose)
 
     def _log_flight(
         self, flight: fl.Flight, slot: Slot, t: np.ndarray, frames: np.ndarray, start: int | None
@@ -411,11 +404,8 @@ class EpisodeRecorder:
             strips = rr.LineStrips3D([pts], colors=colors, radii=[radius_m])
             self._rec.log(entity, strips, static=True)
         else:
-            self._rec.send_columns(
-                entity,
-                indexes=at.indexes(np.zeros(1)),
-                columns=rr.LineStrips3D.columns(strips=[pts], colors=colors, radii=[radius_m]),
-            )
+            columns = rr.LineStrips3D.columns(strips=[pts], colors=colors, radii=[radius_m])
+            self._rec.send_columns(entity, indexes=at.indexes(np.zeros(1)), columns=columns)
         if self.flush_each:
             self.flush()
 

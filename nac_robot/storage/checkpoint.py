@@ -34,12 +34,9 @@ _META_KEY = "__meta__"
 
 
 def config_fingerprint(values: Mapping[str, JSON]) -> str:
-    """SHA-256 (hex) of the canonical JSON of ``values`` (sorted keys, no whitespace).
-
-    Pass only the settings that change the result of a run (seed, batch size, step size, the
-    initial primitive's digest ...), not those that may differ between a run and its resumption
-    (episode budget, output folder, thread count).
-    """
+    """SHA-256 (hex) of the canonical JSON of ``values``: only the settings that change the result
+    of a run (seed, batch size, step size, the initial primitive's digest ...), not those that may
+    differ between a run and its resumption (episode budget, output folder, thread count)."""
     try:
         text = canonical_json(values)
     except (TypeError, ValueError) as exc:
@@ -72,10 +69,8 @@ def _payload_digest(arrays: Mapping[str, np.ndarray], meta_state: Any) -> str:
     h.update(json.dumps(meta_state, sort_keys=True, separators=(",", ":")).encode())
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name])
-        h.update(name.encode())
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
+        for part in (name.encode(), str(a.dtype).encode(), str(a.shape).encode(), a.tobytes()):
+            h.update(part)
     return h.hexdigest()
 
 
@@ -89,11 +84,9 @@ def save_checkpoint(
     """Write a checkpoint atomically: ``fingerprint`` is :func:`config_fingerprint` of the run's
     configuration, ``arrays`` named numpy arrays (no name starting with ``__``), ``meta`` the
     JSON-serialisable state (numbers, strings, lists, dicts; no NaN)."""
-    for name in arrays:
-        if name.startswith("__"):
-            raise CheckpointError(
-                f"array name {name!r} is reserved (names must not start with '__')"
-            )
+    bad = next((name for name in arrays if name.startswith("__")), None)
+    if bad is not None:
+        raise CheckpointError(f"array name {bad!r} is reserved (names must not start with '__')")
     arrays = {k: np.asarray(v) for k, v in arrays.items()}
     state = dict(meta)
     header = {
@@ -130,8 +123,6 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
             if _META_KEY not in names:
                 raise CheckpointError(f"checkpoint {path} has no {_META_KEY} record; {hint}")
             data = {name: np.array(npz[name]) for name in names}
-    except CheckpointError:
-        raise
     except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as exc:
         raise CheckpointError(f"checkpoint {path} is truncated or corrupt ({exc}); {hint}") from exc
     try:

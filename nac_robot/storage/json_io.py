@@ -50,17 +50,12 @@ def canonical_json(value: JSON) -> str:
 
 def write_json(path: str | Path, value: object, *, indent: int = 1) -> None:
     """Write :func:`jsonable` of ``value`` to ``path`` atomically, one trailing newline."""
-    text = json.dumps(jsonable(value), indent=indent, allow_nan=False) + "\n"
-    atomic_write_text(path, text)
+    atomic_write_text(path, json.dumps(jsonable(value), indent=indent, allow_nan=False) + "\n")
 
 
 def read_json(path: str | Path) -> JSON:
-    """Read a JSON file.
-
-    Raises:
-        InvalidInputError: The file does not exist.
-        CheckpointError: The file is not valid JSON (torn or hand-edited).
-    """
+    """Read a JSON file: :class:`InvalidInputError` where it does not exist,
+    :class:`CheckpointError` where it is not valid JSON (torn or hand-edited)."""
     try:
         return json.loads(Path(path).read_text())
     except FileNotFoundError as exc:
