@@ -52,8 +52,8 @@ def parse(
     Args:
         prog: the program name shown in the help and in errors (``nac-robot learn-swing``).
         description: the help's description (default: the class docstring).
-        prefixed: the dataclass fields of ``cls`` whose options keep the field's name as their
-            prefix (``reward`` -> ``--reward.miss``); those of every other one have none.
+        prefixed: the dataclass fields whose options keep the field's name as prefix
+            (``reward`` -> ``--reward.miss``; see the module docstring).
 
     Raises:
         UsageError: the arguments do not describe a valid instance; the message is one line.

@@ -5,11 +5,9 @@ in it unless told otherwise, which for a 200 m ground plane puts the arm in a si
 3D view opens from a camera of the MuJoCo model (:func:`eye_from_camera`), on a solid background
 colour that neither the ground, the robot nor a white ball share, without the line grid (the
 ground is drawn). Beside it, one time-series view per :class:`Plot`, each with a title that says
-its units, so that no plot mixes quantities of different scales.
-
-rerun 0.41 plots every time-series view against the one timeline selected in the time panel (a
-view has no timeline of its own), so a value meant for a plot carries every timeline it is to be
-read against (see :mod:`nac_robot.recording.writer`).
+its units, so that no plot mixes quantities of different scales. rerun 0.41 plots every view
+against the timeline selected in the time panel (:mod:`nac_robot.recording.writer` says what
+follows for the values logged).
 """
 
 from __future__ import annotations

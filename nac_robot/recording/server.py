@@ -182,8 +182,7 @@ class WebViewerServer:
             self.stop()
             if not retry or attempt == self.attempts - 1:
                 break
-        tail = self.log_tail(300).splitlines()
-        why = tail[-1] if tail else "no output"
+        why = (self.log_tail(300).splitlines() or ["no output"])[-1]
         if "Address already in use" in self.log_tail():
             raise PortInUseError(
                 f"port {self.web_port} or {self.grpc_port} on 127.0.0.1 was taken by another "
