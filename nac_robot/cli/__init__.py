@@ -1,11 +1,11 @@
-"""The ``nac-robot`` command line: one sub-command per job, one vocabulary of options.
+"""The ``nac-robot`` command line: one sub-command per job, one vocabulary of options."""
 
-Each sub-command's module here (:data:`COMMANDS`) has ``parse(argv, prog)``, giving a dataclass
-whose fields are the options (:mod:`nac_robot.cli.options`), and ``run(args)`` -> exit code. Only
-the sub-command that runs is imported, after :func:`configure_process`, so ``nac-robot --help``
-needs no simulator. A :class:`~nac_robot.errors.NacRobotError` is printed as one line
-(``nac-robot COMMAND: error: ...``) with exit code 2, never as a traceback.
-"""
+# Each sub-command lives in its own module here (COMMANDS) and exposes parse(argv, prog) -> its
+# arguments, a dataclass whose fields are the options (nac_robot.cli.options), and run(args) ->
+# exit code. Only the sub-command that runs is imported, after the process settings are made
+# (configure_process), so `nac-robot --help` needs no simulator. Errors the user caused are raised
+# as NacRobotError and printed here as one line ("nac-robot COMMAND: error: ...") with exit
+# code 2, never as a traceback.
 
 from __future__ import annotations
 
