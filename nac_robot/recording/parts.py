@@ -5,18 +5,17 @@ How rerun-sdk 0.41.0 behaves here (``tests/test_recording.py`` checks it):
 * A writer killed with SIGKILL leaves a file with no RRD footer: ``rerun rrd verify`` fails on the
   missing footer, ``rerun rrd verify --check-footers false`` passes, ``rerun rrd stats`` and the
   catalog server read it; a chunk cut off mid-write is dropped, the ones before it are kept.
-* rerun cannot append to an existing ``.rrd``: ``save`` truncates, and concatenated files are
-  rejected by the catalog server ("More than one RRD manifest"). A resumed run therefore writes one
-  part file per chunk of work into a folder (:class:`RecordingParts`), every part under the same
-  recording id, and :func:`merge_recordings` assembles them into one file, atomically. The viewer
-  also opens the parts directly (``rerun parts/*.rrd``) as one recording.
+* rerun cannot append to an ``.rrd``: ``save`` truncates, and the catalog server rejects
+  concatenated files ("More than one RRD manifest"). A resumed run therefore writes one part file
+  per chunk of work into a folder (:class:`RecordingParts`), all under one recording id, and
+  :func:`merge_recordings` assembles them into one file, atomically. The viewer also opens the
+  parts directly (``rerun parts/*.rrd``) as one recording.
 * Every ``send_columns`` call is a chunk of its own (the SDK's batcher does not merge them), so a
-  file written rollout by rollout holds hundreds of times more chunks than it needs, which makes
-  it larger and slower to load. :func:`merge_recordings` therefore merges with
-  ``rerun rrd optimize``, which compacts the chunks to the lower bound ``rerun rrd stats`` reports
-  (:func:`chunk_stats`) and keeps the recording id and the blueprint.
-* Each part also stores where it ended on the ``sim_time`` timeline (``part_NNNNN.json``), so the
-  next part, written by a resumed process too, continues the clock there.
+  file written rollout by rollout holds hundreds of times more chunks than it needs (larger,
+  slower to load). ``rerun rrd optimize`` compacts them to the lower bound ``rerun rrd stats``
+  reports (:func:`chunk_stats`), keeping the recording id and the blueprint.
+* Each part stores where it ended on ``sim_time`` (``part_NNNNN.json``), so the next part, from a
+  resumed process too, continues the clock there.
 """
 
 from __future__ import annotations
@@ -34,6 +33,7 @@ import mujoco
 from nac_robot.errors import InvalidInputError, NacRobotError
 from nac_robot.recording.common import run_rerun_cli
 from nac_robot.recording.writer import EpisodeRecorder
+from nac_robot.storage.atomic import atomic_write_text
 
 
 class PartRecorder(EpisodeRecorder):
@@ -48,23 +48,16 @@ class PartRecorder(EpisodeRecorder):
         if self._closed:
             return
         super().close()
-        tmp = self.clock_file.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"sim_time_end_s": self.clock_s}) + "\n")
-        os.replace(tmp, self.clock_file)
+        atomic_write_text(self.clock_file, json.dumps({"sim_time_end_s": self.clock_s}) + "\n")
 
 
 class RecordingParts:
     """One recording kept as numbered part files in a folder, for runs that may be killed.
 
-    Each part (e.g. one learning update's episodes) is its own ``.rrd`` with the static geometry
-    and blueprint, all parts under one recording id (kept in ``recording_id.txt`` so a resumed
-    process reuses it). Re-opening part ``i`` truncates it, so an update that was cut off by a kill
-    and is re-run on resume is logged exactly once; :meth:`discard_from` drops parts past the
-    resume point. :meth:`merge` writes the completed parts into one ``.rrd`` atomically.
-
-    Args:
-        directory: folder of the part files (created).
-        application_id: rerun application id of every part.
+    Each part (e.g. one learning update's episodes) is its own ``.rrd``, all under one recording
+    id (kept in ``recording_id.txt`` so a resumed process reuses it). Re-opening part ``i``
+    truncates it, so an update cut off by a kill and re-run on resume is logged exactly once;
+    :meth:`discard_from` drops parts past the resume point. ``directory`` is created.
     """
 
     PATTERN = "part_{index:05d}.rrd"
@@ -83,9 +76,7 @@ class RecordingParts:
                 )
         else:
             self.recording_id = uuid.uuid4().hex
-            tmp = id_file.with_suffix(".tmp")
-            tmp.write_text(self.recording_id + "\n")
-            os.replace(tmp, id_file)
+            atomic_write_text(id_file, self.recording_id + "\n")
 
     def part_path(self, index: int) -> Path:
         """Path of part ``index`` (>= 0)."""
@@ -134,12 +125,8 @@ class RecordingParts:
 
     def indices(self) -> list[int]:
         """Indices of the part files present, ascending."""
-        found = []
-        for p in self.directory.glob("part_*.rrd"):
-            m = re.fullmatch(r"part_(\d+)\.rrd", p.name)
-            if m:
-                found.append(int(m.group(1)))
-        return sorted(found)
+        found = (re.fullmatch(r"part_(\d+)\.rrd", p.name) for p in self.directory.glob("part_*"))
+        return sorted(int(m[1]) for m in found if m)
 
     def paths(self) -> list[Path]:
         """The part files present, in index order."""
@@ -158,9 +145,8 @@ class RecordingParts:
 
 
 def merge_recordings(paths: Sequence[str | Path], out_path: str | Path) -> Path:
-    """Merge ``.rrd`` files into one, its chunks compacted, with ``rerun rrd optimize``, written to
-    a temporary file in the same folder and renamed over ``out_path``, so readers never see a
-    half-written file. One file is compacted alone.
+    """Merge ``.rrd`` files (or compact one) with ``rerun rrd optimize`` into a temporary file in
+    the same folder, renamed over ``out_path``, so readers never see a half-written file.
 
     Files without a footer (from a killed writer) are read as far as they are intact
     (``--continue-on-error``); the output has a footer.
@@ -222,11 +208,8 @@ def _integer(text: str) -> int:
 
 
 def parse_chunk_stats(text: str) -> ChunkStats:
-    """The chunk figures in the output of ``rerun rrd stats``.
-
-    Raises:
-        NacRobotError: the text has no "theoretical lower bound" / "effective" lines.
-    """
+    """The chunk figures in the output of ``rerun rrd stats`` (its "theoretical lower bound" and
+    "effective" lines; a :class:`NacRobotError` without them)."""
     lower = re.search(r"theoretical lower bound:\s*" + _NUMBER + r"\s*chunks", text)
     eff = re.search(r"effective:\s*" + _NUMBER + r"\s*chunks\s*\(([0-9.]+)\s*\u00d7\)", text)
     if lower is None or eff is None:
@@ -235,11 +218,8 @@ def parse_chunk_stats(text: str) -> ChunkStats:
 
 
 def chunk_stats(path: str | Path) -> ChunkStats:
-    """``rerun rrd stats`` of one file: its chunks against the lower bound.
-
-    Raises:
-        InvalidInputError: no such file, or rerun cannot read it.
-    """
+    """``rerun rrd stats`` of one file: its chunks against the lower bound (an
+    :class:`InvalidInputError` where there is no such file or rerun cannot read it)."""
     p = Path(path)
     if not p.is_file():
         raise InvalidInputError(f"recording {p} does not exist")

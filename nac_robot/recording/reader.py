@@ -80,22 +80,12 @@ class RecordingContents:
         return int(self.episodes.get(entity, np.empty(0)).size)
 
 
-def _strip(entity_path: str) -> str:
-    return entity_path.lstrip("/")
-
-
 def read_recording(path: str | Path | Sequence[str | Path]) -> RecordingContents:
     """Read an ``.rrd`` (or a folder of them, or a list) back through a local catalog server.
 
-    The server (``rr.server.Server``) binds 127.0.0.1 on a free port and is shut down before
-    returning. Several files are first merged (:func:`merge_recordings`) into a temporary file,
-    because the server keeps only the first file of each recording id. A killed writer's
-    footer-less file reads back with every chunk that was completely written.
-
-    Returns:
-        Entity paths, static/temporal entities, per temporal entity the number of rows and the
-        distinct ``episode`` values, every ``Scalars`` entity as a :class:`ScalarSeries` and every
-        ``Transform3D`` entity with temporal data as :class:`BodyPoses`.
+    The server binds 127.0.0.1 on a free port and is shut down before returning. Several files are
+    first merged (:func:`merge_recordings`) into a temporary file. A killed writer's footer-less
+    file reads back with every chunk that was completely written.
     """
     if isinstance(path, str | Path):
         p = Path(path)
@@ -114,8 +104,7 @@ def read_recording(path: str | Path | Sequence[str | Path]) -> RecordingContents
         except Exception as exc:  # the server raises plain exceptions on unreadable files
             raise InvalidInputError(f"rerun cannot load {[str(f) for f in files]}: {exc}") from exc
         with server:
-            contents = _query(server, tuple(files))
-    return contents
+            return _query(server, tuple(files))
 
 
 def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingContents:
@@ -129,7 +118,7 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
     for col in schema.component_columns():
         if col.is_property or col.entity_path.startswith("/__properties"):
             continue
-        entity = _strip(col.entity_path)
+        entity = col.entity_path.lstrip("/")
         components.setdefault(entity, []).append(col.component)
         if col.is_static:
             static_entities.add(entity)
@@ -147,35 +136,24 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
         # share an index value, and with them their other timelines' values.
         cols = temporal_columns[entity]
         only = dataset.filter_contents([f"/{entity}"])
-        table = None
-        for timeline in order_of:
-            candidate = _IndexedTable(only.reader(index=timeline).to_arrow_table())
-            if candidate.mask(cols).any():
-                table = candidate
-                break
+        tables = (_IndexedTable(only.reader(index=t).to_arrow_table()) for t in order_of)
+        table = next((t for t in tables if t.mask(cols).any()), None)  # the first with its rows
         if table is None:
             rows[entity], episodes[entity] = 0, np.empty(0, dtype=np.int64)
             continue
-        mask = table.mask(cols)
-        order = np.flatnonzero(mask)
+        order = np.flatnonzero(table.mask(cols))
         order = order[np.lexsort((table.episode[order], table.sim_time_s[order]))]
         rows[entity] = int(order.size)
         ep, sim_t, upd = table.episode[order], table.sim_time_s[order], table.update[order]
         episodes[entity] = np.unique(ep[ep >= 0])
         scalar_col = f"/{entity}:Scalars:scalars"
         if scalar_col in cols:
-            scalars[entity] = ScalarSeries(
-                ep, sim_t, table.first_values(scalar_col, order, 1)[:, 0], upd
-            )
+            values = table.first_values(scalar_col, order, 1)[:, 0]
+            scalars[entity] = ScalarSeries(ep, sim_t, values, upd)
         t_col, q_col = f"/{entity}:Transform3D:translation", f"/{entity}:Transform3D:quaternion"
         if t_col in cols and q_col in cols:
-            poses[entity] = BodyPoses(
-                ep,
-                sim_t,
-                table.first_values(t_col, order, 3),
-                table.first_values(q_col, order, 4),
-                upd,
-            )
+            trans, quat = table.first_values(t_col, order, 3), table.first_values(q_col, order, 4)
+            poses[entity] = BodyPoses(ep, sim_t, trans, quat, upd)
 
     static_poses: dict[str, StaticPose] = {}
     if static_entities:
@@ -190,10 +168,9 @@ def _query(server: rr.server.Server, files: tuple[Path, ...]) -> RecordingConten
                     quaternion = static.first_values(q_col, row, 4)[0]
                 static_poses[entity] = StaticPose(translation, quaternion)
 
-    segment_ids = tuple(dataset.segment_ids())
     return RecordingContents(
         paths=files,
-        recording_ids=segment_ids,
+        recording_ids=tuple(dataset.segment_ids()),
         timelines=timelines,
         entity_paths=tuple(sorted(components)),
         static_entities=frozenset(static_entities),
@@ -214,36 +191,26 @@ class _IndexedTable:
         self.table = table
         names = set(table.column_names)
         n = table.num_rows
-        self.episode = np.full(n, -1, dtype=np.int64)  # (R,)
-        self.update = np.full(n, -1, dtype=np.int64)  # (R,)
+        self.episode, self.update = (  # (R,) each; -1 where a row has no value
+            table.column(t).cast(pa.int64()).fill_null(-1).to_numpy()
+            if t in names
+            else np.full(n, -1, dtype=np.int64)
+            for t in (TIMELINE_EPISODE, TIMELINE_UPDATE)
+        )
         self.sim_time_s = np.full(n, np.nan)  # (R,) [s]
-        if TIMELINE_EPISODE in names:
-            col = table.column(TIMELINE_EPISODE).cast(pa.int64())
-            self.episode = col.fill_null(-1).to_numpy()
-        if TIMELINE_UPDATE in names:
-            col = table.column(TIMELINE_UPDATE).cast(pa.int64())
-            self.update = col.fill_null(-1).to_numpy()
         if TIMELINE_SIM_TIME in names:
             col = table.column(TIMELINE_SIM_TIME).cast(pa.int64())  # [ns]
             ns = col.to_numpy(zero_copy_only=False).astype(np.float64)
             valid = ~col.is_null().to_numpy(zero_copy_only=False)
             self.sim_time_s = np.where(valid, ns * 1e-9, np.nan)
-        self._masks: dict[str, np.ndarray] = {}
-
-    def _column_mask(self, col: str) -> np.ndarray:
-        if col not in self._masks:
-            if col in self.table.column_names:
-                null = self.table.column(col).is_null().to_numpy(zero_copy_only=False)
-                self._masks[col] = ~np.asarray(null, dtype=bool)
-            else:
-                self._masks[col] = np.zeros(self.table.num_rows, dtype=bool)
-        return self._masks[col]
 
     def mask(self, cols: Sequence[str]) -> np.ndarray:
         """Rows where any of ``cols`` holds data. -> (R,) bool."""
         out = np.zeros(self.table.num_rows, dtype=bool)
         for c in cols:
-            out |= self._column_mask(c)
+            if c in self.table.column_names:
+                null = self.table.column(c).is_null().to_numpy(zero_copy_only=False)
+                out |= ~np.asarray(null, dtype=bool)
         return out
 
     def first_values(self, col: str, rows: np.ndarray, width: int) -> np.ndarray:
@@ -259,8 +226,7 @@ class _IndexedTable:
                 flat = first.flatten().to_numpy(zero_copy_only=False)
                 return flat.astype(np.float64).reshape(-1, width)
         out = np.full((len(cells), width), np.nan)
-        cells = cells.to_pylist()
-        for i, cell in enumerate(cells):
+        for i, cell in enumerate(cells.to_pylist()):
             if cell:
                 out[i] = cell[0]
         return out

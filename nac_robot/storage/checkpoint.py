@@ -6,13 +6,11 @@ A checkpoint is one ``.npz`` file (a zip archive, no pickles) holding
   SHA-256 digest of the payload, and the JSON-able part of the state (update index, history ...);
 * one array per named numpy array of the state (e.g. the learner's ``theta``).
 
-Writing is atomic: the file is written under a temporary name in the same folder, flushed to disk
-(``fsync``) and moved over the old one with :func:`os.replace`, so a process killed at any instant
-leaves either the previous complete checkpoint or the new complete one, never a torn file.
-
-Reading verifies everything and raises :class:`~nac_robot.errors.CheckpointError` (never a silent
-restart) for a truncated or corrupt file (zip CRC, payload digest), a file of another format
-version, or one written by a run with a different configuration (fingerprint mismatch).
+Writing is atomic (:mod:`nac_robot.storage.atomic`): a process killed at any instant leaves the
+previous complete checkpoint or the new one, never a torn file. Reading verifies everything and
+raises :class:`~nac_robot.errors.CheckpointError` (never a silent restart) for a truncated or
+corrupt file (zip CRC, payload digest), a file of another format version, or one written by a
+run with a different configuration (fingerprint mismatch).
 """
 
 from __future__ import annotations
@@ -36,12 +34,9 @@ _META_KEY = "__meta__"
 
 
 def config_fingerprint(values: Mapping[str, JSON]) -> str:
-    """SHA-256 (hex) of the canonical JSON of ``values`` (sorted keys, no whitespace).
-
-    Pass only the settings that change the result of a run (seed, batch size, step size, the
-    initial primitive's digest ...), not those that may differ between a run and its resumption
-    (episode budget, output folder, thread count).
-    """
+    """SHA-256 (hex) of the canonical JSON of ``values``: only the settings that change the result
+    of a run (seed, batch size, step size, the initial primitive's digest ...), not those that may
+    differ between a run and its resumption (episode budget, output folder, thread count)."""
     try:
         text = canonical_json(values)
     except (TypeError, ValueError) as exc:
@@ -74,10 +69,8 @@ def _payload_digest(arrays: Mapping[str, np.ndarray], meta_state: Any) -> str:
     h.update(json.dumps(meta_state, sort_keys=True, separators=(",", ":")).encode())
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name])
-        h.update(name.encode())
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
+        for part in (name.encode(), str(a.dtype).encode(), str(a.shape).encode(), a.tobytes()):
+            h.update(part)
     return h.hexdigest()
 
 
@@ -88,26 +81,19 @@ def save_checkpoint(
     arrays: Mapping[str, np.ndarray],
     meta: Mapping[str, JSON],
 ) -> None:
-    """Write a checkpoint atomically.
-
-    Args:
-        path: destination ``.npz`` file.
-        fingerprint: :func:`config_fingerprint` of the run's configuration.
-        arrays: named numpy arrays (names must not start with ``__``).
-        meta: JSON-serialisable state (numbers, strings, lists, dicts; no NaN).
-    """
-    for name in arrays:
-        if name.startswith("__"):
-            raise CheckpointError(
-                f"array name {name!r} is reserved (names must not start with '__')"
-            )
+    """Write a checkpoint atomically: ``fingerprint`` is :func:`config_fingerprint` of the run's
+    configuration, ``arrays`` named numpy arrays (no name starting with ``__``), ``meta`` the
+    JSON-serialisable state (numbers, strings, lists, dicts; no NaN)."""
+    bad = next((name for name in arrays if name.startswith("__")), None)
+    if bad is not None:
+        raise CheckpointError(f"array name {bad!r} is reserved (names must not start with '__')")
     arrays = {k: np.asarray(v) for k, v in arrays.items()}
-    meta_state = dict(meta)
+    state = dict(meta)
     header = {
         "format_version": FORMAT_VERSION,
         "fingerprint": fingerprint,
-        "digest": _payload_digest(arrays, meta_state),
-        "state": meta_state,
+        "digest": _payload_digest(arrays, state),
+        "state": state,
     }
     try:
         meta_bytes = json.dumps(header, sort_keys=True, allow_nan=False).encode()
@@ -120,16 +106,12 @@ def save_checkpoint(
 
 
 def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Checkpoint:
-    """Read and verify a checkpoint written by :func:`save_checkpoint`.
-
-    Args:
-        path: the ``.npz`` file.
-        fingerprint: if given, the checkpoint must have been written by a run with this
-            configuration fingerprint.
+    """Read and verify a checkpoint written by :func:`save_checkpoint`, by a run with the
+    configuration ``fingerprint`` if one is given.
 
     Raises:
         CheckpointError: missing, truncated or corrupt file, unknown format version, digest or
-            fingerprint mismatch. The message names the file and says what to do.
+            fingerprint mismatch; the message names the file and says what to do.
     """
     path = Path(path)
     if not path.is_file():
@@ -141,8 +123,6 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
             if _META_KEY not in names:
                 raise CheckpointError(f"checkpoint {path} has no {_META_KEY} record; {hint}")
             data = {name: np.array(npz[name]) for name in names}
-    except CheckpointError:
-        raise
     except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as exc:
         raise CheckpointError(f"checkpoint {path} is truncated or corrupt ({exc}); {hint}") from exc
     try:
@@ -165,8 +145,7 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
             f"checkpoint {path} was written by a run with a different configuration "
             f"(fingerprint {str(header.get('fingerprint'))[:12]}... != {fingerprint[:12]}...): "
             "use the same settings (seed, batch size, step size, exploration, primitive) to "
-            "resume, "
-            "or choose another output folder"
+            "resume, or choose another output folder"
         )
     return Checkpoint(fingerprint=str(header["fingerprint"]), arrays=data, meta=state)
 
