@@ -24,7 +24,7 @@ import tyro
 from nac_robot.cli import options
 from nac_robot.errors import InvalidInputError
 from nac_robot.recording import merge_recordings, open_viewer, serve_web
-from nac_robot.recording.server import resolve_port
+from nac_robot.recording.server import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, resolve_port
 from nac_robot.swing import replay
 from nac_robot.swing.replay import ReplayResult
 
@@ -146,8 +146,8 @@ def run(args: ReplayArgs) -> int:
             f"run folder {run_dir} does not exist; run `make learn-swing` first"
         )
     if args.serve:  # a port that is taken: say so now, before any work
-        resolve_port(args.web_port, 9090, "--web-port")
-        resolve_port(args.grpc_port, 9876, "--grpc-port")
+        resolve_port(args.web_port, DEFAULT_WEB_PORT, "--web-port")
+        resolve_port(args.grpc_port, DEFAULT_GRPC_PORT, "--grpc-port")
     if args.episode is None and args.update is None and not args.final:
         return _show(_recording(run_dir), args)
     res = _replay(args)

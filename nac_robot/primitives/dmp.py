@@ -187,7 +187,6 @@ class DMP:
         w, g = self.unpack_params(np.asarray(theta, dtype=float))
         return self.replace(weights=w[0], goal=g[0])
 
-
     def arguments(self) -> dict[str, Any]:
         """The constructor arguments that make this primitive again (in field order)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}

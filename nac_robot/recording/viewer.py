@@ -117,13 +117,13 @@ def serve_web(
     server = WebViewerServer(p, web_port=web_port, grpc_port=grpc_port)
     with server:
         w, g = server.web_port, server.grpc_port
-        print(
-            f"Serving {p} on 127.0.0.1 (Ctrl-C stops). Open {server.url}\n"
-            f"From another computer: ssh -N -L {w}:localhost:{w} -L {g}:localhost:{g} "
-            "USER@THIS_HOST, then open the same address.",
-            flush=True,
-        )
-        try:
+        try:  # a Ctrl-C as soon as the address is printed stops it as cleanly as a later one
+            print(
+                f"Serving {p} on 127.0.0.1 (Ctrl-C stops). Open {server.url}\n"
+                f"From another computer: ssh -N -L {w}:localhost:{w} -L {g}:localhost:{g} "
+                "USER@THIS_HOST, then open the same address.",
+                flush=True,
+            )
             code = server.wait()
         except KeyboardInterrupt:
             return 0
