@@ -31,36 +31,26 @@ if TYPE_CHECKING:
     from nac_robot.swing.reward import RewardTerms, SwingRewardWeights, swing_reward
     from nac_robot.swing.task import BatchResult, SwingTask, TaskOutcome, TBallSwingTask
 
-_HOME = {
-    "LearnSwingConfig": "config",
-    "Demonstration": "demonstration",
-    "SwingDemoConfig": "demonstration",
-    "default_demonstration": "demonstration",
-    "load_demonstration": "demonstration",
-    "save_demonstration": "demonstration",
-    "IKResult": "ik",
-    "IKSettings": "ik",
-    "solve_ik": "ik",
-    "ImitationConfig": "imitation",
-    "ImitationSummary": "imitation",
-    "ensure_imitation": "imitation",
-    "run_imitation": "imitation",
-    "build_learner": "learn",
-    "build_task": "learn",
-    "learn_swing": "learn",
-    "run_learning": "loop",
-    "RunSummary": "records",
-    "Stopped": "records",
-    "ReplayResult": "replay",
-    "replay_episode": "replay",
-    "RewardTerms": "reward",
-    "SwingRewardWeights": "reward",
-    "swing_reward": "reward",
-    "BatchResult": "task",
-    "SwingTask": "task",
-    "TBallSwingTask": "task",
-    "TaskOutcome": "task",
+_EXPORTS = {
+    "config": ("LearnSwingConfig",),
+    "demonstration": (
+        "Demonstration",
+        "SwingDemoConfig",
+        "default_demonstration",
+        "load_demonstration",
+        "save_demonstration",
+    ),
+    "ik": ("IKResult", "IKSettings", "solve_ik"),
+    "imitation": ("ImitationConfig", "ImitationSummary", "ensure_imitation", "run_imitation"),
+    "learn": ("build_learner", "build_task", "learn_swing"),
+    "loop": ("run_learning",),
+    "records": ("RunSummary", "Stopped"),
+    "replay": ("ReplayResult", "replay_episode"),
+    "reward": ("RewardTerms", "SwingRewardWeights", "swing_reward"),
+    "task": ("BatchResult", "SwingTask", "TBallSwingTask", "TaskOutcome"),
 }
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+"""The module of each name this package exports."""
 
 
 def __getattr__(name: str) -> Any:

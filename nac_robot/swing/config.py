@@ -23,35 +23,30 @@ from nac_robot.swing.reward import SwingRewardWeights
 
 @dataclass(frozen=True)
 class LearnSwingConfig:
-    """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option).
-
-    The defaults are the configuration of the README's learn-swing figures; the README says how
-    they were chosen.
-    """
+    """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option); the
+    defaults are those of the README's learn-swing figures."""
 
     episodes: int = 500
-    """Budget of exploration episodes (rollouts the learner learns from). The run makes
-    ``episodes // batch_size`` updates. The mean policy is also simulated once per update and
-    once at the end, without exploration, to report its distance; those evaluation episodes are
-    not counted here (``summary.json`` reports them as ``evaluation_episodes``)."""
+    """Budget of exploration episodes (rollouts the learner learns from): ``episodes //
+    batch_size`` updates. The mean policy's evaluations without exploration, once per update and
+    once at the end, are not counted here (``summary.json``: ``evaluation_episodes``)."""
 
     learner: LearnerSettings = field(default_factory=ENACSettings)
     """The learner and its settings: by default episodic NAC's exploration, critic and actor
-    (:class:`nac_robot.learners.ENACSettings`); any learner of the registry
-    (:mod:`nac_robot.learners.registry`) runs the same way (the comparison does)."""
+    (:class:`nac_robot.learners.ENACSettings`); any learner of :mod:`nac_robot.learners.registry`
+    runs the same way."""
 
     n_basis: int = 0
-    """Basis functions per joint of the learned primitive; 0 keeps the imitation's. A smaller
-    number refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
+    """Basis functions per joint of the learned primitive; 0 keeps the imitation's, another number
+    refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
 
     learn_goal: bool = False
     """Learn the primitive's goal (end posture, 7 values) as well as its weights."""
 
     learn_duration: bool = True
     """Learn the swing's duration as well: one more parameter, the log time scale s of the
-    primitive (duration tau_0 exp(s), the joint paths unchanged in shape), explored with
-    Gaussian parameter noise of standard deviation duration_sigma. Speeding up the whole swing
-    is one direction in this parameter and about 70 directions in the weights."""
+    primitive (duration tau_0 exp(s), paths unchanged in shape), explored with Gaussian noise of
+    standard deviation duration_sigma; a faster swing is one direction here, ~70 in the weights."""
 
     duration_sigma: float = 0.1
     """Standard deviation of the log time scale's exploration (learn_duration): 0.1 varies the
@@ -162,21 +157,13 @@ class LearnSwingConfig:
         return cls(**kwargs)
 
     def fingerprint_values(self, initial_policy_digest: str) -> dict[str, Any]:
-        """What must be equal for a run to resume another: everything that changes the numbers.
-
-        Not included: the episode budget (a run stopped by its budget may be extended), the
-        folders, the thread count, recording and progress settings.
-        """
+        """What must be equal for a run to resume another: everything that changes the numbers;
+        not the episode budget (a run stopped by its budget may be extended), the folders, the
+        thread count, recording and progress settings."""
         d = self.to_json()
-        for k in (
-            "episodes",
-            "out_dir",
-            "imitation_dir",
-            "n_threads",
-            "record",
-            "record_max_frames",
-            "progress",
-        ):
+        for k in ("episodes", "out_dir", "imitation_dir", "n_threads", "progress"):
+            d.pop(k)
+        for k in ("record", "record_max_frames"):
             d.pop(k)
         d["initial_policy_sha256"] = initial_policy_digest
         return d

@@ -1,32 +1,19 @@
 """The demonstrated bat swing: the sweet spot's position and the bat's orientation over time.
 
 The paper's robot is first taught the T-ball swing by imitation (Peters & Schaal 2008, Sec. 4.2,
-Fig. 5(b)): a demonstrated movement is turned into joint paths and fitted into the motor
-primitives, which reinforcement learning then improves. This module holds the demonstration side
-of that first step, in Cartesian space and without a simulator:
+Fig. 5(b)); this module holds the demonstration side of that step, in Cartesian space and without
+a simulator: a generated swing (:func:`default_demonstration`: the sweet spot on a horizontal arc,
+its angle on a minimum-jerk profile from rest to rest, Flash & Hogan 1985, at the ball at contact
+moving along the field direction +x) or a user's own file (:func:`load_demonstration`).
 
-* :class:`SwingDemoConfig` and :func:`default_demonstration`: a generated, smooth swing. The sweet
-  spot travels along a horizontal circular arc at the height of the ball, its arc angle following a
-  minimum-jerk profile (Flash & Hogan 1985) from rest to rest; at the contact time it is at the
-  ball on the tee, moving along the field direction (+x) at the chosen speed, with the bat lying
-  across the field direction (radial to the arc, perpendicular to +x).
-* :func:`load_demonstration` / :func:`save_demonstration`: a user's own demonstration as a CSV or
-  NPZ file (format below), validated row by row.
-
-File format:
-**CSV**: a header line naming the columns ``t,x,y,z,qw,qx,qy,qz`` (any order; extra columns are
-ignored), then one row per sample: time ``t`` [s] (strictly increasing), the sweet spot's position
-``x,y,z`` [m] in the world frame (z up, field along +x), and the bat's orientation as a unit
-quaternion ``qw,qx,qy,qz`` (MuJoCo's scalar-first convention) of the sweet-spot site's frame in the
-world frame. Lines starting with ``#`` are comments.
-
+**CSV**: a header naming the columns ``t,x,y,z,qw,qx,qy,qz`` (any order; extra columns ignored),
+then one row per sample: time ``t`` [s] (strictly increasing), the sweet spot's position ``x,y,z``
+[m] in the world frame (z up, field along +x), and the orientation of the sweet-spot site's frame
+as a unit quaternion ``qw,qx,qy,qz`` (MuJoCo's scalar-first convention). ``#`` starts a comment.
 **NPZ**: arrays ``t`` (T,) [s], ``position`` (T, 3) [m] and ``quat_wxyz`` (T, 4).
 
-Errors name the sample (``row i``, 0-based; for a CSV also the file line) and what is wrong: a
-missing column or array, fewer than :data:`MIN_SAMPLES` samples, a non-finite value, time not
-strictly increasing, a quaternion whose norm is not 1 within :data:`QUAT_NORM_TOLERANCE`. A pose
-the arm cannot reach is reported by the inverse kinematics (:func:`nac_robot.swing.ik.solve_ik`),
-which knows the arm.
+Errors name the sample (``row i``, 0-based; for a CSV also the file line) and what is wrong. A pose
+the arm cannot reach is reported by the inverse kinematics (:func:`nac_robot.swing.ik.solve_ik`).
 """
 
 from __future__ import annotations
@@ -118,12 +105,11 @@ class Demonstration:
         n = max(int(math.ceil(self.duration_s / dt_s - 1e-9)) + 1, 2)
         t = self.t_s[0] + dt_s * np.arange(n)
         t[-1] = self.t_s[-1]
-        if n >= 2 and t[-1] <= t[-2]:  # the last step would be (numerically) empty
+        if t[-1] <= t[-2]:  # the last step would be (numerically) empty
             t = np.delete(t, -2)
         pos = np.stack([np.interp(t, self.t_s, self.position_m[:, k]) for k in range(3)], axis=1)
         slerp = Slerp(self.t_s, Rotation.from_quat(self.quat_wxyz, scalar_first=True))
-        quat = slerp(t).as_quat(scalar_first=True)
-        return Demonstration(t, pos, quat)
+        return Demonstration(t, pos, slerp(t).as_quat(scalar_first=True))
 
     def shifted_to_zero(self) -> Demonstration:
         """The same path with time measured from its first sample (t_0 = 0)."""
@@ -179,32 +165,23 @@ def _validated(
     return t, p, q
 
 
-# ------------------------------------------------------------------------------------------------
-# The default, generated swing
-# ------------------------------------------------------------------------------------------------
-
-
 @dataclass(frozen=True)
 class SwingDemoConfig:
     """Parameters of the generated demonstration swing (:func:`default_demonstration`).
 
     The sweet spot moves on a horizontal circle of radius ``arc_radius_m`` about a vertical axis
     through ``arc_centre_xy_m``, at height ``height_m``. At ``contact_time_s`` it crosses the field
-    line on the far side of the centre (the contact point, :meth:`contact_point_m`), moving along
-    +x (the field direction) at ``contact_speed_mps``. The arc angle follows a minimum-jerk profile
-    over ``duration_s``, so the swing starts and ends at rest; the angle swept follows from speed,
-    radius and timing (:meth:`swept_angle_rad`).
+    line on the far side of the centre (:meth:`contact_point_m`), moving along +x at
+    ``contact_speed_mps``; the arc angle follows a minimum-jerk profile over ``duration_s``.
 
     Defaults fit the T-ball world (``nac_robot.tball.constants``): the arc is centred below the
-    shoulder, so the swing is mostly a rotation of the shoulder's yaw joint. The ball is exactly
-    one outstretched arm + bat (1.26 m) from the shoulder; the default radius of 1.19 m (3.3 cm
-    short of the ball centre, measured along the bat) keeps the elbow bent at contact, away from
-    the fully stretched singular pose, and the ball meets the barrel 3.3 cm beyond the sweet spot.
-    The swing plane is 5 cm below the ball's centre (the bat still overlaps the ball: barrel and
-    ball radii add up to 7 cm) because the executed swing rises: at speed, the centrifugal pull on
-    arm and bat lifts them against the shoulder-pitch and wrist servos by a few centimetres (the
-    imitation's ``closest_approach`` output shows how much). With a moderate contact speed this
-    touches the ball without being the best possible hit, like the paper's imitated swing (Fig.
+    shoulder, so the swing is mostly the shoulder's yaw. The ball is exactly one outstretched arm
+    + bat (1.26 m) from the shoulder; a radius of 1.19 m keeps the elbow bent at contact, away
+    from the stretched singular pose, and the ball meets the barrel 3.3 cm beyond the sweet spot.
+    The swing plane is 5 cm below the ball's centre (barrel and ball radii add up to 7 cm) because
+    at speed the centrifugal pull lifts arm and bat against the shoulder-pitch and wrist servos by
+    a few centimetres (the imitation's ``closest_approach`` shows how much). A moderate contact
+    speed touches the ball without the best possible hit, like the paper's imitated swing (Fig.
     5(c)).
     """
 
@@ -261,18 +238,13 @@ class SwingDemoConfig:
             f"got {self.contact_time_s!r}",
         )
         need(self.arc_side in (-1, 1), f"arc_side must be +1 or -1, got {self.arc_side!r}")
-        need(
-            abs(self.bat_tilt_deg) < 80.0,
-            f"bat_tilt_deg must be in (-80, 80), got {self.bat_tilt_deg!r}",
-        )
+        tilt, roll = self.bat_tilt_deg, self.bat_roll_deg
+        need(abs(tilt) < 80.0, f"bat_tilt_deg must be in (-80, 80), got {tilt!r}")
         need(
             self.duration_s * self.sample_rate_hz >= MIN_SAMPLES,
             f"duration_s * sample_rate_hz must give at least {MIN_SAMPLES} samples",
         )
-        need(
-            math.isfinite(self.bat_roll_deg),
-            f"bat_roll_deg must be finite, got {self.bat_roll_deg!r}",
-        )
+        need(math.isfinite(roll), f"bat_roll_deg must be finite, got {roll!r}")
         if self.height_m is not None:
             need(math.isfinite(self.height_m), f"height_m must be finite, got {self.height_m!r}")
         swept = self.swept_angle_rad()
@@ -317,29 +289,23 @@ def _min_jerk_d1(tau: float) -> float:
 def bat_frame(
     radial: np.ndarray, tangent: np.ndarray, tilt_rad: float, roll_rad: float
 ) -> np.ndarray:
-    """Orientation of the sweet-spot site frame for a bat lying along an arc's radius.
+    """Orientation of the sweet-spot site frame for a bat lying along an arc's radius: rotation
+    matrices whose columns are the site's x, y, z axes in the world frame. # (T, 3, 3)
 
     The site frame of ``assets/bat.xml``: its x axis is the bat's long axis, from knob to barrel.
-    Here x is the outward radial direction tilted down by ``tilt_rad``; y is the swing direction
-    (the arc's tangent, perpendicular to the bat); z = x cross y (about "up" for a level bat);
-    then y and z are turned about the bat's axis by ``roll_rad``. With the arm's contact pose
-    (``CONTACT_POSE_RAD``) the site has exactly this frame with tilt 13.8 deg and roll 0.
+    Here x is the outward ``radial`` direction tilted down by ``tilt_rad``; y is the swing
+    direction ``tangent``; z = x cross y (about "up" for a level bat); then y and z are turned
+    about the bat's axis by ``roll_rad``. With the arm's contact pose (``CONTACT_POSE_RAD``) the
+    site has exactly this frame with tilt 13.8 deg and roll 0.
 
     Args:
         radial: Unit horizontal outward radial directions. # (T, 3)
         tangent: Unit horizontal directions of motion (perpendicular to ``radial``). # (T, 3)
-
-    Returns:
-        Rotation matrices whose columns are the site's x, y, z axes in the world frame. # (T, 3, 3)
     """
-    up = np.array([0.0, 0.0, 1.0])
-    x_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * up
-    y_axis = tangent
-    z_axis = np.cross(x_axis, y_axis)
+    x_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * np.array([0.0, 0.0, 1.0])
+    z_axis = np.cross(x_axis, tangent)
     c, s = math.cos(roll_rad), math.sin(roll_rad)
-    y_rolled = c * y_axis + s * z_axis
-    z_rolled = -s * y_axis + c * z_axis
-    return np.stack([x_axis, y_rolled, z_rolled], axis=-1)
+    return np.stack([x_axis, c * tangent + s * z_axis, -s * tangent + c * z_axis], axis=-1)
 
 
 def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstration:
@@ -348,10 +314,8 @@ def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstratio
     The arc angle is ``phi(t) = phi_c + omega_sign * Phi * (s(t/T) - s(t_c/T))`` with the
     minimum-jerk profile ``s`` and swept angle ``Phi = v T / (R s'(t_c/T))``, so the sweet spot
     ``c + R (cos phi, sin phi, 0)`` is at the contact point at ``t_c``, moves along +x there at
-    ``v`` [m/s], and starts and ends at rest (``s'`` = ``s''`` = 0 at both ends).
-
-    Returns:
-        A demonstration sampled at ``config.sample_rate_hz`` from 0 to ``config.duration_s``.
+    ``v`` [m/s], and starts and ends at rest (``s'`` = ``s''`` = 0 at both ends). Sampled at
+    ``config.sample_rate_hz`` from 0 to ``config.duration_s``.
     """
     cfg = config if config is not None else SwingDemoConfig()
     n = int(round(cfg.duration_s * cfg.sample_rate_hz)) + 1
@@ -366,15 +330,9 @@ def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstratio
     phi = phi_c + omega_sign * cfg.swept_angle_rad() * (_min_jerk(tau) - _min_jerk(tau_c))
     radial = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)  # (T, 3)
     tangent = omega_sign * np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=1)
-    position = centre + cfg.arc_radius_m * radial
     rot = bat_frame(radial, tangent, math.radians(cfg.bat_tilt_deg), math.radians(cfg.bat_roll_deg))
     quat = Rotation.from_matrix(rot).as_quat(scalar_first=True)
-    return Demonstration(t, position, quat)
-
-
-# ------------------------------------------------------------------------------------------------
-# Files
-# ------------------------------------------------------------------------------------------------
+    return Demonstration(t, centre + cfg.arc_radius_m * radial, quat)
 
 
 def save_demonstration(demo: Demonstration, path: str | Path) -> Path:
@@ -401,8 +359,7 @@ def load_demonstration(path: str | Path) -> Demonstration:
 
     Raises:
         InvalidInputError: the file is missing or unreadable, a column/array is missing, or a row
-            is bad (non-finite, time not increasing, non-unit quaternion); the message names the
-            row and, for a CSV, the file line.
+            is bad (non-finite, time not increasing, non-unit quaternion), naming the row.
     """
     path = Path(path)
     if not path.is_file():
@@ -444,16 +401,15 @@ def _load_npz(path: Path) -> Demonstration:
 def _load_csv(path: Path) -> Demonstration:
     try:
         with path.open(newline="") as fh:
-            lines = [(n, line) for n, line in enumerate(fh, start=1)]
+            lines = [(n, line) for n, line in enumerate(fh, start=1) if line.strip()]
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidInputError(f"{path.name}: not a readable text file ({exc})") from None
-    lines = [(n, line) for n, line in lines if line.strip() and not line.lstrip().startswith("#")]
+    lines = [(n, line) for n, line in lines if not line.lstrip().startswith("#")]
     if not lines:
         raise InvalidInputError(
             f"{path.name}: empty file; expected a header {','.join(CSV_COLUMNS)}"
         )
-    reader = csv.reader([line for _, line in lines])
-    rows = list(reader)
+    rows = list(csv.reader([line for _, line in lines]))
     header = [name.strip().lower() for name in rows[0]]
     missing = [name for name in CSV_COLUMNS if name not in header]
     if missing:

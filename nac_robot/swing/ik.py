@@ -58,16 +58,14 @@ class IKResult(NamedTuple):
 
     def error_summary(self) -> dict[str, dict[str, float]]:
         """Max and RMS of the tracking errors, position in [mm] and orientation in [deg]."""
-        pos_mm = 1e3 * self.position_error_m
-        ori_deg = np.degrees(self.orientation_error_rad)
-        return {
-            "ik_position_error_mm": _max_rms(pos_mm),
-            "ik_orientation_error_deg": _max_rms(ori_deg),
+        errors = {
+            "ik_position_error_mm": 1e3 * self.position_error_m,
+            "ik_orientation_error_deg": np.degrees(self.orientation_error_rad),
         }
-
-
-def _max_rms(x: np.ndarray) -> dict[str, float]:
-    return {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(np.square(x))))}
+        return {
+            name: {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(np.square(x))))}
+            for name, x in errors.items()
+        }
 
 
 class _VelocityLimitFromPrevious(mink.VelocityLimit):
@@ -231,10 +229,8 @@ class _Problem:
         )
 
     def first_sample(self, q_start: np.ndarray) -> int:
-        """Converge on the first sample from ``q_start``, with restarts if that stalls.
-
-        Leaves the configuration at the solution; returns the iterations spent on it.
-        """
+        """Converge on the first sample from ``q_start``, with restarts if that stalls; leave the
+        configuration at the solution and return the iterations spent on it."""
         s = self.settings
         start_limits = [self.configuration_limit, self.start_step_limit]
         rng = np.random.default_rng(s.seed)
@@ -298,10 +294,8 @@ def solve_ik(
             than ``joint_names`` (e.g. the ball's free joint) are held fixed.
         demo: The demonstrated sweet-spot path (its times are used as they are).
         joint_names: The arm's joints, shoulder to wrist. # (7,)
-        site_name: The sweet-spot site.
         q_start_rad: Initial guess for the first sample, e.g. the ready pose [rad]. # (7,)
         velocity_limits_radps: Joint speed limits [rad/s]. # (7,)
-        settings: Costs, iteration budgets, restarts and checks (:class:`IKSettings`).
 
     Raises:
         InvalidInputError: a demonstrated pose the arm cannot reach or follow (``check_reach``),
@@ -312,19 +306,16 @@ def solve_ik(
     v_max = np.asarray(velocity_limits_radps, dtype=float)
     p = _Problem(model, joint_names, site_name, q_start=q_start, v_max=v_max, s=s)
     p.aim(demo, 0)
-    first_iterations = p.first_sample(q_start)
-
-    # --- the path: warm-started, velocity-limited ------------------------------------------------
     n = demo.n_samples
+    iterations = np.zeros(n, dtype=int)
+    iterations[0] = p.first_sample(q_start)
+    # The path: warm-started, velocity-limited.
     q_path = np.empty((n, len(joint_names)))
     reached_pos = np.empty((n, 3))
     reached_quat = np.empty((n, 4))
     pos_err = np.zeros(n)
     ori_err = np.zeros(n)
-    max_pos_err = REACH_POSITION_TOLERANCE_M
     max_ori_err = math.radians(REACH_ORIENTATION_TOLERANCE_DEG)
-    iterations = np.zeros(n, dtype=int)
-    iterations[0] = first_iterations
     dt_samples = np.diff(demo.t_s, prepend=np.nan)
     site_id = model.site(site_name).id
     path_limits = [p.configuration_limit, p.velocity_limit]
@@ -339,7 +330,7 @@ def solve_ik(
         mujoco.mju_mat2Quat(reached_quat[k], configuration.data.site_xmat[site_id])
         pos_err[k] = np.linalg.norm(reached_pos[k] - demo.position_m[k])
         ori_err[k] = _orientation_error_rad(reached_quat[k : k + 1], demo.quat_wxyz[k : k + 1])[0]
-        if s.check_reach and (pos_err[k] > max_pos_err or ori_err[k] > max_ori_err):
+        if s.check_reach and (pos_err[k] > REACH_POSITION_TOLERANCE_M or ori_err[k] > max_ori_err):
             raise _unreachable(
                 demo,
                 k,
@@ -350,9 +341,7 @@ def solve_ik(
                 dt_samples=dt_samples,
             )
 
-    margin = np.minimum(q_path - p.lower, p.upper - q_path).min(axis=0)
     speed = np.abs(np.diff(q_path, axis=0)) / dt_samples[1:, None]
-    speed_fraction = (speed / v_max).max(axis=0)
     return IKResult(
         t_s=demo.t_s.copy(),
         q_rad=q_path,
@@ -361,8 +350,8 @@ def solve_ik(
         position_error_m=pos_err,
         orientation_error_rad=ori_err,
         iterations=iterations,
-        joint_limit_margin_rad=margin,
-        joint_speed_fraction=speed_fraction,
+        joint_limit_margin_rad=np.minimum(q_path - p.lower, p.upper - q_path).min(axis=0),
+        joint_speed_fraction=(speed / v_max).max(axis=0),
     )
 
 

@@ -19,6 +19,8 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -177,14 +179,14 @@ class _Stages:
             disable=not progress,
             bar_format="{desc}: {n_fmt}/{total_fmt} {bar} [{elapsed}] {postfix}",
         )
-        self._t0 = 0.0
 
-    def start(self, index: int) -> None:
-        self.bar.set_postfix_str(self.NAMES[index])
-        self._t0 = time.perf_counter()
-
-    def done(self, index: int) -> None:
-        self.timings[self.NAMES[index]] = time.perf_counter() - self._t0
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        """Time the block as stage ``name`` and advance the bar past it."""
+        self.bar.set_postfix_str(name)
+        t0 = time.perf_counter()
+        yield
+        self.timings[name] = time.perf_counter() - t0
         self.bar.update(1)
 
 
@@ -206,52 +208,46 @@ def _demonstration(
 
 def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stages) -> _Run:
     """Model, IK, fit, simulation and outputs, each a stage of the progress bar."""
-    stages.start(0)
-    model = build_model()
-    stages.done(0)
-    stages.start(1)
-    ik = solve_ik(
-        model,
-        demo,
-        joint_names=ARM_JOINTS,
-        site_name=SWEET_SPOT_SITE,
-        q_start_rad=READY_POSE_RAD,
-        velocity_limits_radps=np.array(cfg.velocity_limits_radps),
-        settings=IKSettings(posture_cost=cfg.ik_posture_cost),
-    )
-    stages.done(1)
-    stages.start(2)
-    fit = fit_primitive(ik.t_s, ik.q_rad, cfg.n_basis, dt_s=cfg.dmp_dt_s)
-    primitive_path = fit.dmp.save(out / "primitive.npz")
-    stages.done(2)
-    stages.start(3)
-    with TBallSimulator(model, n_threads=cfg.n_threads or None) as sim:
+    with stages("model"):
+        model = build_model()
+    with stages("inverse kinematics"):
+        ik = solve_ik(
+            model,
+            demo,
+            joint_names=ARM_JOINTS,
+            site_name=SWEET_SPOT_SITE,
+            q_start_rad=READY_POSE_RAD,
+            velocity_limits_radps=np.array(cfg.velocity_limits_radps),
+            settings=IKSettings(posture_cost=cfg.ik_posture_cost),
+        )
+    with stages("DMP fit"):
+        fit = fit_primitive(ik.t_s, ik.q_rad, cfg.n_basis, dt_s=cfg.dmp_dt_s)
+        primitive_path = fit.dmp.save(out / "primitive.npz")
+    with stages("simulation"), TBallSimulator(model, n_threads=cfg.n_threads or None) as sim:
         batch = sim.simulate(
             fit.t_s, fit.q_rad[None], fit.qd_radps[None], record_every=cfg.record_every
         )
-    executed = sweet_spot_path(model, batch.qpos[0])  # (N, 3)
-    stages.done(3)
-    stages.start(4)
-    dmp_path = sweet_spot_path(model, fit.q_rad)
-    figure_path = plot_imitation(
-        out / "imitation.png",
-        demo=demo,
-        ik=ik,
-        fit=fit,
-        batch=batch,
-        dmp_path=dmp_path,
-        executed=executed,
-    )
-    recording_path = _record(
-        out / "imitation.rrd",
-        model,
-        demo=demo,
-        ik=ik,
-        dmp_path=dmp_path,
-        executed=executed,
-        batch=batch,
-    )
-    stages.done(4)
+        executed = sweet_spot_path(model, batch.qpos[0])  # (N, 3)
+    with stages("outputs"):
+        dmp_path = sweet_spot_path(model, fit.q_rad)
+        figure_path = plot_imitation(
+            out / "imitation.png",
+            demo=demo,
+            ik=ik,
+            fit=fit,
+            batch=batch,
+            dmp_path=dmp_path,
+            executed=executed,
+        )
+        recording_path = _record(
+            out / "imitation.rrd",
+            model,
+            demo=demo,
+            ik=ik,
+            dmp_path=dmp_path,
+            executed=executed,
+            batch=batch,
+        )
     paths = {
         "primitive": str(primitive_path),
         "summary": str(out / "summary.json"),
@@ -268,7 +264,7 @@ def run_imitation(
     *,
     progress: bool = True,
 ) -> ImitationSummary:
-    """Demonstration -> IK (mink) -> DMP fit -> simulated swing -> files in ``out_dir``.
+    """Demonstration -> IK (mink) -> DMP fit -> simulated swing -> files in ``out_dir`` (created).
 
     Writes ``primitive.npz`` (:meth:`nac_robot.primitives.DMP.save`, the file learn-swing starts
     from), ``summary.json`` (:meth:`ImitationSummary.to_dict`), ``imitation.png`` (demonstration
@@ -276,8 +272,6 @@ def run_imitation(
     path, the arm, bat and ball over time).
 
     Args:
-        config: Settings (defaults if None).
-        out_dir: Output folder (created).
         demo_path: A demonstration file (:func:`~nac_robot.swing.demonstration.load_demonstration`);
             None generates :func:`~nac_robot.swing.demonstration.default_demonstration`.
         progress: Show a tqdm progress bar (on stderr).
@@ -401,16 +395,11 @@ def _record(
     o = batch.outcomes[0]
     layout = Layout(plots=(), view_camera=VIEW_CAMERA)  # one swing: its joint angles only
     options = RecorderOptions(layout=layout, joint_names=ARM_JOINTS)
+    paths = (demo.position_m, ik.position_m, dmp_path, executed)
     with EpisodeRecorder(path, model, options=options) as rec:
-        rec.log_path(
-            "world/paths/demonstration",
-            demo.position_m,
-            color=COLORS["demonstration"],
-            radius_m=0.006,
-        )
-        rec.log_path("world/paths/ik", ik.position_m, color=COLORS["IK"], radius_m=0.003)
-        rec.log_path("world/paths/dmp", dmp_path, color=COLORS["DMP"], radius_m=0.003)
-        rec.log_path("world/paths/executed", executed, color=COLORS["executed"], radius_m=0.003)
+        for name, points in zip(COLORS, paths, strict=True):  # demonstration, IK, DMP, executed
+            radius = 0.006 if name == "demonstration" else 0.003
+            rec.log_path(f"world/paths/{name.lower()}", points, color=COLORS[name], radius_m=radius)
         slot = rec.log_episode(0, time_s, qpos, flight=ball_flight(o))
         scalars = {
             "distance_m": o.distance_m,

@@ -77,8 +77,7 @@ class UpdatePart(Protocol):
     """One update's part of the recording (:class:`~nac_robot.swing.recording.RecordingPartsSink`).
 
     ``frames`` is None where a rollout has no frames to draw (an unstable one, or a task that
-    records none); its values are recorded all the same.
-    """
+    records none); its values are recorded all the same."""
 
     def episode(self, episode: int, update: int, rollout: Rollout, frames: Frames | None) -> None:
         """An exploration episode: its swing and its values per episode."""
@@ -87,8 +86,8 @@ class UpdatePart(Protocol):
     def mean_policy(
         self, update: int, episodes_before: int, rollout: Rollout, frames: Frames | None
     ) -> None:
-        """The mean policy that ``update`` explored around (the final one at ``update`` = the
-        number of updates), without exploration: its swing and its distance."""
+        """The mean policy ``update`` explored around (the final one at ``update`` = the number
+        of updates), without exploration: its swing and its distance."""
         ...
 
     def diagnostics(self, update: int, episodes_after: int, values: Mapping[str, float]) -> None:
@@ -100,16 +99,12 @@ class UpdatePart(Protocol):
 
 class RecordingSink(Protocol):
     """Where the loop records: one part per update (and one for the final policy), merged into
-    one file at the end.
-
-    ``open(update)`` returns the part of that update, truncating a part left by a killed run;
-    ``discard_from(update)`` drops parts of updates not yet completed; ``merge()`` writes the
-    merged recording and returns its path.
-    """
+    one file at the end. ``discard_from(update)`` drops parts of updates not yet completed;
+    ``merge()`` writes the merged recording and returns its path."""
 
     def open(self, update: int, diagnostics: Sequence[str]) -> UpdatePart:
-        """The part of ``update``; ``diagnostics`` names the figures it will record (a layout
-        made by the first part has a plot for each)."""
+        """The part of ``update``, truncating one left by a killed run; ``diagnostics`` names the
+        figures it will record (a layout made by the first part has a plot for each)."""
         ...
 
     def discard_from(self, update: int) -> None: ...
@@ -121,9 +116,8 @@ def update_diagnostics(record: UpdateRecord) -> dict[str, float]:
     """The figures of an update worth a plot each: every finite number its record carries (one
     level of mappings flattened as ``name/key``) but its counters, the mean policy's distance
     (plotted on its own) and the batch's means and maxima (the episodes' own values show them);
-    the exploration's standard deviations as ``exploration_sigma`` (the mean over its joints) and
-    ``duration_sigma``. A condition number, which spans orders of magnitude, is given as its
-    log10 (``log10_condition_number``)."""
+    the exploration's standard deviations as ``exploration_sigma`` (mean over the joints) and
+    ``duration_sigma``; a condition number as its log10 (``log10_condition_number``)."""
     values: dict[str, float] = {}
 
     def add(name: str, v: object) -> None:
@@ -180,21 +174,17 @@ def run_learning(
     reference_distance_m: float | None = None,
     stop_after_updates: int | None = None,
 ) -> RunSummary | Stopped:
-    """Run (or resume) the updates of ``config`` on ``task`` with ``learner``; write every output.
+    """Run (or resume) the updates of ``config`` on ``task`` with ``learner``; write every output
+    and return the summary (also ``summary.json``), or :class:`Stopped`.
 
     Args:
-        config: The run's settings (budget, output folder, ...).
-        task: The batch simulator with its reward.
         learner: The ask/tell learner, freshly constructed from the initial parameters.
         fingerprint: :func:`nac_robot.storage.config_fingerprint` of the run; a checkpoint in
             ``config.out_dir`` written with another fingerprint is a CheckpointError.
         recording: Where to record the episodes (None: no recording).
         reference_distance_m: The imitation's own distance [m], drawn as the reference line.
         stop_after_updates: Stop (as if killed, after a completed update) once this many updates
-            exist; for tests of resumption. The summary is then not written.
-
-    Returns:
-        The summary (also written to ``summary.json``), or :class:`Stopped`.
+            exist, without writing the summary; for tests of resumption.
     """
     out = config.out_dir
     for sub in ("policies", "updates", "recording"):
@@ -373,9 +363,8 @@ def _step_angle(
     learner: Learner, theta_before: np.ndarray, last_step: tuple[float, ...] | None
 ) -> tuple[float | None, tuple[float, ...] | None]:
     """The angle [deg] between the step just made and the previous non-zero one in the
-    exploration's exact Fisher metric at ``theta_before`` (:meth:`Learner.step_metric`), and the
-    step to remember for the next update. ``None`` where it cannot be measured (the learner has
-    no exact metric, took no step, or there is no previous step)."""
+    exploration's exact Fisher metric at ``theta_before`` (:meth:`Learner.step_metric`; None where
+    there is no such metric, step or previous step), and the step to remember for the next one."""
     fisher = learner.step_metric(theta_before)
     step = learner.theta - theta_before
     if fisher is None or not np.any(step):
@@ -482,12 +471,9 @@ def _finish(
         recording=None if recording is None else str(recording.merge()),
     )
     write_json(out / "summary.json", summary.to_json())
+    reference = reference_distance_m if reference_distance_m is not None else init_d
     plot_learning_curve(
-        out / "learning_curve.png",
-        out,
-        history,
-        reference_distance_m if reference_distance_m is not None else init_d,
-        final=(fd, final["return"]),
+        out / "learning_curve.png", out, history, reference, final=(fd, final["return"])
     )
     return summary
 

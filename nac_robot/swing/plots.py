@@ -128,53 +128,39 @@ def plot_imitation(
         speed = np.linalg.norm(np.gradient(p, t, axis=0), axis=1)
         ax_v.plot(t, speed, **style)
     ball_xy = (float(BALL_REST_POSITION_M[0]), float(BALL_REST_POSITION_M[1]))
-    ball = Circle(ball_xy, BALL_RADIUS_M, color="k", alpha=0.4)
-    ax_top.add_patch(ball)
+    ax_top.add_patch(Circle(ball_xy, BALL_RADIUS_M, color="k", alpha=0.4))
     ax_top.plot(*SHOULDER_POSITION_M[:2], "k+", ms=10)
     ax_top.set(xlabel="x [m] (field direction)", ylabel="y [m]", title="sweet spot, top view")
     ax_top.set_aspect("equal")
     ax_top.legend(loc="lower left", fontsize=8)
-    ax_z.axhline(BALL_REST_POSITION_M[2], color="k", lw=0.8, ls=":")
-    ax_z.axhspan(
-        BALL_REST_POSITION_M[2] - BALL_RADIUS_M,
-        BALL_REST_POSITION_M[2] + BALL_RADIUS_M,
-        color="k",
-        alpha=0.1,
-    )
+    ball_z = BALL_REST_POSITION_M[2]
+    ax_z.axhline(ball_z, color="k", lw=0.8, ls=":")
+    ax_z.axhspan(ball_z - BALL_RADIUS_M, ball_z + BALL_RADIUS_M, color="k", alpha=0.1)
     ax_z.set(xlabel="t [s]", ylabel="z [m]", title="sweet-spot height (band: the ball)")
     ax_v.set(xlabel="t [s]", ylabel="speed [m/s]", title="sweet-spot speed")
     o = batch.outcomes[0]
     err = ik.error_summary()
     lag = batch.q_des_rad - batch.q_arm_rad
+    note = [
+        f"IK position error: max {err['ik_position_error_mm']['max']:.3f} mm",
+        f"                   RMS {err['ik_position_error_mm']['rms']:.3f} mm",
+        f"IK orientation error: max {err['ik_orientation_error_deg']['max']:.4f} deg",
+        f"DMP fit RMSE (max joint): {fit.rmse_rad.max():.2e} rad",
+        f"tracking RMSE: {np.sqrt(np.mean(lag**2)):.3f} rad",
+        f"hit: {o.hit}   distance: {o.distance_m:.2f} m",
+        f"launch: {o.launch_speed_mps:.1f} m/s at {o.launch_angle_deg:.1f} deg",
+        f"peak sweet-spot speed: {o.peak_sweet_spot_speed_mps:.1f} m/s",
+    ]
     ax_note.axis("off")
-    ax_note.text(
-        0.0,
-        1.0,
-        "\n".join(
-            [
-                f"IK position error: max {err['ik_position_error_mm']['max']:.3f} mm",
-                f"                   RMS {err['ik_position_error_mm']['rms']:.3f} mm",
-                f"IK orientation error: max {err['ik_orientation_error_deg']['max']:.4f} deg",
-                f"DMP fit RMSE (max joint): {fit.rmse_rad.max():.2e} rad",
-                f"tracking RMSE: {np.sqrt(np.mean(lag**2)):.3f} rad",
-                f"hit: {o.hit}   distance: {o.distance_m:.2f} m",
-                f"launch: {o.launch_speed_mps:.1f} m/s at {o.launch_angle_deg:.1f} deg",
-                f"peak sweet-spot speed: {o.peak_sweet_spot_speed_mps:.1f} m/s",
-            ]
-        ),
-        va="top",
-        family="monospace",
-        fontsize=9,
-        transform=ax_note.transAxes,
-    )
+    text_style = {"va": "top", "family": "monospace", "fontsize": 9}
+    ax_note.text(0.0, 1.0, "\n".join(note), transform=ax_note.transAxes, **text_style)
     joint_axes = list(axes[1]) + list(axes[2])
     for j, name in enumerate(ARM_JOINTS):
         ax = joint_axes[j]
         ax.plot(ik.t_s, ik.q_rad[:, j], color=COLORS["IK"], lw=2.0, ls="--", label="IK")
         ax.plot(fit.t_s, fit.q_rad[:, j], color=COLORS["DMP"], lw=1.3, label="DMP (desired)")
-        ax.plot(
-            t_exec, batch.q_arm_rad[0, :, j], color=COLORS["executed"], lw=1.3, label="executed"
-        )
+        q_exec = batch.q_arm_rad[0, :, j]
+        ax.plot(t_exec, q_exec, color=COLORS["executed"], lw=1.3, label="executed")
         ax.set(title=name.split("/")[-1], xlabel="t [s]", ylabel="q [rad]")
     joint_axes[0].legend(fontsize=8)
     joint_axes[-1].axis("off")

@@ -54,10 +54,10 @@ _RETURN_SERIES = {"J": ("J (estimate)", _RED), "mean_policy_return": ("mean poli
 
 def learn_swing_layout(diagnostics: Sequence[str], reference: bool) -> Layout:
     """What a learn-swing recording opens with: beside the 3D view the distance per episode, the
-    mean policy's distance per update (with the imitation's as a reference line) and the return
-    (per episode, the learner's estimate J and the mean policy's); under them a tab with one
-    plot per other learner figure and one with the return's costs and penalties. The time panel
-    opens on the ``update`` timeline, where the 3D view shows each update's mean policy."""
+    mean policy's distance per update (the imitation's as a reference line) and the return (per
+    episode, the learner's estimate J, the mean policy's); under them a tab with a plot per other
+    learner figure and one with the return's costs and penalties; the ``update`` timeline, where
+    the 3D view shows each update's mean policy."""
     mean = [Series(MEAN_POLICY_DISTANCE, "mean policy", _GREEN)]
     if reference:
         mean.append(Series(IMITATION_DISTANCE, "imitation", _GREY))
@@ -149,11 +149,9 @@ class _SwingPart:
 
 class RecordingPartsSink:
     """The loop's recording sink on :class:`~nac_robot.recording.RecordingParts`: a part per
-    update in ``out_dir/recording``, merged into ``out_dir/episodes.rrd``.
+    update in ``out_dir/recording`` (the run folder), merged into ``out_dir/episodes.rrd``.
 
     Args:
-        out_dir: The run folder.
-        model: The model the swings run in.
         max_frames: Frames kept per rollout (about; the contact frames are kept too).
         reference_m: The imitation's distance [m], drawn as the mean policy's reference line.
     """
@@ -166,10 +164,8 @@ class RecordingPartsSink:
         max_frames: int | None,
         reference_m: float | None = None,
     ) -> None:
-        self.out_dir = out_dir
-        self.model = model
-        self.max_frames = max_frames
-        self.reference_m = reference_m
+        self.out_dir, self.model = out_dir, model
+        self.max_frames, self.reference_m = max_frames, reference_m
         self.parts = RecordingParts(out_dir / "recording", application_id="nac_robot_learn_swing")
 
     def open(self, update: int, diagnostics: Sequence[str]) -> _SwingPart:

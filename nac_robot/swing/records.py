@@ -1,9 +1,8 @@
 """The records a learn-swing run produces: episodes, updates, the best swing, the run's summary.
 
 Each is a frozen dataclass the loop builds and reads by attribute; each becomes JSON only where
-it is written (``to_json``, then :func:`~nac_robot.storage.write_json`), and the ones a
-checkpoint holds come back with ``from_json``. The field names are the JSON keys (``return_`` is
-written ``return``), so the files read as before.
+it is written (``to_json``), and the ones a checkpoint holds come back with ``from_json``. The
+field names are the JSON keys (``return_`` is written ``return``).
 """
 
 from __future__ import annotations
@@ -73,10 +72,8 @@ class EpisodeRecord:
 
 @dataclass(frozen=True)
 class BestEpisode:
-    """The farthest hit of the run so far (an exploration episode or a mean policy).
-
-    ``outcome`` is the JSON form: the record travels through checkpoints.
-    """
+    """The farthest hit of the run so far (an exploration episode or a mean policy); ``outcome``
+    is the JSON form, as the record travels through checkpoints."""
 
     distance_m: float
     episode: int | None  # None: the mean policy (no exploration) of ``update``
@@ -180,12 +177,9 @@ class UpdateRecord:
         step_angle_deg: float | None = None,
         sigmas: Sigmas | None = None,
     ) -> UpdateRecord:
-        """The record of an update from the learner's report, the batch and the mean policy.
-
-        ``step_angle_deg``: the angle between this update's step and the previous one in the
-        exploration's exact Fisher metric, where the loop measured it; ``sigmas``: the
-        exploration's standard deviations after the update (None for a black-box learner).
-        """
+        """The record of an update from the learner's report, the batch and the mean policy;
+        ``sigmas``: the exploration's standard deviations after the update (None for a black-box
+        learner)."""
         distances = [distance_or_zero(e.rollout.outcome.distance_m) for e in episodes]
         hits = [bool(e.rollout.outcome.hit) for e in episodes]
         return cls(
@@ -202,9 +196,7 @@ class UpdateRecord:
             gradient_norm=info.gradient_norm,
             step_norm=info.step_norm,
             kl_step=info.kl_step,
-            condition_number=info.condition_number
-            if math.isfinite(info.condition_number)
-            else None,
+            condition_number=_finite_or_none(info.condition_number),
             regularised=info.regularised,
             step_angle_deg=step_angle_deg,
             critic=None if info.critic is None else CriticRecord.of(info.critic),
@@ -231,11 +223,9 @@ class UpdateRecord:
 
 @dataclass(frozen=True)
 class StepStatistics:
-    """A run's actor steps in figures (``summary.json``).
-
-    The median angle between successive steps in the Fisher metric tells a gradient from noise:
-    independent random directions in n dimensions are about 90 deg apart.
-    """
+    """A run's actor steps in figures (``summary.json``). The median angle between successive
+    steps in the Fisher metric tells a gradient from noise: independent random directions in n
+    dimensions are about 90 deg apart."""
 
     median_step_angle_deg: float | None  # None: no angle measured (black-box learners)
     step_angles_measured: int
@@ -303,10 +293,8 @@ class Stopped:
 
 @dataclass(frozen=True)
 class RunSummary:
-    """What a finished run reports (``summary.json``).
-
-    The outcomes are JSON forms: the initial policy's is read back from the first update's file.
-    """
+    """What a finished run reports (``summary.json``); the outcomes are JSON forms, the initial
+    policy's read back from the first update's file."""
 
     initial_distance_m: float
     imitation_distance_m: float | None

@@ -30,7 +30,7 @@ from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.learn import build_learner, build_task
 from nac_robot.swing.loop import update_name
 from nac_robot.swing.recording import VIEW_CAMERA, ball_flight
-from nac_robot.swing.records import distance_or_zero
+from nac_robot.swing.records import Outcome, distance_or_zero
 from nac_robot.swing.task import BatchResult, TBallSwingTask
 from nac_robot.tball import constants
 
@@ -103,50 +103,49 @@ class _Run:
         return self.task.run(params, noise, record=record, record_every=1)
 
 
-def _row(result: BatchResult, i: int) -> BatchResult:
-    """Rollout ``i`` of a batch, as a batch of one."""
-    return BatchResult(
-        returns=result.returns[i : i + 1],
-        terms=result.terms[i : i + 1],
-        outcomes=result.outcomes[i : i + 1],
-        frames=None if result.frames is None else result.frames[i : i + 1],
-    )
-
-
 def _compare(
     run: _Run,
     result: BatchResult,
+    row: int,
     stored: dict[str, JSON],
     *,
     what: str,
     at: tuple[int | None, int],
     name: str | None,
 ) -> ReplayResult:
-    """The replay's outcome beside the stored one; records it to ``replay_<name>.rrd``."""
-    outcome = result.outcomes[0].to_dict()
+    """Rollout ``row`` of the replayed batch beside the stored one; records it to
+    ``replay_<name>.rrd``."""
+    outcome = result.outcomes[row].to_dict()
     recorded = stored["outcome"]
     keys = sorted(set(outcome) | set(recorded))
     diffs = [k for k in keys if json.dumps(outcome.get(k)) != json.dumps(recorded.get(k))]
+    return_ = float(result.returns[row])
     path = None
     if name is not None and result.frames is not None:
         path = run.dir / f"replay_{name}.rrd"
-        _record(path, run.task, result, at)
+        _record(path, run.task, result.frames[row], result.outcomes[row], return_=return_, at=at)
     return ReplayResult(
         what=what,
         episode=at[0],
         update=at[1],
         outcome=outcome,
         recorded_outcome=recorded,
-        identical=not diffs and float(result.returns[0]) == float(stored["return"]),
+        identical=not diffs and return_ == float(stored["return"]),
         differences=diffs,
-        return_=float(result.returns[0]),
+        return_=return_,
         recorded_return=float(stored["return"]),
         recording=path,
     )
 
 
 def _record(
-    path: Path, task: TBallSwingTask, result: BatchResult, at: tuple[int | None, int]
+    path: Path,
+    task: TBallSwingTask,
+    frames: tuple[np.ndarray, np.ndarray],
+    outcome: Outcome,
+    *,
+    return_: float,
+    at: tuple[int | None, int],
 ) -> None:
     """One rollout at the full rate, its ball trail and landing, its return and distance."""
     layout = Layout(
@@ -157,12 +156,8 @@ def _record(
     options = RecorderOptions(layout=layout, joint_names=tuple(constants.ARM_JOINTS))
     episode, update = at
     with EpisodeRecorder(path, task.model, application_id="nac_robot_replay", options=options) as r:
-        time_s, qpos = result.frames[0]  # type: ignore[index]
-        slot = r.log_episode(
-            episode, time_s, qpos, update=update, flight=ball_flight(result.outcomes[0])
-        )
-        distance = distance_or_zero(result.outcomes[0].distance_m)
-        r.log_scalars(slot, {"return": float(result.returns[0]), "distance_m": distance})
+        slot = r.log_episode(episode, *frames, update=update, flight=ball_flight(outcome))
+        r.log_scalars(slot, {"return": return_, "distance_m": distance_or_zero(outcome.distance_m)})
 
 
 def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> ReplayResult:
@@ -175,13 +170,12 @@ def replay_episode(run_dir: Path, episode: int, *, record: bool = True) -> Repla
     by_episode = {int(e["episode"]): e for e in rec["episodes"]}
     if episode not in by_episode:
         raise InvalidInputError(f"episode {episode} is not recorded in update {update}'s file")
-    stored = by_episode[episode]
     row = [int(e["episode"]) for e in rec["episodes"]].index(episode)
-    result = _row(run.update_batch(rec, record), row)
     return _compare(
         run,
-        result,
-        stored,
+        run.update_batch(rec, record),
+        row,
+        by_episode[episode],
         what=f"episode {episode} (update {update})",
         at=(episode, update),
         name=f"episode_{episode}" if record else None,
@@ -194,10 +188,10 @@ def replay_update(run_dir: Path, update: int, *, record: bool = True) -> ReplayR
     update = _check_index("update", update)
     run = _Run(run_dir)
     rec = run.update_record(update, f"update {update}")
-    result = _row(run.update_batch(rec, record), len(rec["episodes"]))
     return _compare(
         run,
-        result,
+        run.update_batch(rec, record),
+        len(rec["episodes"]),
         rec["mean_policy"],
         what=f"the mean policy of update {update}",
         at=(None, update),
@@ -222,6 +216,7 @@ def replay_final(run_dir: Path, *, record: bool = True) -> ReplayResult:
     return _compare(
         run,
         result,
+        0,
         final,
         what=f"the final policy (after {update} updates)",
         at=(None, update),

@@ -1,20 +1,16 @@
 """The return of one T-ball swing: the distance it scores minus effort and penalties.
 
-The distance a swing scores is the outcome's ``distance_m``: the carry of a fair ball (the
-horizontal distance from the tee to where it lands, between the foul lines at +-45 deg from the
-field direction), 0 for a foul ball (``nac_robot.tball.territory``).
+The distance a swing scores is the outcome's ``distance_m``: the carry of a fair ball (from the
+tee to where it lands, between the foul lines at +-45 deg from the field direction), 0 for a foul
+ball (``nac_robot.tball.territory``).
 
 The paper's robot learns "to hit the ball properly so that it flies as far as possible"
 (Peters & Schaal 2008, Section 4.2); it does not publish its reward. This module writes one down,
-term by term, so that every term can be recorded separately and the terms sum to the return
-*exactly* (``RewardTerms.total`` is the left-to-right float sum of the terms, in field order).
-
-The episodic NAC (Table 2, Eq. 12) regresses the return of each rollout on its summed
-log-likelihood gradient, so only the *episode* return matters; there is no per-step reward here.
-
-Plain Python / numpy: no simulator import. The outcome is read through attribute names
-(:class:`OutcomeLike`), so the swing task's outcome (:class:`nac_robot.swing.task.TaskOutcome`)
-and stand-ins in tests both work.
+term by term, so that every term can be recorded and the terms sum to the return *exactly*
+(``RewardTerms.total`` is the left-to-right float sum of the terms, in field order). The episodic
+NAC (Table 2, Eq. 12) regresses each rollout's return on its summed log-likelihood gradient, so
+only the *episode* return matters. No simulator import: the outcome is read by attribute
+(:class:`OutcomeLike`).
 """
 
 from __future__ import annotations
@@ -61,29 +57,24 @@ class OutcomeLike(Protocol):
 
 @dataclass(frozen=True)
 class SwingRewardWeights:
-    """Weights of the reward terms; every default is chosen relative to the distance term.
-
-    The scale of the return is the metre of ball flight. The step of the learner is bounded in
-    the Fisher metric (``learners.EpisodicNAC``), so the overall scale of the return does not change
-    the step length; what matters is how the terms trade off against each other.
-    """
+    """Weights of the reward terms, each chosen relative to the distance term (the metre of ball
+    flight). The learner's step is bounded in the Fisher metric (``learners.EpisodicNAC``), so the
+    return's overall scale does not change the step length; only the trade-offs matter."""
 
     effort_per_unit: float = 2e-4
-    """[m per rad^2 s^-3] cost of the effort measure: the integral of the squared planned joint
-    acceleration, summed over joints [rad^2/s^3] (:func:`acceleration_effort`). Enough to prefer
-    the smoother of two swings of equal distance and to damp jerky plans, far too little to stop
-    the arm swinging hard (the README gives the efforts of typical swings)."""
+    """[m per rad^2 s^-3] cost of the effort, the integral of the squared planned joint
+    acceleration summed over joints (:func:`acceleration_effort`): enough to prefer the smoother
+    of two equal swings and to damp jerky plans, far too little to stop the arm swinging hard."""
 
     miss: float = 5.0
     """[m] constant penalty when the bat does not touch the ball: any hit (even a foul tip that
     flies 0 m) must beat any miss."""
 
     miss_distance_per_m: float = 20.0
-    """[m per m] shaping for a miss: the penalty grows with the closest bat-ball distance during
-    the swing (``outcome.min_bat_ball_distance_m`` where the simulator gives it). A swing that
-    misses by 2 cm then scores 0.4 m better than one that misses by 4 cm, so the gradient points
-    towards contact even when the imitated swing misses: learning first makes contact, then
-    distance grows."""
+    """[m per m] shaping for a miss by the closest bat-ball distance in the swing
+    (``outcome.min_bat_ball_distance_m`` where the simulator gives it): a miss by 2 cm scores
+    0.4 m better than one by 4 cm, so the gradient points towards contact even when the imitated
+    swing misses."""
 
     joint_limit_per_hit: float = 0.01
     """[m per physics step] penalty per step with a joint at its limit: 100 steps (0.1-0.2 s of a
@@ -91,24 +82,20 @@ class SwingRewardWeights:
 
     torque_saturation: float = 5.0
     """[m per unit fraction] penalty on the fraction of (step, actuator) samples at the torque
-    limit: a swing saturating 20 % of the time costs 1 m. Saturation means the servo no longer
-    tracks the primitive, i.e. the learner's plan is not what is executed."""
+    limit (20 % costs 1 m): a saturated servo no longer executes the learner's plan."""
 
     tee_strike: float = 5.0
     """[m] penalty when arm or bat strikes the tee before or during ball contact (or at all, in a
-    swing that misses): in T-ball hitting the tee is not a fair hit, and on a robot it is a
-    crash. The tee yields, so a strike does not lengthen the flight; the penalty, as large as a
-    miss's constant penalty, makes a swing that strikes the tee clearly worse than the same
-    swing clean."""
+    swing that misses): not a fair hit in T-ball, a crash on a robot. The tee yields, so a strike
+    does not lengthen the flight; as large as a miss's constant penalty."""
 
     tee_or_ground_contact: float = 2.0
     """[m] penalty when arm or bat touches the ground, or the tee after the ball has left (the
     follow-through clipping it): a crash on a robot, not a change of the flight."""
 
     invalid: float = 50.0
-    """[m] penalty for an invalid (non-finite or unstable) episode. All other terms of an invalid
-    episode are zero (their values are meaningless), so an invalid episode scores ``-invalid``,
-    worse than any physical swing."""
+    """[m] penalty for an invalid (non-finite or unstable) episode, whose other terms are zero:
+    it scores ``-invalid``, worse than any physical swing."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -149,20 +136,16 @@ def _finite_or_zero(x: float) -> float:
 def swing_reward(
     outcome: OutcomeLike, effort: float, weights: SwingRewardWeights | None = None
 ) -> RewardTerms:
-    """Return of one swing, split into its terms (all in metres of ball flight).
+    """Return of one swing, split into its terms [m]; ``total`` is the terms' sum evaluated left
+    to right, so ``sum(terms[:-1]) == total`` bit for bit.
 
     Args:
-        outcome: the simulated episode (``tball.SwingOutcome`` or any object with the
-            attributes of :class:`OutcomeLike`; ``min_bat_ball_distance_m`` [m] is used for the
-            miss shaping when present). A tee strike is paid for once: with ``tee_strike`` set,
-            the contact term counts only ``robot_ground_contact`` or ``tee_touch_after_launch``.
-        effort: the effort measure of the executed plan [rad^2/s^3], e.g.
-            :func:`acceleration_effort` of the primitive's desired accelerations; >= 0.
-        weights: the term weights (defaults: :class:`SwingRewardWeights`).
-
-    Returns:
-        :class:`RewardTerms`; ``total`` is ``distance + effort + miss + ... + invalid`` evaluated
-        left to right, so ``sum(terms[:-1]) == total`` bit for bit.
+        outcome: the simulated episode (:class:`OutcomeLike`; ``min_bat_ball_distance_m`` [m] is
+            used for the miss shaping when present). A tee strike is paid for once: with
+            ``tee_strike`` set, the contact term counts only ``robot_ground_contact`` or
+            ``tee_touch_after_launch``.
+        effort: the effort of the executed plan [rad^2/s^3], >= 0, e.g.
+            :func:`acceleration_effort` of the primitive's desired accelerations.
     """
     w = weights if weights is not None else SwingRewardWeights()
     effort = float(effort)
@@ -202,15 +185,9 @@ def swing_reward(
 def acceleration_effort(qdd_radps2: np.ndarray, dt_s: float) -> np.ndarray:
     """Effort of a planned swing: integral of the squared joint acceleration [rad^2/s^3].
 
-    ``E = sum_k sum_j qdd[k, j]^2 * dt`` -- the continuous-time analogue of the c1 * qdot^2
-    control cost of the paper's motor-primitive toy task (Section 4.2).
-
-    Args:
-        qdd_radps2: desired joint accelerations, shape ``(..., K, D)`` [rad/s^2].
-        dt_s: integration step of the primitive [s].
-
-    Returns:
-        array of shape ``(...)`` (a float for a single trajectory) [rad^2/s^3].
+    ``E = sum_k sum_j qdd[k, j]^2 * dt``, the continuous-time analogue of the c1 * qdot^2 control
+    cost of the paper's motor-primitive toy task (Section 4.2), for desired accelerations
+    ``qdd_radps2`` ``(..., K, D)`` [rad/s^2] at the primitive's step ``dt_s`` [s]; shape ``(...)``.
     """
     qdd = np.asarray(qdd_radps2, dtype=float)
     if qdd.ndim < 2:

@@ -39,10 +39,8 @@ from nac_robot.tball import (
 
 class TaskOutcome(NamedTuple):
     """One rollout of the swing task: the simulator's outcome and the closest bat-ball approach.
-
     It reads like the outcome (the attributes :func:`~nac_robot.swing.reward.swing_reward` and the
-    loop need) and its JSON form is the outcome's with ``min_bat_ball_distance_m`` added.
-    """
+    loop need); its JSON form is the outcome's with ``min_bat_ball_distance_m`` added."""
 
     outcome: SwingOutcome
     min_bat_ball_distance_m: float | None
@@ -86,7 +84,6 @@ class TaskOutcome(NamedTuple):
         return self.outcome.tee_touch_after_launch
 
     def to_dict(self) -> dict[str, Any]:
-        """The outcome's JSON form with ``min_bat_ball_distance_m``."""
         return {
             **self.outcome.to_dict(),
             "min_bat_ball_distance_m": jsonable(self.min_bat_ball_distance_m),
@@ -121,25 +118,22 @@ class SwingTask(Protocol):
 class TBallSwingTask:
     """The T-ball swing as a :class:`SwingTask`: DMP rollouts -> ``TBallSimulator`` -> reward.
 
-    Each row of a batch: the primitive with parameters ``params[b]`` (and acceleration noise
-    ``accel_noise[b]``) is integrated (:meth:`nac_robot.primitives.DMP.rollout`); its positions,
-    clipped to the joint limits, and velocities are the servo targets of one episode; the outcome
-    and :func:`nac_robot.swing.reward.acceleration_effort` of the planned accelerations give the
-    return (:func:`nac_robot.swing.reward.swing_reward`).
+    Row ``b`` of a batch: the primitive with parameters ``params[b]`` (its flat parameters are
+    theta) and acceleration noise ``accel_noise[b]`` is integrated; its positions, clipped to the
+    joint limits, and velocities are the servo targets of one episode; the outcome and
+    :func:`~nac_robot.swing.reward.acceleration_effort` of the planned accelerations give the
+    return (:func:`~nac_robot.swing.reward.swing_reward`).
 
     Args:
-        dmp: the primitive (its flat parameters are theta).
-        weights: reward weights.
         n_threads: simulation threads (None or 0: every core).
         record_every: physics steps between the recorded states the task reads (closest
             approach) and records.
         record_max_frames: frames per episode handed to the recorder (None: all).
         learn_duration: the last parameter is the log time scale ``s``: row ``b`` runs the
             primitive with duration and integration step both multiplied by ``exp(s_b)``
-            (clipped to :data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`), which
-            traces the same joint paths ``exp(s_b)`` times slower; the rows are then resampled
-            (linear interpolation) on one time grid at the primitive's step, each holding its
-            last target once it has ended.
+            (clipped to :data:`~nac_robot.primitives.timing.LOG_TIME_SCALE_BOUNDS`), the same
+            joint paths ``exp(s_b)`` times slower, resampled (linearly) on one time grid at the
+            primitive's step, each row holding its last target once it has ended.
         simulator: a ``TBallSimulator`` to reuse (default: a new one).
     """
 
@@ -184,11 +178,9 @@ class TBallSwingTask:
     def targets(
         self, params: np.ndarray, accel_noise: np.ndarray | None, grid_end_s: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Servo targets ``t_s (K,)``, ``q (B, K, 7)``, ``qd (B, K, 7)`` and the effort ``(B,)``.
-
-        The effort is that of the mean accelerations the policy planned at the visited states
-        (the exploration noise is subtracted): the noise's own energy would only add variance to
-        the returns, not information about theta."""
+        """Servo targets ``t_s (K,)``, ``q (B, K, 7)``, ``qd (B, K, 7)`` and the effort ``(B,)`` of
+        the mean accelerations the policy planned at the visited states (the exploration noise
+        subtracted: its energy would add variance to the returns, not information about theta)."""
         if self.learn_duration:
             return self._timed_targets(params, accel_noise, grid_end_s)
         r = self.dmp.rollout(params, accel_noise)
@@ -257,23 +249,20 @@ class TBallSwingTask:
         terms = [
             swing_reward(o, float(e), self.weights) for o, e in zip(outcomes, effort, strict=True)
         ]
-        frames = None
-        if record:
-            frames = self._frames(batch, None if record_every else self.record_max_frames)
+        max_frames = None if record_every else self.record_max_frames
         return BatchResult(
             returns=np.array([t.total for t in terms]),
             terms=terms,
             outcomes=outcomes,
-            frames=frames,
+            frames=self._frames(batch, max_frames) if record else None,
         )
 
     def _frames(
         self, batch: SwingBatch, max_frames: int | None
     ) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Swing-phase states, then the ball's flight (arm holding its last recorded pose).
-
-        With ``max_frames``, at most 60 % of them are spent on the swing phase and the rest on
-        the flight, each evenly spaced (the swing is short and fast, the flight long and slow)."""
+        """Swing-phase states, then the ball's flight (arm holding its last recorded pose); with
+        ``max_frames``, at most 60 % of them on the (short, fast) swing phase and the rest on the
+        (long, slow) flight, each evenly spaced."""
         model = self.sim.model
         ball_adr = int(model.jnt_qposadr[model.joint(constants.BALL_JOINT).id])
 
