@@ -58,9 +58,8 @@ class Demonstration:
         quat_wxyz: Orientation of the sweet-spot site frame in the world frame, unit quaternion
             (w, x, y, z); consecutive samples are made sign-continuous. # (T, 4)
 
-    The constructor validates the arrays (finite, shapes, increasing time, unit quaternions) and
-    raises :class:`~nac_robot.errors.InvalidInputError` naming the first bad row.
-    """
+    The constructor validates the arrays (finite, shapes, increasing time, unit quaternions),
+    raising :class:`~nac_robot.errors.InvalidInputError` that names the first bad row."""
 
     t_s: np.ndarray
     position_m: np.ndarray
@@ -68,7 +67,48 @@ class Demonstration:
     row_label: Callable[[int], str] = field(default=_row_label, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        t, p, q = _validated(self.t_s, self.position_m, self.quat_wxyz, self.row_label)
+        row = self.row_label  # names sample i in an error
+        try:
+            t = np.array(self.t_s, dtype=float)
+            p = np.array(self.position_m, dtype=float)
+            q = np.array(self.quat_wxyz, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"demonstration arrays must be numeric: {exc}") from None
+        if t.ndim != 1:
+            raise InvalidInputError(f"time must be a 1-D array (T,), got shape {t.shape}")
+        n = t.shape[0]
+        if p.shape != (n, 3):
+            raise InvalidInputError(f"position must have shape (T, 3) = ({n}, 3), got {p.shape}")
+        if q.shape != (n, 4):
+            raise InvalidInputError(f"quaternion must have shape (T, 4) = ({n}, 4), got {q.shape}")
+        if n < MIN_SAMPLES:
+            raise InvalidInputError(
+                f"a demonstration needs at least {MIN_SAMPLES} samples, got {n}"
+            )
+        for name, arr in (("time", t[:, None]), ("position", p), ("quaternion", q)):
+            bad = ~np.isfinite(arr).all(axis=1)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InvalidInputError(f"{row(i)}: {name} is not finite ({arr[i].tolist()})")
+        dt = np.diff(t)
+        if (dt <= 0.0).any():
+            i = int(np.argmax(dt <= 0.0)) + 1
+            raise InvalidInputError(
+                f"{row(i)}: time {t[i]!r} s is not after the previous sample's {t[i - 1]!r} s "
+                "(time must be strictly increasing)"
+            )
+        norm = np.linalg.norm(q, axis=1)
+        bad = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InvalidInputError(
+                f"{row(i)}: quaternion (qw, qx, qy, qz) = {q[i].tolist()} has norm {norm[i]:.6g}; "
+                f"it must be a unit quaternion (norm 1 within {QUAT_NORM_TOLERANCE:g})"
+            )
+        q = q / norm[:, None]
+        # q and -q are the same rotation: flip signs so consecutive samples are on the same side.
+        flip = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0))
+        q[1:] *= flip[:, None]
         for name, value in (("t_s", t), ("position_m", p), ("quat_wxyz", q)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
@@ -116,55 +156,6 @@ class Demonstration:
         return Demonstration(self.t_s - self.t_s[0], self.position_m, self.quat_wxyz)
 
 
-def _validated(
-    t_s: np.ndarray,
-    position_m: np.ndarray,
-    quat_wxyz: np.ndarray,
-    row: Callable[[int], str],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Check a demonstration's arrays; return float copies with sign-continuous unit quaternions."""
-    try:
-        t = np.array(t_s, dtype=float)
-        p = np.array(position_m, dtype=float)
-        q = np.array(quat_wxyz, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"demonstration arrays must be numeric: {exc}") from None
-    if t.ndim != 1:
-        raise InvalidInputError(f"time must be a 1-D array (T,), got shape {t.shape}")
-    n = t.shape[0]
-    if p.shape != (n, 3):
-        raise InvalidInputError(f"position must have shape (T, 3) = ({n}, 3), got {p.shape}")
-    if q.shape != (n, 4):
-        raise InvalidInputError(f"quaternion must have shape (T, 4) = ({n}, 4), got {q.shape}")
-    if n < MIN_SAMPLES:
-        raise InvalidInputError(f"a demonstration needs at least {MIN_SAMPLES} samples, got {n}")
-    for name, arr in (("time", t[:, None]), ("position", p), ("quaternion", q)):
-        bad = ~np.isfinite(arr).all(axis=1)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise InvalidInputError(f"{row(i)}: {name} is not finite ({arr[i].tolist()})")
-    dt = np.diff(t)
-    if (dt <= 0.0).any():
-        i = int(np.argmax(dt <= 0.0)) + 1
-        raise InvalidInputError(
-            f"{row(i)}: time {t[i]!r} s is not after the previous sample's {t[i - 1]!r} s "
-            "(time must be strictly increasing)"
-        )
-    norm = np.linalg.norm(q, axis=1)
-    bad = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InvalidInputError(
-            f"{row(i)}: quaternion (qw, qx, qy, qz) = {q[i].tolist()} has norm {norm[i]:.6g}; "
-            f"it must be a unit quaternion (norm 1 within {QUAT_NORM_TOLERANCE:g})"
-        )
-    q = q / norm[:, None]
-    # q and -q are the same rotation: flip signs so consecutive samples are on the same side.
-    flip = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0))
-    q[1:] *= flip[:, None]
-    return t, p, q
-
-
 @dataclass(frozen=True)
 class SwingDemoConfig:
     """Parameters of the generated demonstration swing (:func:`default_demonstration`).
@@ -175,26 +166,23 @@ class SwingDemoConfig:
     ``contact_speed_mps``; the arc angle follows a minimum-jerk profile over ``duration_s``.
 
     Defaults fit the T-ball world (``nac_robot.tball.constants``): the arc is centred below the
-    shoulder, so the swing is mostly the shoulder's yaw. The ball is exactly one outstretched arm
-    + bat (1.26 m) from the shoulder; a radius of 1.19 m keeps the elbow bent at contact, away
-    from the stretched singular pose, and the ball meets the barrel 3.3 cm beyond the sweet spot.
-    The swing plane is 5 cm below the ball's centre (barrel and ball radii add up to 7 cm) because
-    at speed the centrifugal pull lifts arm and bat against the shoulder-pitch and wrist servos by
-    a few centimetres (the imitation's ``closest_approach`` shows how much). A moderate contact
-    speed touches the ball without the best possible hit, like the paper's imitated swing (Fig.
-    5(c)).
+    shoulder, so the swing is mostly the shoulder's yaw. The ball is one outstretched arm + bat
+    (1.26 m) from the shoulder; a radius of 1.19 m keeps the elbow bent at contact, away from the
+    singular pose. The swing plane is 5 cm below the ball's centre because at speed the
+    centrifugal pull lifts arm and bat by a few centimetres (the imitation's ``closest_approach``
+    shows how much). The moderate contact speed touches the ball without the best possible hit,
+    like the paper's imitated swing (Fig. 5(c)), and leaves learning room to improve.
     """
 
     duration_s: float = 0.66
     """Swing duration from rest to rest [s]."""
 
     contact_time_s: float = 0.33
-    """Time of bat-ball contact, measured from the start of the swing [s]; in (0, duration_s).
-    At ``duration_s / 2`` the contact is at the swing's peak speed."""
+    """Time of bat-ball contact from the start of the swing [s], in (0, duration_s); at
+    ``duration_s / 2`` the contact is at the swing's peak speed."""
 
     contact_speed_mps: float = 10.0
-    """Speed of the sweet spot at contact [m/s] (directed along +x). Moderate on purpose: the
-    imitation should touch the ball but leave learning clear room to improve (paper Fig. 5(c))."""
+    """Speed of the sweet spot at contact [m/s], along +x."""
 
     arc_radius_m: float = 1.19
     """Radius of the sweet spot's circular arc [m]."""
@@ -208,18 +196,16 @@ class SwingDemoConfig:
     the centre of the ball on the tee (``BALL_REST_POSITION_M[2]``)."""
 
     arc_side: int = +1
-    """Side of the field line on which the arc centre lies: +1 = +y (the sweet spot then turns
-    counter-clockwise seen from above), -1 = -y. The arm stands on this side."""
+    """Side of the field line the arc centre (and the arm) is on: +1 = +y (the sweet spot turns
+    counter-clockwise seen from above), -1 = -y."""
 
     bat_tilt_deg: float = 8.0
-    """Tilt of the bat's axis below the horizontal towards the barrel [deg] (positive = barrel
-    lower than the hands); the bat stays radial to the arc. The line from the shoulder to the
-    ball is tilted 13.8 deg; a flatter bat is lifted less by the centrifugal pull, a level one
-    cannot be reached 1.19 m out with the hands 0.30 m below the shoulder."""
+    """Tilt of the bat's axis below the horizontal towards the barrel [deg]; the bat stays radial
+    to the arc. The shoulder-to-ball line is tilted 13.8 deg; a flatter bat is lifted less by the
+    centrifugal pull, a level one cannot be reached with the hands 0.30 m below the shoulder."""
 
     bat_roll_deg: float = 0.0
-    """Fixed rotation of the site frame about the bat's axis [deg] (the bat is round, so this only
-    chooses the wrist's twist; see :func:`bat_frame`)."""
+    """Rotation of the site frame about the bat's (round) axis [deg]: the wrist's twist."""
 
     sample_rate_hz: float = 500.0
     """Samples per second of the generated demonstration [Hz]."""

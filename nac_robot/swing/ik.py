@@ -1,10 +1,8 @@
 """Inverse kinematics of a demonstrated swing with mink: the joint path that follows the bat.
 
-At every demonstration sample mink solves a differential-IK quadratic program (a
-:class:`mink.FrameTask` on the sweet-spot site, position and orientation; a
-:class:`mink.PostureTask` resolving the arm's one redundant DOF; :class:`mink.ConfigurationLimit`
-and a joint velocity limit), iterated to convergence and warm-started from the previous sample,
-so the joint path is continuous and never moves faster than the velocity limits allow.
+At every demonstration sample mink solves a differential-IK quadratic program (a frame task on
+the sweet-spot site, a posture task resolving the arm's one redundant DOF, joint position and
+velocity limits), iterated to convergence and warm-started from the previous sample.
 """
 
 from __future__ import annotations
@@ -71,11 +69,9 @@ class IKResult(NamedTuple):
 class _VelocityLimitFromPrevious(mink.VelocityLimit):
     """:class:`mink.VelocityLimit` measured from the previous sample's solution.
 
-    mink's limit bounds one QP step, ``|dq| <= v_max dt``. The IK iterates several QP steps per
-    demonstration sample; bounding each of them would let their sum exceed ``v_max dt``. This
-    subclass bounds the displacement from the previous sample's joint angles instead,
-    ``|q + dq - q_prev| <= v_max dt``, so the converged path obeys the velocity limit exactly.
-    """
+    mink's limit bounds one QP step, ``|dq| <= v_max dt``; the IK iterates several per sample,
+    whose sum could exceed ``v_max dt``. This bounds ``|q + dq - q_prev| <= v_max dt`` instead, so
+    the converged path obeys the velocity limit exactly."""
 
     def __init__(self, model: mujoco.MjModel, velocities: dict[str, float]) -> None:
         super().__init__(model, velocities)
@@ -101,8 +97,7 @@ class IKSettings:
     """How :func:`solve_ik` weighs its tasks, iterates and checks (defaults fit the T-ball arm)."""
 
     posture_rad: np.ndarray | None = None
-    """Posture the redundancy is resolved towards [rad], (7,); None: the first sample's solution,
-    so the path keeps the arm's configuration it started with."""
+    """Posture the redundancy is resolved towards [rad], (7,); None: the first sample's solution."""
 
     position_cost: float = 1.0
     """Cost of the frame task's position error [per m]."""
@@ -152,12 +147,6 @@ def _orientation_error_rad(quat_a: np.ndarray, quat_b: np.ndarray) -> np.ndarray
     """Rotation angle between unit quaternions (w, x, y, z) [rad]. # (T, 4), (T, 4) -> (T,)"""
     dot = np.abs(np.einsum("ij,ij->i", quat_a, quat_b))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
-
-
-def _frame_error(configuration: mink.Configuration, task: mink.FrameTask) -> tuple[float, float]:
-    """(position error [m], orientation error [rad]) of the frame task at ``configuration``."""
-    error = task.compute_error(configuration)
-    return float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
 
 class _Problem:
@@ -242,7 +231,9 @@ class _Problem:
                 self.full(q_start if s.posture_rad is None else s.posture_rad)
             )
             iters = self.settle(start_limits, 1.0, s.start_iterations)
-            seed_pos_err, seed_ori_err = _frame_error(self.configuration, self.frame_task)
+            error = self.frame_task.compute_error(self.configuration)
+            seed_pos_err = float(np.linalg.norm(error[:3]))  # [m]
+            seed_ori_err = float(np.linalg.norm(error[3:]))  # [rad]
             exact = seed_pos_err < 1e-4 and seed_ori_err < 1e-4
             score = 0.0 if exact else seed_pos_err + seed_ori_err
             distance = float(np.linalg.norm(self.configuration.q[self.qadr] - q_start))
@@ -274,25 +265,23 @@ def solve_ik(
     ``min_dq  sum_i || c_i (J_i dq + e_i) ||^2 + damping ||dq||^2``
     ``s.t.    q_lo <= q + dq <= q_hi,   |q + dq - q_prev| <= v_max dt``
 
-    with the frame task (cost ``position_cost`` per metre and ``orientation_cost`` per radian) and
-    the posture task (``posture_cost`` per radian; all in :class:`IKSettings`) is solved and ``q <-
-    q + dq`` repeated until the step is below ``tolerance`` [rad] or ``max_iterations`` is reached;
-    the next sample starts from this solution (warm start), so the path is continuous and obeys the
-    velocity limit ``v_max`` between samples. The posture task pulls the arm's one redundant DOF
-    towards ``posture_rad``; as the two tasks compete in a weighted least-squares sense it biases
-    the frame error by a term proportional to ``posture_cost**2`` (``tests/test_imitation.py``).
+    with the frame task (``position_cost`` per metre, ``orientation_cost`` per radian) and the
+    posture task (``posture_cost`` per radian; all in :class:`IKSettings`) is solved and ``q <- q +
+    dq`` repeated until the step is below ``tolerance`` [rad] or ``max_iterations`` is reached; the
+    next sample starts from this solution, so the path is continuous and obeys ``v_max`` between
+    samples. The posture task pulls the arm's one redundant DOF towards ``posture_rad``; competing
+    with the frame task in a weighted least-squares sense, it biases the frame error by a term
+    proportional to ``posture_cost**2`` (``tests/test_imitation.py``).
 
-    The first sample is solved from ``q_start_rad`` (the arm moves there before the swing) with
-    up to ``start_iterations`` pseudo-time steps of at most ``start_step_rad`` per joint and no
-    velocity limit. Near the edge of the workspace a local solution can stall in a joint limit;
-    then ``n_restarts`` further starts, drawn uniformly within the joint ranges (``seed``), are
-    tried in batches of ``restart_batch``, until a batch holds an exact solution; the one
-    closest to ``q_start_rad`` is kept.
+    The first sample is solved from ``q_start_rad`` with up to ``start_iterations`` pseudo-time
+    steps of at most ``start_step_rad`` per joint and no velocity limit. Near the workspace's edge
+    a local solution can stall in a joint limit; then ``n_restarts`` further starts, uniform within
+    the joint ranges (``seed``), are tried in batches of ``restart_batch`` until a batch holds an
+    exact solution; the one closest to ``q_start_rad`` is kept.
 
     Args:
-        model: A MuJoCo model holding the arm and its sweet-spot site. Degrees of freedom other
-            than ``joint_names`` (e.g. the ball's free joint) are held fixed.
-        demo: The demonstrated sweet-spot path (its times are used as they are).
+        model: A MuJoCo model holding the arm and its sweet-spot site; degrees of freedom other
+            than ``joint_names`` (the ball's free joint) are held fixed.
         joint_names: The arm's joints, shoulder to wrist. # (7,)
         q_start_rad: Initial guess for the first sample, e.g. the ready pose [rad]. # (7,)
         velocity_limits_radps: Joint speed limits [rad/s]. # (7,)

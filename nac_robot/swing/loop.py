@@ -7,30 +7,25 @@ One update::
     info = learner.tell(proposal, returns)         # the step
     -> updates/update_U.json, policies/update_U.npz, a recording part, checkpoint.npz (atomic)
 
-Determinism and resumption: update ``u`` draws its noise seeds from ``(seed, u)`` only
-(:func:`nac_robot.learners.update_rng`) and everything an update depends on is in the checkpoint
-written after it, so a run killed at any point and started again with the same command continues
-from the last completed update and ends bit for bit where an uninterrupted run ends. Ctrl-C
-(SIGINT) stops the loop once the update under way is checkpointed (:class:`Interrupted`).
-
+Update ``u`` draws its noise seeds from ``(seed, u)`` only (:func:`nac_robot.learners.update_rng`)
+and everything an update depends on is in the checkpoint written after it, so a run killed at any
+point and started again with the same command ends bit for bit where an uninterrupted run ends.
+Ctrl-C (SIGINT) stops the loop once the update under way is checkpointed (:class:`Interrupted`).
 The recording (:class:`RecordingSink`) gets, per update, every exploration episode, the mean
-policy the update explored around (simulated in the same batch, without exploration) and the
-learner's figures (:func:`update_diagnostics`); after the last update, the final policy.
+policy (simulated in the same batch, without exploration) and the learner's figures
+(:func:`update_diagnostics`); after the last update, the final policy.
 
 Layout of the output folder (default ``runs/learn-swing/``)::
 
-    config.json              the configuration and its fingerprint
-    checkpoint.npz           learner state + history after the last completed update
-    policies/initial.npz     the primitive learning started from (a DMP file)
-    policies/update_0007.npz the policy (mean parameters) after update 7
-    policy_final.npz         the policy after the last update
-    updates/update_0007.json per episode of update 7: noise seed, return, reward terms, outcome;
-                             the update's theta and its mean policy's rollout
-    updates/final.json       the final policy's theta and rollout
-    recording/part_*.rrd     rerun parts, one per update and one for the final policy (readable
-                             even after a kill), each with part_*.json: where it ended on sim_time
-    episodes.rrd             all parts merged and compacted: every episode and mean policy
-                             (decimated), the curves, the blueprint
+    config.json, checkpoint.npz   the configuration and its fingerprint; learner state + history
+    policies/initial.npz          the primitive learning started from (a DMP file)
+    policies/update_0007.npz      the policy (mean parameters) after update 7
+    updates/update_0007.json      per episode of update 7: noise seed, return, reward terms,
+                                  outcome; the update's theta and its mean policy's rollout
+    policy_final.npz, updates/final.json   the final policy, its theta and rollout
+    recording/part_*.rrd          rerun parts, one per update and one for the final policy
+                                  (readable after a kill), each with part_*.json
+    episodes.rrd                  all parts merged: every episode and mean policy, the curves
     summary.json, learning_curve.png
 """
 
@@ -51,7 +46,7 @@ from tqdm import tqdm
 
 from nac_robot.errors import CheckpointError, InvalidInputError
 from nac_robot.estimators.fisher_ridge import fisher_angle_deg
-from nac_robot.learners.interface import Learner, Proposal
+from nac_robot.learners.interface import Learner
 from nac_robot.storage import jsonable, load_checkpoint, read_json, save_checkpoint, write_json
 from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.plots import plot_learning_curve
@@ -281,15 +276,6 @@ def _postfix(state: RunState) -> dict[str, str]:
     }
 
 
-def _batch_inputs(proposal: Proposal) -> tuple[np.ndarray, np.ndarray | None]:
-    """Rollouts of one update: the M explorative ones, then the mean policy without exploration."""
-    params = np.vstack([proposal.params, proposal.theta[None, :]])
-    noise = proposal.accel_noise
-    if noise is not None:
-        noise = np.concatenate([noise, np.zeros_like(noise[:1])], axis=0)
-    return params, noise
-
-
 def _rollout(result: BatchResult, i: int) -> Rollout:
     return Rollout(float(result.returns[i]), result.terms[i], result.outcomes[i])
 
@@ -307,7 +293,11 @@ def _update(
     proposal = learner.ask()
     u = proposal.update
     m = len(proposal.noise_seeds)
-    params, noise = _batch_inputs(proposal)
+    # The M explorative rollouts, then the mean policy without exploration.
+    params = np.vstack([proposal.params, proposal.theta[None, :]])
+    noise = proposal.accel_noise
+    if noise is not None:
+        noise = np.concatenate([noise, np.zeros_like(noise[:1])], axis=0)
     result = task.run(params, noise, record=recording is not None)
     info = learner.tell(proposal, result.returns[:m])
     step_angle, last_step = _step_angle(learner, theta_before, state.last_step)

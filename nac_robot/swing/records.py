@@ -25,13 +25,10 @@ class Outcome(Protocol):
 
     @property
     def distance_m(self) -> float: ...  # distance scored [m]: fair carry, 0 if foul; NaN if none
-
     @property
     def hit(self) -> bool: ...
-
     @property
     def valid(self) -> bool: ...
-
     def to_dict(self) -> dict[str, JSON]: ...  # its JSON form
 
 

@@ -29,28 +29,20 @@ class OutcomeLike(Protocol):
 
     @property
     def distance_m(self) -> float: ...  # a fair ball's carry from the tee, 0 if foul [m]
-
     @property
     def hit(self) -> bool: ...  # the bat touched the ball
-
     @property
     def valid(self) -> bool: ...  # False for non-finite / unstable episodes
-
     @property
     def joint_limit_hits(self) -> int: ...  # onsets of an arm joint at its limit
-
     @property
     def torque_saturation_fraction(self) -> float: ...  # of (step, actuator) pairs at the limit
-
     @property
     def tee_or_ground_contact(self) -> bool: ...  # the arm or bat touched the tee or the ground
-
     @property
     def robot_ground_contact(self) -> bool: ...  # the arm or bat touched the ground
-
     @property
     def tee_strike(self) -> bool: ...  # ... touched the tee before or during ball contact
-
     @property
     def tee_touch_after_launch(self) -> bool: ...  # ... touched the tee after the ball had left
 
