@@ -1,17 +1,12 @@
 """Imitation: a demonstrated Cartesian swing -> joint paths (mink IK) -> movement primitive.
 
-This is the first step of the paper's robot experiment (Peters & Schaal 2008, Sec. 4.2, Fig. 5):
-the swing is "taught in by supervised learning" (Fig. 5(b)), i.e. a demonstration is turned into
-the 7 joint paths and fitted into the motor primitives of Eq. (13); executed on the robot this
-imitated swing does not hit the ball well (Fig. 5(c)), which the episodic NAC then improves.
-
-Pipeline (:func:`run_imitation`):
-
-1. :func:`~nac_robot.swing.ik.solve_ik`: the joint path that follows the demonstration.
-2. :func:`~nac_robot.primitives.fit_primitive`: the 7 joint paths are fitted into one DMP with a
-   shared phase (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
-3. The primitive's rollout is executed in the T-ball world (servo lag, contact, flight), and the
-   outputs are written: ``primitive.npz``, ``summary.json``, ``imitation.png``, ``imitation.rrd``.
+The first step of the paper's robot experiment (Peters & Schaal 2008, Sec. 4.2, Fig. 5): the
+swing is "taught in by supervised learning" (Fig. 5(b)), a demonstration turned into the 7 joint
+paths and fitted into the motor primitives of Eq. (13); this imitated swing does not hit the ball
+well (Fig. 5(c)), which the episodic NAC then improves. :func:`run_imitation` solves the joint
+path (:func:`~nac_robot.swing.ik.solve_ik`), fits it into one DMP with a shared phase
+(:func:`~nac_robot.primitives.fit_primitive`), executes the primitive's rollout in the T-ball
+world (servo lag, contact, flight) and writes the outputs.
 """
 
 from __future__ import annotations
@@ -19,7 +14,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -72,9 +67,8 @@ class ImitationConfig:
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
 
     velocity_limits_radps: tuple[float, ...] = (12.0, 12.0, 15.0, 15.0, 20.0, 20.0, 20.0)
-    """Joint speed limits the IK path must respect [rad/s], shoulder to wrist. A batting arm's
-    shoulder turns at up to ~10-20 rad/s (human trunk-arm rotation in a swing), the distal
-    joints faster."""
+    """Joint speed limits of the IK path [rad/s], shoulder to wrist: a batting arm's shoulder
+    turns at up to ~10-20 rad/s (human trunk-arm rotation in a swing), the distal joints faster."""
 
     ik_posture_cost: float = 1e-3
     """Weight of the posture task (per radian) relative to the frame task (per metre / radian)."""
@@ -132,14 +126,8 @@ def _per_joint(values: np.ndarray) -> dict[str, float]:
 
 
 def sweet_spot_path(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """Sweet-spot positions [m] for full-model configurations by forward kinematics.
-
-    Args:
-        qpos: Full ``qpos`` rows, or arm joint angles [rad] (the rest at ``qpos0``). # (N, nq|7)
-
-    Returns:
-        Sweet-spot positions in the world frame [m]. # (N, 3)
-    """
+    """Sweet-spot positions in the world frame [m] ``(N, 3)`` by forward kinematics of full
+    ``qpos`` rows or of arm joint angles [rad] (the rest at ``qpos0``) ``(N, nq|7)``."""
     data = mujoco.MjData(model)
     site = model.site(SWEET_SPOT_SITE).id
     qadr = np.array([model.joint(name).qposadr[0] for name in ARM_JOINTS])
@@ -239,22 +227,15 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
             dmp_path=dmp_path,
             executed=executed,
         )
-        recording_path = _record(
-            out / "imitation.rrd",
-            model,
-            demo=demo,
-            ik=ik,
-            dmp_path=dmp_path,
-            executed=executed,
-            batch=batch,
-        )
-    paths = {
+        paths = (demo.position_m, ik.position_m, dmp_path, executed)
+        recording_path = _record(out / "imitation.rrd", model, batch, paths)
+    files = {
         "primitive": str(primitive_path),
         "summary": str(out / "summary.json"),
         "figure": str(figure_path),
         "recording": str(recording_path),
     }
-    return _Run(ik, fit, batch, executed, paths)
+    return _Run(ik, fit, batch, executed, files)
 
 
 def run_imitation(
@@ -372,18 +353,11 @@ def _summary(
 
 
 def _record(
-    path: Path,
-    model: mujoco.MjModel,
-    *,
-    demo: Demonstration,
-    ik: IKResult,
-    dmp_path: np.ndarray,
-    executed: np.ndarray,
-    batch: SwingBatch,
+    path: Path, model: mujoco.MjModel, batch: SwingBatch, paths: Sequence[np.ndarray]
 ) -> Path:
-    """``imitation.rrd``: the demonstrated, IK, DMP and executed sweet-spot paths (static line
-    strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's flight
-    to its landing with its trail and landing marker (episode 0), and the outcome under
+    """``imitation.rrd``: the demonstrated, IK, DMP and executed sweet-spot ``paths`` [m] (static
+    line strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's
+    flight to its landing with its trail and landing marker (episode 0), and the outcome under
     ``metrics/``; the 3D view opens from the scene's camera ``VIEW_CAMERA``."""
     time_s, qpos = batch.time_s, batch.qpos[0]
     ball_t = batch.ball_time_s[0] if batch.ball_time_s else np.zeros(0)
@@ -395,7 +369,6 @@ def _record(
     o = batch.outcomes[0]
     layout = Layout(plots=(), view_camera=VIEW_CAMERA)  # one swing: its joint angles only
     options = RecorderOptions(layout=layout, joint_names=ARM_JOINTS)
-    paths = (demo.position_m, ik.position_m, dmp_path, executed)
     with EpisodeRecorder(path, model, options=options) as rec:
         for name, points in zip(COLORS, paths, strict=True):  # demonstration, IK, DMP, executed
             radius = 0.006 if name == "demonstration" else 0.003

@@ -315,11 +315,9 @@ class RunSummary:
 
     def to_json(self) -> dict[str, JSON]:
         out: dict[str, JSON] = {f.name: getattr(self, f.name) for f in fields(self)}
-        out["final_reward_terms"] = dict(self.final_reward_terms)
-        out["final_outcome"] = dict(self.final_outcome)
-        out["initial_outcome"] = dict(self.initial_outcome)
+        for name in ("final_reward_terms", "final_outcome", "initial_outcome", "config"):
+            out[name] = dict(getattr(self, name))
         out["best"] = self.best.to_json()
-        out["config"] = dict(self.config)
         out["history"] = [h.to_json() for h in self.history]
         out["steps"] = asdict(self.steps)
         if self.recording is None:

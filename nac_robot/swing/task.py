@@ -1,10 +1,7 @@
 """The swing as a task for the learning loop: primitive parameters in, returns and outcomes out.
 
-:class:`TBallSwingTask` turns each row of a batch of parameters into a primitive rollout
-(:mod:`nac_robot.primitives`), the rollout into servo targets, the targets into one episode of
-the T-ball world (:class:`~nac_robot.tball.TBallSimulator`), and the episode into a return
-(:func:`~nac_robot.swing.reward.swing_reward`). The loop (:mod:`nac_robot.swing.loop`) only sees
-the :class:`SwingTask` protocol, which is how the tests drive it with a quadratic stand-in.
+The loop (:mod:`nac_robot.swing.loop`) only sees the :class:`SwingTask` protocol, which is how the
+tests drive it with a quadratic stand-in; :class:`TBallSwingTask` is the T-ball world's.
 """
 
 from __future__ import annotations
@@ -107,11 +104,9 @@ class SwingTask(Protocol):
     n_params: int
 
     def initial_params(self) -> np.ndarray: ...
-
     def run(
         self, params: np.ndarray, accel_noise: np.ndarray | None, record: bool
     ) -> BatchResult: ...
-
     def save_policy(self, path: Path, theta: np.ndarray) -> None: ...
 
 
