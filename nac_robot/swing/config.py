@@ -85,10 +85,11 @@ class LearnSwingConfig:
         def is_int(v: object) -> bool:
             return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
-        need(
-            is_int(self.episodes) and self.episodes >= 0,
-            f"episodes must be an integer >= 0, got {self.episodes!r}",
-        )
+        def need_int(name: str, low: int, note: str = "") -> None:
+            v = getattr(self, name)
+            need(is_int(v) and v >= low, f"{name} must be an integer >= {low}{note}, got {v!r}")
+
+        need_int("episodes", 0)
         need(
             isinstance(self.learner, tuple(SETTINGS.values())),
             f"learner must be the settings of a learner ({', '.join(SETTINGS)})",
@@ -103,22 +104,13 @@ class LearnSwingConfig:
             isinstance(v, int | float) and math.isfinite(v) and v > 0,
             f"duration_sigma must be a finite number > 0, got {v!r}",
         )
-        need(
-            is_int(self.n_basis) and self.n_basis >= 0,
-            f"n_basis must be an integer >= 0 (0: keep the imitation's), got {self.n_basis!r}",
-        )
+        need_int("n_basis", 0, " (0: keep the imitation's)")
         need(
             is_int(self.seed) and 0 <= self.seed < 2**63,
             f"seed must be an integer in [0, 2^63), got {self.seed!r}",
         )
-        need(
-            is_int(self.n_threads) and self.n_threads >= 0,
-            f"n_threads must be an integer >= 0 (0: all cores), got {self.n_threads!r}",
-        )
-        need(
-            is_int(self.record_max_frames) and self.record_max_frames >= 2,
-            f"record_max_frames must be an integer >= 2, got {self.record_max_frames!r}",
-        )
+        need_int("n_threads", 0, " (0: all cores)")
+        need_int("record_max_frames", 2)
         need(isinstance(self.reward, SwingRewardWeights), "reward must be a SwingRewardWeights")
         object.__setattr__(self, "out_dir", Path(self.out_dir))
         object.__setattr__(self, "imitation_dir", Path(self.imitation_dir))

@@ -1,9 +1,5 @@
-"""The learn-swing job: the imitated primitive, the swing task, episodic NAC, the recording.
-
-:func:`learn_swing` builds everything a run needs from its :class:`LearnSwingConfig` (the
-imitation first if it is missing) and hands it to the loop (:func:`~nac_robot.swing.loop.
-run_learning`), which runs or resumes the updates.
-"""
+"""The learn-swing job: the imitated primitive, the swing task, the learner and the recording
+built from a :class:`LearnSwingConfig` and handed to :func:`~nac_robot.swing.loop.run_learning`."""
 
 from __future__ import annotations
 
@@ -22,37 +18,23 @@ from nac_robot.swing.task import TBallSwingTask
 
 
 def prepare_primitive(imitated: DMP, n_basis: int, learn_goal: bool) -> DMP:
-    """The primitive learning starts from: the imitation's, refitted to ``n_basis`` if asked.
-
-    A refit fits the imitated primitive's own noise-free joint paths (the DMP's rollout) with
-    ``n_basis`` basis functions per joint (:func:`~nac_robot.primitives.fit_dmp`), same duration,
-    step, gains, start and goal.
+    """The primitive learning starts from: the imitation's, or its own noise-free joint paths
+    refitted with ``n_basis`` basis functions per joint (same duration, step, gains, start, goal).
     """
     dmp = imitated
     if n_basis and n_basis != imitated.n_basis:
         r = imitated.rollout()
-        dmp = fit_dmp(
-            r.t_s,
-            r.q[0],
-            n_basis,
-            qd=r.qd[0],
-            qdd=r.qdd[0],
-            settings=FitSettings(
-                dt_s=imitated.dt_s,
-                alpha_z=imitated.alpha_z,
-                beta_z=imitated.beta_z,
-                alpha_x=imitated.alpha_x,
-            ),
-        )
+        d = imitated
+        settings = FitSettings(dt_s=d.dt_s, alpha_z=d.alpha_z, beta_z=d.beta_z, alpha_x=d.alpha_x)
+        dmp = fit_dmp(r.t_s, r.q[0], n_basis, qd=r.qd[0], qdd=r.qdd[0], settings=settings)
     if bool(dmp.learn_goal) != bool(learn_goal):
         dmp = dmp.replace(learn_goal=learn_goal)
     return dmp
 
 
 def build_learner(config: LearnSwingConfig, dmp: DMP) -> Learner:
-    """The learner of ``config`` on the primitive ``dmp``
-    (:func:`nac_robot.learners.build_learner`), the swing's duration learned if
-    ``config.learn_duration``."""
+    """The learner of ``config`` on the primitive ``dmp`` (:func:`nac_robot.learners.build_learner`;
+    the duration learned if ``config.learn_duration``)."""
     return registry_build_learner(
         config.learner,
         dmp,
@@ -76,11 +58,10 @@ def build_task(
 
 
 def learn_swing(config: LearnSwingConfig) -> RunSummary | Interrupted:
-    """The learn-swing job: imitation if needed, episodic NAC, every output.
-
-    Runs, or resumes from ``config.out_dir/checkpoint.npz``, ``config.n_updates`` updates and
-    returns the summary written to ``summary.json``; or, stopped by Ctrl-C, :class:`Interrupted`
-    after the last checkpointed update. The run folder is locked while the job runs.
+    """The learn-swing job: runs (the imitation first if it is missing), or resumes from
+    ``config.out_dir/checkpoint.npz``, ``config.n_updates`` updates and returns the summary
+    written to ``summary.json``, or :class:`Interrupted` by Ctrl-C after the last checkpointed
+    update. The run folder is locked while the job runs.
 
     Raises:
         RunFolderLockedError: another process is writing the run folder.

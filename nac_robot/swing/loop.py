@@ -76,18 +76,15 @@ class UpdatePart(Protocol):
 
     def episode(self, episode: int, update: int, rollout: Rollout, frames: Frames | None) -> None:
         """An exploration episode: its swing and its values per episode."""
-        ...
 
     def mean_policy(
         self, update: int, episodes_before: int, rollout: Rollout, frames: Frames | None
     ) -> None:
         """The mean policy ``update`` explored around (the final one at ``update`` = the number
         of updates), without exploration: its swing and its distance."""
-        ...
 
     def diagnostics(self, update: int, episodes_after: int, values: Mapping[str, float]) -> None:
         """The learner's figures of ``update`` (:func:`update_diagnostics`)."""
-        ...
 
     def close(self) -> None: ...
 
@@ -100,10 +97,8 @@ class RecordingSink(Protocol):
     def open(self, update: int, diagnostics: Sequence[str]) -> UpdatePart:
         """The part of ``update``, truncating one left by a killed run; ``diagnostics`` names the
         figures it will record (a layout made by the first part has a plot for each)."""
-        ...
 
     def discard_from(self, update: int) -> None: ...
-
     def merge(self) -> Path: ...
 
 
@@ -136,15 +131,8 @@ def update_diagnostics(record: UpdateRecord) -> dict[str, float]:
 
 
 _NOT_DIAGNOSTICS = frozenset(
-    {
-        "update",
-        "episodes",
-        "mean_policy_distance_m",
-        "mean_return",
-        "max_return",
-        "mean_distance_m",
-        "max_distance_m",
-    }
+    {"update", "episodes", "mean_policy_distance_m"}  # counters; the mean policy's own plot
+    | {"mean_return", "max_return", "mean_distance_m", "max_distance_m"}  # the episodes show them
 )
 
 

@@ -1,6 +1,5 @@
 """The T-ball swing's recording view: the layout a learn-swing recording opens with, the ball as
-it draws it, the values it plots per episode, and the loop's recording sink (a part per update).
-"""
+it draws it, the values it plots per episode, and the loop's recording sink (a part per update)."""
 
 from __future__ import annotations
 

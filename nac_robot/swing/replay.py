@@ -3,14 +3,12 @@ theta and its noise seed, an update's mean policy from that theta, or the final 
 
 Each is rebuilt from the run's own files (``config.json``, ``policies/initial.npz``,
 ``updates/update_U.json``, ``updates/final.json``) and simulated in the very batch it was first
-simulated in: an update's explorative rollouts (their noise from the stored seeds) and its mean
-policy (zero noise), or the final policy alone. The batch matters, not only the rollout: its
-longest swing sets the shared time grid, and the ball's free flight is integrated for the batch's
-episodes together, whose vectorised arithmetic may round a rollout's last bit differently in
-another batch. The rollout is recorded at the full physics rate to ``replay_episode_N.rrd`` /
-``replay_update_N.rrd`` / ``replay_final.rrd`` in the run folder, and its outcome is compared
-with the recorded one field by field (through the same JSON conversion, so equal means
-bit-identical floats).
+simulated in (an update's explorative rollouts with their stored noise seeds and its mean policy,
+or the final policy alone): the batch's longest swing sets the shared time grid, and the ball's
+flight is integrated for the batch together, whose vectorised arithmetic may round a rollout's
+last bit differently in another batch. The rollout is recorded at the full physics rate to
+``replay_<what>.rrd`` in the run folder; its outcome is compared with the recorded one field by
+field through the same JSON conversion, so equal means bit-identical floats.
 """
 
 from __future__ import annotations
