@@ -37,8 +37,7 @@ MIN_SAMPLES = 10
 """Fewest samples a demonstration may have (the DMP fit needs a path, not a handful of points)."""
 
 AIM_BELOW_BALL_M = 0.05
-"""Default height of the demonstrated swing plane below the ball's centre [m] (see
-:class:`SwingDemoConfig`)."""
+"""Default height of the demonstrated swing plane below the ball's centre [m]."""
 
 QUAT_NORM_TOLERANCE = 1e-3
 """Largest allowed | ||q|| - 1 | of a quaternion in a file (it is then normalised exactly)."""

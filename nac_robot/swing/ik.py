@@ -225,11 +225,9 @@ class _Problem:
         rng = np.random.default_rng(s.seed)
         seeds = [q_start] + [rng.uniform(self.lower, self.upper) for _ in range(s.n_restarts)]
         best: tuple[float, float, np.ndarray, int] | None = None  # (score, distance, q, iters)
+        self.posture_task.set_target(self.full(q_start if s.posture_rad is None else s.posture_rad))
         for i, q_seed in enumerate(seeds):
             self.configuration.update(self.full(q_seed))
-            self.posture_task.set_target(
-                self.full(q_start if s.posture_rad is None else s.posture_rad)
-            )
             iters = self.settle(start_limits, 1.0, s.start_iterations)
             error = self.frame_task.compute_error(self.configuration)
             seed_pos_err = float(np.linalg.norm(error[:3]))  # [m]

@@ -16,7 +16,7 @@ import math
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -178,22 +178,6 @@ class _Stages:
         self.bar.update(1)
 
 
-def _demonstration(
-    cfg: ImitationConfig, demo_path: str | Path | None
-) -> tuple[Demonstration, str, float]:
-    """The demonstration (its times from 0), where it came from, and its first sample's time."""
-    if demo_path is None:
-        demo, source = default_demonstration(cfg.demo), "default"
-    else:
-        demo, source = load_demonstration(demo_path), str(demo_path)
-    t_offset = float(demo.t_s[0])
-    if t_offset != 0.0:
-        demo = Demonstration(
-            demo.t_s - t_offset, demo.position_m, demo.quat_wxyz, row_label=demo.row_label
-        )
-    return demo, source, t_offset
-
-
 def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stages) -> _Run:
     """Model, IK, fit, simulation and outputs, each a stage of the progress bar."""
     with stages("model"):
@@ -264,7 +248,13 @@ def run_imitation(
     wall0 = time.perf_counter()
     timings: dict[str, float] = {}
     # The demonstration first, so a bad file is reported before anything else happens.
-    demo, source, t_offset = _demonstration(cfg, demo_path)
+    if demo_path is None:
+        demo, source = default_demonstration(cfg.demo), "default"
+    else:
+        demo, source = load_demonstration(demo_path), str(demo_path)
+    t_offset = float(demo.t_s[0])
+    if t_offset != 0.0:
+        demo = replace(demo, t_s=demo.t_s - t_offset)  # its times from 0, its row labels kept
     timings["demonstration"] = time.perf_counter() - wall0
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -303,6 +293,7 @@ def _summary(
     to_ball = run.executed - BALL_REST_POSITION_M
     i_close = int(np.argmin(np.linalg.norm(to_ball, axis=1)))
     fit_fraction = fit.rmse_rad / np.maximum(fit.motion_range_rad, 1e-12)
+    joint_fraction = fit.rmse_rad / (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
     lag_rms = np.sqrt(np.mean(lag**2, axis=0))
     return ImitationSummary(
         **ik.error_summary(),
@@ -310,9 +301,7 @@ def _summary(
             "per_joint": _per_joint(fit.rmse_rad),
             "max": float(fit.rmse_rad.max()),
             "fraction_of_motion_range": _per_joint(fit_fraction),
-            "fraction_of_joint_range": _per_joint(
-                fit.rmse_rad / (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
-            ),
+            "fraction_of_joint_range": _per_joint(joint_fraction),
         },
         tracking_rmse_rad={
             "per_joint": _per_joint(lag_rms),

@@ -111,8 +111,7 @@ def _compare(
     at: tuple[int | None, int],
     name: str | None,
 ) -> ReplayResult:
-    """Rollout ``row`` of the replayed batch beside the stored one; records it to
-    ``replay_<name>.rrd``."""
+    """Rollout ``row`` of the batch beside the stored one, recorded to ``replay_<name>.rrd``."""
     outcome = result.outcomes[row].to_dict()
     recorded = stored["outcome"]
     keys = sorted(set(outcome) | set(recorded))

@@ -166,9 +166,9 @@ class TBallSwingTask:
 
     def primitive(self, theta: np.ndarray) -> DMP:
         """The DMP that ``theta`` (n_params,) stands for (duration scaled when it is learned)."""
-        if not self.learn_duration:
-            return self.dmp.with_params(theta)
-        return timed_primitive(self.dmp, theta)
+        return (
+            timed_primitive(self.dmp, theta) if self.learn_duration else self.dmp.with_params(theta)
+        )
 
     def targets(
         self, params: np.ndarray, accel_noise: np.ndarray | None, grid_end_s: float = 0.0
@@ -188,11 +188,8 @@ class TBallSwingTask:
         """End [s] of the shared time grid of a batch: the end of its longest swing."""
         if not self.learn_duration:
             return 0.0
-        ends = []
-        for theta in np.atleast_2d(params):
-            d = self.primitive(theta)
-            ends.append(d.n_steps() * d.dt_s)  # == DMP.rollout's t_s[-1], bit for bit
-        return max(ends)
+        primitives = [self.primitive(theta) for theta in np.atleast_2d(params)]
+        return max(d.n_steps() * d.dt_s for d in primitives)  # DMP.rollout's t_s[-1], bit for bit
 
     def _timed_targets(
         self, params: np.ndarray, accel_noise: np.ndarray | None, grid_end_s: float
