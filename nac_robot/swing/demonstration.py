@@ -49,20 +49,15 @@ def _row_label(i: int) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Demonstration:
-    """A demonstrated bat path, sampled at increasing times.
+    """A demonstrated bat path, sampled at increasing times. The constructor validates the arrays
+    (finite, shapes, increasing time, unit quaternions), raising
+    :class:`~nac_robot.errors.InvalidInputError` that names the first bad row."""
 
-    Attributes:
-        t_s: Sample times [s], strictly increasing. # (T,)
-        position_m: Sweet-spot site position in the world frame [m]. # (T, 3)
-        quat_wxyz: Orientation of the sweet-spot site frame in the world frame, unit quaternion
-            (w, x, y, z); consecutive samples are made sign-continuous. # (T, 4)
-
-    The constructor validates the arrays (finite, shapes, increasing time, unit quaternions),
-    raising :class:`~nac_robot.errors.InvalidInputError` that names the first bad row."""
-
-    t_s: np.ndarray
-    position_m: np.ndarray
-    quat_wxyz: np.ndarray
+    t_s: np.ndarray  # (T,) sample times [s], strictly increasing
+    position_m: np.ndarray  # (T, 3) sweet-spot site position in the world frame [m]
+    quat_wxyz: (
+        np.ndarray
+    )  # (T, 4) site frame in the world frame, unit (w, x, y, z), sign-continuous
     row_label: Callable[[int], str] = field(default=_row_label, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -277,15 +272,11 @@ def bat_frame(
     """Orientation of the sweet-spot site frame for a bat lying along an arc's radius: rotation
     matrices whose columns are the site's x, y, z axes in the world frame. # (T, 3, 3)
 
-    The site frame of ``assets/bat.xml``: its x axis is the bat's long axis, from knob to barrel.
-    Here x is the outward ``radial`` direction tilted down by ``tilt_rad``; y is the swing
-    direction ``tangent``; z = x cross y (about "up" for a level bat); then y and z are turned
-    about the bat's axis by ``roll_rad``. With the arm's contact pose (``CONTACT_POSE_RAD``) the
-    site has exactly this frame with tilt 13.8 deg and roll 0.
-
-    Args:
-        radial: Unit horizontal outward radial directions. # (T, 3)
-        tangent: Unit horizontal directions of motion (perpendicular to ``radial``). # (T, 3)
+    The site frame of ``assets/bat.xml`` has the bat's long axis, knob to barrel, as x. Here x is
+    the unit horizontal outward ``radial`` direction (T, 3) tilted down by ``tilt_rad``; y is the
+    swing direction ``tangent`` (T, 3), perpendicular to it; z = x cross y (about "up" for a level
+    bat); then y and z are turned about the bat's axis by ``roll_rad``. With the arm's contact
+    pose (``CONTACT_POSE_RAD``) the site has exactly this frame with tilt 13.8 deg and roll 0.
     """
     x_axis = math.cos(tilt_rad) * radial - math.sin(tilt_rad) * np.array([0.0, 0.0, 1.0])
     z_axis = np.cross(x_axis, tangent)
@@ -294,13 +285,13 @@ def bat_frame(
 
 
 def default_demonstration(config: SwingDemoConfig | None = None) -> Demonstration:
-    """Generate the demonstrated swing described by ``config`` (defaults if None).
+    """Generate the demonstrated swing described by ``config`` (defaults if None), sampled at
+    ``config.sample_rate_hz`` from 0 to ``config.duration_s``.
 
     The arc angle is ``phi(t) = phi_c + omega_sign * Phi * (s(t/T) - s(t_c/T))`` with the
     minimum-jerk profile ``s`` and swept angle ``Phi = v T / (R s'(t_c/T))``, so the sweet spot
     ``c + R (cos phi, sin phi, 0)`` is at the contact point at ``t_c``, moves along +x there at
-    ``v`` [m/s], and starts and ends at rest (``s'`` = ``s''`` = 0 at both ends). Sampled at
-    ``config.sample_rate_hz`` from 0 to ``config.duration_s``.
+    ``v`` [m/s], and starts and ends at rest (``s'`` = ``s''`` = 0 at both ends).
     """
     cfg = config if config is not None else SwingDemoConfig()
     n = int(round(cfg.duration_s * cfg.sample_rate_hz)) + 1

@@ -28,31 +28,17 @@ REACH_ORIENTATION_TOLERANCE_DEG = 5.0
 
 
 class IKResult(NamedTuple):
-    """Joint path solved by :func:`solve_ik` and its Cartesian tracking error.
+    """Joint path solved by :func:`solve_ik` and its Cartesian tracking error."""
 
-    Attributes:
-        t_s: Sample times [s] (the demonstration's). # (T,)
-        q_rad: Arm joint angles, shoulder to wrist [rad]. # (T, 7)
-        position_m: Sweet-spot position the solution reaches [m]. # (T, 3)
-        quat_wxyz: Sweet-spot site orientation the solution reaches. # (T, 4)
-        position_error_m: Distance to the demonstrated position [m]. # (T,)
-        orientation_error_rad: Rotation angle between reached and demonstrated frames [rad]. # (T,)
-        iterations: QP iterations spent per sample. # (T,)
-        joint_limit_margin_rad: Smallest distance to a joint limit along the path, per joint
-            [rad]; negative means a violation. # (7,)
-        joint_speed_fraction: Largest |q_k - q_{k-1}| / (dt v_max) along the path, per joint
-            (<= 1 when the velocity limits hold). # (7,)
-    """
-
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    position_m: np.ndarray
-    quat_wxyz: np.ndarray
-    position_error_m: np.ndarray
-    orientation_error_rad: np.ndarray
-    iterations: np.ndarray
-    joint_limit_margin_rad: np.ndarray
-    joint_speed_fraction: np.ndarray
+    t_s: np.ndarray  # (T,) sample times [s] (the demonstration's)
+    q_rad: np.ndarray  # (T, 7) arm joint angles, shoulder to wrist [rad]
+    position_m: np.ndarray  # (T, 3) sweet-spot position the solution reaches [m]
+    quat_wxyz: np.ndarray  # (T, 4) sweet-spot site orientation the solution reaches
+    position_error_m: np.ndarray  # (T,) distance to the demonstrated position [m]
+    orientation_error_rad: np.ndarray  # (T,) angle between reached and demonstrated frames [rad]
+    iterations: np.ndarray  # (T,) QP iterations spent per sample
+    joint_limit_margin_rad: np.ndarray  # (7,) least distance to a joint limit [rad]; < 0: violated
+    joint_speed_fraction: np.ndarray  # (7,) largest |q_k - q_{k-1}| / (dt v_max); <= 1 if obeyed
 
     def error_summary(self) -> dict[str, dict[str, float]]:
         """Max and RMS of the tracking errors, position in [mm] and orientation in [deg]."""

@@ -216,9 +216,8 @@ def run_learning(
 
 @contextmanager
 def _stop_on_interrupt() -> Iterator[threading.Event]:
-    """While the block runs, a first Ctrl-C (SIGINT) only sets the event, so the loop stops once
-    the update under way is checkpointed; a second one interrupts at once (KeyboardInterrupt).
-    Outside the main thread (where no handler can be installed) Ctrl-C acts as usual."""
+    """While the block runs, a first Ctrl-C (SIGINT) only sets the event and a second one raises
+    KeyboardInterrupt; outside the main thread (no handler can be installed there) as usual."""
     event = threading.Event()
     if threading.current_thread() is not threading.main_thread():
         yield event

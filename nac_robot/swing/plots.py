@@ -1,7 +1,5 @@
-"""The swing jobs' figures: the learning curve of learn-swing and the imitation's comparison.
-
-Figures are drawn with matplotlib's object API (:class:`matplotlib.figure.Figure`, saved by its
-Agg canvas): no pyplot, so no display, no global backend and no figure to close.
+"""The swing jobs' figures: the learning curve of learn-swing and the imitation's comparison,
+drawn with matplotlib's object API (no pyplot: no display, no global backend, nothing to close).
 """
 
 from __future__ import annotations
@@ -43,10 +41,9 @@ def plot_learning_curve(
     reference_distance_m: float | None,
     final: tuple[float, float] | None = None,
 ) -> None:
-    """Distance and return against episodes: every exploration episode, the batch means, and the
-    mean policy (no exploration) at the number of episodes it was learned from; ``final`` is the
-    (distance [m], return) of the policy after the last update. The imitation's distance is the
-    reference line."""
+    """Distance and return against episodes: every exploration episode, the batch means, the mean
+    policy at the number of episodes it was learned from, ``final`` (distance [m], return) after
+    the last update, and the imitation's distance as the reference line."""
     ep, dist, ret = [], [], []
     x_mean, d_mean, r_mean = [], [], []
     for h in history:

@@ -148,12 +148,9 @@ class _SwingPart:
 
 class RecordingPartsSink:
     """The loop's recording sink on :class:`~nac_robot.recording.RecordingParts`: a part per
-    update in ``out_dir/recording`` (the run folder), merged into ``out_dir/episodes.rrd``.
-
-    Args:
-        max_frames: Frames kept per rollout (about; the contact frames are kept too).
-        reference_m: The imitation's distance [m], drawn as the mean policy's reference line.
-    """
+    update in ``out_dir/recording`` (the run folder), merged into ``out_dir/episodes.rrd``;
+    about ``max_frames`` frames per rollout (and its contact frames), the imitation's distance
+    ``reference_m`` [m] as the mean policy's reference line."""
 
     def __init__(
         self,
