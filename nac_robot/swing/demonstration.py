@@ -55,9 +55,7 @@ class Demonstration:
 
     t_s: np.ndarray  # (T,) sample times [s], strictly increasing
     position_m: np.ndarray  # (T, 3) sweet-spot site position in the world frame [m]
-    quat_wxyz: (
-        np.ndarray
-    )  # (T, 4) site frame in the world frame, unit (w, x, y, z), sign-continuous
+    quat_wxyz: np.ndarray  # (T, 4) the site frame, unit (w, x, y, z), made sign-continuous
     row_label: Callable[[int], str] = field(default=_row_label, repr=False, compare=False)
 
     def __post_init__(self) -> None:

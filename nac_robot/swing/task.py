@@ -232,12 +232,8 @@ class TBallSwingTask:
             )
         batch = self.sim.simulate(t_s, q, qd, record_every=every)
         stride = self.record_every // every  # the same states whatever the recording rate
-        outcomes = [
-            TaskOutcome(o, d)
-            for o, d in zip(
-                batch.outcomes, closest_approach(self.model, batch, stride), strict=True
-            )
-        ]
+        gaps = closest_approach(self.model, batch, stride)
+        outcomes = [TaskOutcome(o, d) for o, d in zip(batch.outcomes, gaps, strict=True)]
         terms = [
             swing_reward(o, float(e), self.weights) for o, e in zip(outcomes, effort, strict=True)
         ]
