@@ -49,8 +49,7 @@ class LearnSwingConfig:
     standard deviation duration_sigma; a faster swing is one direction here, ~70 in the weights."""
 
     duration_sigma: float = 0.1
-    """Standard deviation of the log time scale's exploration (learn_duration): 0.1 varies the
-    duration by about 10 %."""
+    """Standard deviation of the log time scale's exploration: 0.1 varies the duration by ~10 %."""
 
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""

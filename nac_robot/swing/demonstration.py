@@ -180,8 +180,7 @@ class SwingDemoConfig:
     """Radius of the sweet spot's circular arc [m]."""
 
     arc_centre_xy_m: tuple[float, float] | None = None
-    """Horizontal position of the arc's vertical axis [m]; None = below the arm's shoulder
-    (``SHOULDER_POSITION_M[:2]``)."""
+    """Horizontal position of the arc's vertical axis [m]; None = ``SHOULDER_POSITION_M[:2]``."""
 
     height_m: float | None = None
     """Height of the swing plane (the sweet spot's z) [m]; None = :data:`AIM_BELOW_BALL_M` below

@@ -138,8 +138,7 @@ _NOT_DIAGNOSTICS = frozenset(
 
 @dataclass(frozen=True)
 class Interrupted(Stopped):
-    """A run stopped by Ctrl-C after ``update`` completed updates, each one checkpointed; the same
-    command resumes it."""
+    """A run stopped by Ctrl-C after ``update`` checkpointed updates; the same command resumes."""
 
 
 def update_name(update: int) -> str:

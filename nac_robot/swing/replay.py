@@ -197,8 +197,8 @@ def replay_update(run_dir: Path, update: int, *, record: bool = True) -> ReplayR
 
 
 def replay_final(run_dir: Path, *, record: bool = True) -> ReplayResult:
-    """Re-simulate the final learned policy of a finished run (``updates/final.json``); record it
-    to ``replay_final.rrd``."""
+    """Re-simulate the final policy of a finished run (``updates/final.json``), recorded to
+    ``replay_final.rrd``."""
     run = _Run(run_dir)
     path = run.dir / "updates" / "final.json"
     if not path.is_file():
