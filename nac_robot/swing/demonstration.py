@@ -363,12 +363,8 @@ def _load_npz(path: Path) -> Demonstration:
             raise InvalidInputError(
                 f"{path.name}: array {name!r} must be numeric, got dtype {arrays[name].dtype}"
             )
-    return Demonstration(
-        arrays["t"],
-        arrays["position"],
-        arrays["quat_wxyz"],
-        row_label=lambda i: f"{path.name}: row {i}",
-    )
+    t, position, quat = (arrays[name] for name in required)
+    return Demonstration(t, position, quat, row_label=lambda i: f"{path.name}: row {i}")
 
 
 def _load_csv(path: Path) -> Demonstration:
