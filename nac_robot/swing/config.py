@@ -23,39 +23,33 @@ from nac_robot.swing.reward import SwingRewardWeights
 
 @dataclass(frozen=True)
 class LearnSwingConfig:
-    """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option).
-
-    The defaults are the configuration of the README's learn-swing figures; the README says how
-    they were chosen.
-    """
+    """Settings of one learn-swing run (every field is a ``nac-robot learn-swing`` option); the
+    defaults are those of the README's learn-swing figures."""
 
     episodes: int = 500
-    """Budget of exploration episodes (rollouts the learner learns from). The run makes
-    ``episodes // batch_size`` updates. The mean policy is also simulated once per update and
-    once at the end, without exploration, to report its distance; those evaluation episodes are
-    not counted here (``summary.json`` reports them as ``evaluation_episodes``)."""
+    """Budget of exploration episodes (rollouts the learner learns from): ``episodes //
+    batch_size`` updates. The mean policy's evaluations without exploration, once per update and
+    once at the end, are not counted here (``summary.json``: ``evaluation_episodes``)."""
 
     learner: LearnerSettings = field(default_factory=ENACSettings)
     """The learner and its settings: by default episodic NAC's exploration, critic and actor
-    (:class:`nac_robot.learners.ENACSettings`); any learner of the registry
-    (:mod:`nac_robot.learners.registry`) runs the same way (the comparison does)."""
+    (:class:`nac_robot.learners.ENACSettings`); any learner of :mod:`nac_robot.learners.registry`
+    runs the same way."""
 
     n_basis: int = 0
-    """Basis functions per joint of the learned primitive; 0 keeps the imitation's. A smaller
-    number refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
+    """Basis functions per joint of the learned primitive; 0 keeps the imitation's, another number
+    refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
 
     learn_goal: bool = False
     """Learn the primitive's goal (end posture, 7 values) as well as its weights."""
 
     learn_duration: bool = True
     """Learn the swing's duration as well: one more parameter, the log time scale s of the
-    primitive (duration tau_0 exp(s), the joint paths unchanged in shape), explored with
-    Gaussian parameter noise of standard deviation duration_sigma. Speeding up the whole swing
-    is one direction in this parameter and about 70 directions in the weights."""
+    primitive (duration tau_0 exp(s), paths unchanged in shape), explored with Gaussian noise of
+    standard deviation duration_sigma; a faster swing is one direction here, ~70 in the weights."""
 
     duration_sigma: float = 0.1
-    """Standard deviation of the log time scale's exploration (learn_duration): 0.1 varies the
-    duration by about 10 %."""
+    """Standard deviation of the log time scale's exploration: 0.1 varies the duration by ~10 %."""
 
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""
@@ -90,10 +84,11 @@ class LearnSwingConfig:
         def is_int(v: object) -> bool:
             return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
-        need(
-            is_int(self.episodes) and self.episodes >= 0,
-            f"episodes must be an integer >= 0, got {self.episodes!r}",
-        )
+        def need_int(name: str, low: int, note: str = "") -> None:
+            v = getattr(self, name)
+            need(is_int(v) and v >= low, f"{name} must be an integer >= {low}{note}, got {v!r}")
+
+        need_int("episodes", 0)
         need(
             isinstance(self.learner, tuple(SETTINGS.values())),
             f"learner must be the settings of a learner ({', '.join(SETTINGS)})",
@@ -108,22 +103,13 @@ class LearnSwingConfig:
             isinstance(v, int | float) and math.isfinite(v) and v > 0,
             f"duration_sigma must be a finite number > 0, got {v!r}",
         )
-        need(
-            is_int(self.n_basis) and self.n_basis >= 0,
-            f"n_basis must be an integer >= 0 (0: keep the imitation's), got {self.n_basis!r}",
-        )
+        need_int("n_basis", 0, " (0: keep the imitation's)")
         need(
             is_int(self.seed) and 0 <= self.seed < 2**63,
             f"seed must be an integer in [0, 2^63), got {self.seed!r}",
         )
-        need(
-            is_int(self.n_threads) and self.n_threads >= 0,
-            f"n_threads must be an integer >= 0 (0: all cores), got {self.n_threads!r}",
-        )
-        need(
-            is_int(self.record_max_frames) and self.record_max_frames >= 2,
-            f"record_max_frames must be an integer >= 2, got {self.record_max_frames!r}",
-        )
+        need_int("n_threads", 0, " (0: all cores)")
+        need_int("record_max_frames", 2)
         need(isinstance(self.reward, SwingRewardWeights), "reward must be a SwingRewardWeights")
         object.__setattr__(self, "out_dir", Path(self.out_dir))
         object.__setattr__(self, "imitation_dir", Path(self.imitation_dir))
@@ -162,21 +148,13 @@ class LearnSwingConfig:
         return cls(**kwargs)
 
     def fingerprint_values(self, initial_policy_digest: str) -> dict[str, Any]:
-        """What must be equal for a run to resume another: everything that changes the numbers.
-
-        Not included: the episode budget (a run stopped by its budget may be extended), the
-        folders, the thread count, recording and progress settings.
-        """
+        """What must be equal for a run to resume another: everything that changes the numbers;
+        not the episode budget (a run stopped by its budget may be extended), the folders, the
+        thread count, recording and progress settings."""
         d = self.to_json()
-        for k in (
-            "episodes",
-            "out_dir",
-            "imitation_dir",
-            "n_threads",
-            "record",
-            "record_max_frames",
-            "progress",
-        ):
+        for k in ("episodes", "out_dir", "imitation_dir", "n_threads", "progress"):
+            d.pop(k)
+        for k in ("record", "record_max_frames"):
             d.pop(k)
         d["initial_policy_sha256"] = initial_policy_digest
         return d

@@ -1,10 +1,8 @@
 """Inverse kinematics of a demonstrated swing with mink: the joint path that follows the bat.
 
-At every demonstration sample mink solves a differential-IK quadratic program (a
-:class:`mink.FrameTask` on the sweet-spot site, position and orientation; a
-:class:`mink.PostureTask` resolving the arm's one redundant DOF; :class:`mink.ConfigurationLimit`
-and a joint velocity limit), iterated to convergence and warm-started from the previous sample,
-so the joint path is continuous and never moves faster than the velocity limits allow.
+At every demonstration sample mink solves a differential-IK quadratic program (a frame task on
+the sweet-spot site, a posture task resolving the arm's one redundant DOF, joint position and
+velocity limits), iterated to convergence and warm-started from the previous sample.
 """
 
 from __future__ import annotations
@@ -30,54 +28,36 @@ REACH_ORIENTATION_TOLERANCE_DEG = 5.0
 
 
 class IKResult(NamedTuple):
-    """Joint path solved by :func:`solve_ik` and its Cartesian tracking error.
+    """Joint path solved by :func:`solve_ik` and its Cartesian tracking error."""
 
-    Attributes:
-        t_s: Sample times [s] (the demonstration's). # (T,)
-        q_rad: Arm joint angles, shoulder to wrist [rad]. # (T, 7)
-        position_m: Sweet-spot position the solution reaches [m]. # (T, 3)
-        quat_wxyz: Sweet-spot site orientation the solution reaches. # (T, 4)
-        position_error_m: Distance to the demonstrated position [m]. # (T,)
-        orientation_error_rad: Rotation angle between reached and demonstrated frames [rad]. # (T,)
-        iterations: QP iterations spent per sample. # (T,)
-        joint_limit_margin_rad: Smallest distance to a joint limit along the path, per joint
-            [rad]; negative means a violation. # (7,)
-        joint_speed_fraction: Largest |q_k - q_{k-1}| / (dt v_max) along the path, per joint
-            (<= 1 when the velocity limits hold). # (7,)
-    """
-
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    position_m: np.ndarray
-    quat_wxyz: np.ndarray
-    position_error_m: np.ndarray
-    orientation_error_rad: np.ndarray
-    iterations: np.ndarray
-    joint_limit_margin_rad: np.ndarray
-    joint_speed_fraction: np.ndarray
+    t_s: np.ndarray  # (T,) sample times [s] (the demonstration's)
+    q_rad: np.ndarray  # (T, 7) arm joint angles, shoulder to wrist [rad]
+    position_m: np.ndarray  # (T, 3) sweet-spot position the solution reaches [m]
+    quat_wxyz: np.ndarray  # (T, 4) sweet-spot site orientation the solution reaches
+    position_error_m: np.ndarray  # (T,) distance to the demonstrated position [m]
+    orientation_error_rad: np.ndarray  # (T,) angle between reached and demonstrated frames [rad]
+    iterations: np.ndarray  # (T,) QP iterations spent per sample
+    joint_limit_margin_rad: np.ndarray  # (7,) least distance to a joint limit [rad]; < 0: violated
+    joint_speed_fraction: np.ndarray  # (7,) largest |q_k - q_{k-1}| / (dt v_max); <= 1 if obeyed
 
     def error_summary(self) -> dict[str, dict[str, float]]:
         """Max and RMS of the tracking errors, position in [mm] and orientation in [deg]."""
-        pos_mm = 1e3 * self.position_error_m
-        ori_deg = np.degrees(self.orientation_error_rad)
-        return {
-            "ik_position_error_mm": _max_rms(pos_mm),
-            "ik_orientation_error_deg": _max_rms(ori_deg),
+        errors = {
+            "ik_position_error_mm": 1e3 * self.position_error_m,
+            "ik_orientation_error_deg": np.degrees(self.orientation_error_rad),
         }
-
-
-def _max_rms(x: np.ndarray) -> dict[str, float]:
-    return {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(np.square(x))))}
+        return {
+            name: {"max": float(np.max(x)), "rms": float(np.sqrt(np.mean(np.square(x))))}
+            for name, x in errors.items()
+        }
 
 
 class _VelocityLimitFromPrevious(mink.VelocityLimit):
     """:class:`mink.VelocityLimit` measured from the previous sample's solution.
 
-    mink's limit bounds one QP step, ``|dq| <= v_max dt``. The IK iterates several QP steps per
-    demonstration sample; bounding each of them would let their sum exceed ``v_max dt``. This
-    subclass bounds the displacement from the previous sample's joint angles instead,
-    ``|q + dq - q_prev| <= v_max dt``, so the converged path obeys the velocity limit exactly.
-    """
+    mink's limit bounds one QP step, ``|dq| <= v_max dt``; the IK iterates several per sample,
+    whose sum could exceed ``v_max dt``. This bounds ``|q + dq - q_prev| <= v_max dt`` instead, so
+    the converged path obeys the velocity limit exactly."""
 
     def __init__(self, model: mujoco.MjModel, velocities: dict[str, float]) -> None:
         super().__init__(model, velocities)
@@ -103,8 +83,7 @@ class IKSettings:
     """How :func:`solve_ik` weighs its tasks, iterates and checks (defaults fit the T-ball arm)."""
 
     posture_rad: np.ndarray | None = None
-    """Posture the redundancy is resolved towards [rad], (7,); None: the first sample's solution,
-    so the path keeps the arm's configuration it started with."""
+    """Posture the redundancy is resolved towards [rad], (7,); None: the first sample's solution."""
 
     position_cost: float = 1.0
     """Cost of the frame task's position error [per m]."""
@@ -154,12 +133,6 @@ def _orientation_error_rad(quat_a: np.ndarray, quat_b: np.ndarray) -> np.ndarray
     """Rotation angle between unit quaternions (w, x, y, z) [rad]. # (T, 4), (T, 4) -> (T,)"""
     dot = np.abs(np.einsum("ij,ij->i", quat_a, quat_b))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
-
-
-def _frame_error(configuration: mink.Configuration, task: mink.FrameTask) -> tuple[float, float]:
-    """(position error [m], orientation error [rad]) of the frame task at ``configuration``."""
-    error = task.compute_error(configuration)
-    return float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
 
 
 class _Problem:
@@ -231,22 +204,20 @@ class _Problem:
         )
 
     def first_sample(self, q_start: np.ndarray) -> int:
-        """Converge on the first sample from ``q_start``, with restarts if that stalls.
-
-        Leaves the configuration at the solution; returns the iterations spent on it.
-        """
+        """Converge on the first sample from ``q_start``, with restarts if that stalls; leave the
+        configuration at the solution and return the iterations spent on it."""
         s = self.settings
         start_limits = [self.configuration_limit, self.start_step_limit]
         rng = np.random.default_rng(s.seed)
         seeds = [q_start] + [rng.uniform(self.lower, self.upper) for _ in range(s.n_restarts)]
         best: tuple[float, float, np.ndarray, int] | None = None  # (score, distance, q, iters)
+        self.posture_task.set_target(self.full(q_start if s.posture_rad is None else s.posture_rad))
         for i, q_seed in enumerate(seeds):
             self.configuration.update(self.full(q_seed))
-            self.posture_task.set_target(
-                self.full(q_start if s.posture_rad is None else s.posture_rad)
-            )
             iters = self.settle(start_limits, 1.0, s.start_iterations)
-            seed_pos_err, seed_ori_err = _frame_error(self.configuration, self.frame_task)
+            error = self.frame_task.compute_error(self.configuration)
+            seed_pos_err = float(np.linalg.norm(error[:3]))  # [m]
+            seed_ori_err = float(np.linalg.norm(error[3:]))  # [rad]
             exact = seed_pos_err < 1e-4 and seed_ori_err < 1e-4
             score = 0.0 if exact else seed_pos_err + seed_ori_err
             distance = float(np.linalg.norm(self.configuration.q[self.qadr] - q_start))
@@ -278,30 +249,26 @@ def solve_ik(
     ``min_dq  sum_i || c_i (J_i dq + e_i) ||^2 + damping ||dq||^2``
     ``s.t.    q_lo <= q + dq <= q_hi,   |q + dq - q_prev| <= v_max dt``
 
-    with the frame task (cost ``position_cost`` per metre and ``orientation_cost`` per radian) and
-    the posture task (``posture_cost`` per radian; all in :class:`IKSettings`) is solved and ``q <-
-    q + dq`` repeated until the step is below ``tolerance`` [rad] or ``max_iterations`` is reached;
-    the next sample starts from this solution (warm start), so the path is continuous and obeys the
-    velocity limit ``v_max`` between samples. The posture task pulls the arm's one redundant DOF
-    towards ``posture_rad``; as the two tasks compete in a weighted least-squares sense it biases
-    the frame error by a term proportional to ``posture_cost**2`` (``tests/test_imitation.py``).
+    with the frame task (``position_cost`` per metre, ``orientation_cost`` per radian) and the
+    posture task (``posture_cost`` per radian; all in :class:`IKSettings`) is solved and ``q <- q +
+    dq`` repeated until the step is below ``tolerance`` [rad] or ``max_iterations`` is reached; the
+    next sample starts from this solution, so the path is continuous and obeys ``v_max`` between
+    samples. The posture task pulls the arm's one redundant DOF towards ``posture_rad``; competing
+    with the frame task in a weighted least-squares sense, it biases the frame error by a term
+    proportional to ``posture_cost**2`` (``tests/test_imitation.py``).
 
-    The first sample is solved from ``q_start_rad`` (the arm moves there before the swing) with
-    up to ``start_iterations`` pseudo-time steps of at most ``start_step_rad`` per joint and no
-    velocity limit. Near the edge of the workspace a local solution can stall in a joint limit;
-    then ``n_restarts`` further starts, drawn uniformly within the joint ranges (``seed``), are
-    tried in batches of ``restart_batch``, until a batch holds an exact solution; the one
-    closest to ``q_start_rad`` is kept.
+    The first sample is solved from ``q_start_rad`` with up to ``start_iterations`` pseudo-time
+    steps of at most ``start_step_rad`` per joint and no velocity limit. Near the workspace's edge
+    a local solution can stall in a joint limit; then ``n_restarts`` further starts, uniform within
+    the joint ranges (``seed``), are tried in batches of ``restart_batch`` until a batch holds an
+    exact solution; the one closest to ``q_start_rad`` is kept.
 
     Args:
-        model: A MuJoCo model holding the arm and its sweet-spot site. Degrees of freedom other
-            than ``joint_names`` (e.g. the ball's free joint) are held fixed.
-        demo: The demonstrated sweet-spot path (its times are used as they are).
+        model: A MuJoCo model holding the arm and its sweet-spot site; degrees of freedom other
+            than ``joint_names`` (the ball's free joint) are held fixed.
         joint_names: The arm's joints, shoulder to wrist. # (7,)
-        site_name: The sweet-spot site.
         q_start_rad: Initial guess for the first sample, e.g. the ready pose [rad]. # (7,)
         velocity_limits_radps: Joint speed limits [rad/s]. # (7,)
-        settings: Costs, iteration budgets, restarts and checks (:class:`IKSettings`).
 
     Raises:
         InvalidInputError: a demonstrated pose the arm cannot reach or follow (``check_reach``),
@@ -312,19 +279,16 @@ def solve_ik(
     v_max = np.asarray(velocity_limits_radps, dtype=float)
     p = _Problem(model, joint_names, site_name, q_start=q_start, v_max=v_max, s=s)
     p.aim(demo, 0)
-    first_iterations = p.first_sample(q_start)
-
-    # --- the path: warm-started, velocity-limited ------------------------------------------------
     n = demo.n_samples
+    iterations = np.zeros(n, dtype=int)
+    iterations[0] = p.first_sample(q_start)
+    # The path: warm-started, velocity-limited.
     q_path = np.empty((n, len(joint_names)))
     reached_pos = np.empty((n, 3))
     reached_quat = np.empty((n, 4))
     pos_err = np.zeros(n)
     ori_err = np.zeros(n)
-    max_pos_err = REACH_POSITION_TOLERANCE_M
     max_ori_err = math.radians(REACH_ORIENTATION_TOLERANCE_DEG)
-    iterations = np.zeros(n, dtype=int)
-    iterations[0] = first_iterations
     dt_samples = np.diff(demo.t_s, prepend=np.nan)
     site_id = model.site(site_name).id
     path_limits = [p.configuration_limit, p.velocity_limit]
@@ -339,7 +303,7 @@ def solve_ik(
         mujoco.mju_mat2Quat(reached_quat[k], configuration.data.site_xmat[site_id])
         pos_err[k] = np.linalg.norm(reached_pos[k] - demo.position_m[k])
         ori_err[k] = _orientation_error_rad(reached_quat[k : k + 1], demo.quat_wxyz[k : k + 1])[0]
-        if s.check_reach and (pos_err[k] > max_pos_err or ori_err[k] > max_ori_err):
+        if s.check_reach and (pos_err[k] > REACH_POSITION_TOLERANCE_M or ori_err[k] > max_ori_err):
             raise _unreachable(
                 demo,
                 k,
@@ -350,9 +314,7 @@ def solve_ik(
                 dt_samples=dt_samples,
             )
 
-    margin = np.minimum(q_path - p.lower, p.upper - q_path).min(axis=0)
     speed = np.abs(np.diff(q_path, axis=0)) / dt_samples[1:, None]
-    speed_fraction = (speed / v_max).max(axis=0)
     return IKResult(
         t_s=demo.t_s.copy(),
         q_rad=q_path,
@@ -361,8 +323,8 @@ def solve_ik(
         position_error_m=pos_err,
         orientation_error_rad=ori_err,
         iterations=iterations,
-        joint_limit_margin_rad=margin,
-        joint_speed_fraction=speed_fraction,
+        joint_limit_margin_rad=np.minimum(q_path - p.lower, p.upper - q_path).min(axis=0),
+        joint_speed_fraction=(speed / v_max).max(axis=0),
     )
 
 

@@ -1,17 +1,12 @@
 """Imitation: a demonstrated Cartesian swing -> joint paths (mink IK) -> movement primitive.
 
-This is the first step of the paper's robot experiment (Peters & Schaal 2008, Sec. 4.2, Fig. 5):
-the swing is "taught in by supervised learning" (Fig. 5(b)), i.e. a demonstration is turned into
-the 7 joint paths and fitted into the motor primitives of Eq. (13); executed on the robot this
-imitated swing does not hit the ball well (Fig. 5(c)), which the episodic NAC then improves.
-
-Pipeline (:func:`run_imitation`):
-
-1. :func:`~nac_robot.swing.ik.solve_ik`: the joint path that follows the demonstration.
-2. :func:`~nac_robot.primitives.fit_primitive`: the 7 joint paths are fitted into one DMP with a
-   shared phase (:func:`nac_robot.primitives.fit_dmp`) and the fit error per joint is measured.
-3. The primitive's rollout is executed in the T-ball world (servo lag, contact, flight), and the
-   outputs are written: ``primitive.npz``, ``summary.json``, ``imitation.png``, ``imitation.rrd``.
+The first step of the paper's robot experiment (Peters & Schaal 2008, Sec. 4.2, Fig. 5): the
+swing is "taught in by supervised learning" (Fig. 5(b)), a demonstration turned into the 7 joint
+paths and fitted into the motor primitives of Eq. (13); this imitated swing does not hit the ball
+well (Fig. 5(c)), which the episodic NAC then improves. :func:`run_imitation` solves the joint
+path (:func:`~nac_robot.swing.ik.solve_ik`), fits it into one DMP with a shared phase
+(:func:`~nac_robot.primitives.fit_primitive`), executes the primitive's rollout in the T-ball
+world (servo lag, contact, flight) and writes the outputs.
 """
 
 from __future__ import annotations
@@ -19,7 +14,9 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -70,9 +67,8 @@ class ImitationConfig:
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
 
     velocity_limits_radps: tuple[float, ...] = (12.0, 12.0, 15.0, 15.0, 20.0, 20.0, 20.0)
-    """Joint speed limits the IK path must respect [rad/s], shoulder to wrist. A batting arm's
-    shoulder turns at up to ~10-20 rad/s (human trunk-arm rotation in a swing), the distal
-    joints faster."""
+    """Joint speed limits of the IK path [rad/s], shoulder to wrist: a batting arm's shoulder
+    turns at up to ~10-20 rad/s (human trunk-arm rotation in a swing), the distal joints faster."""
 
     ik_posture_cost: float = 1e-3
     """Weight of the posture task (per radian) relative to the frame task (per metre / radian)."""
@@ -130,14 +126,8 @@ def _per_joint(values: np.ndarray) -> dict[str, float]:
 
 
 def sweet_spot_path(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """Sweet-spot positions [m] for full-model configurations by forward kinematics.
-
-    Args:
-        qpos: Full ``qpos`` rows, or arm joint angles [rad] (the rest at ``qpos0``). # (N, nq|7)
-
-    Returns:
-        Sweet-spot positions in the world frame [m]. # (N, 3)
-    """
+    """Sweet-spot positions in the world frame [m] ``(N, 3)`` by forward kinematics of full
+    ``qpos`` rows or of arm joint angles [rad] (the rest at ``qpos0``) ``(N, nq|7)``."""
     data = mujoco.MjData(model)
     site = model.site(SWEET_SPOT_SITE).id
     qadr = np.array([model.joint(name).qposadr[0] for name in ARM_JOINTS])
@@ -177,88 +167,59 @@ class _Stages:
             disable=not progress,
             bar_format="{desc}: {n_fmt}/{total_fmt} {bar} [{elapsed}] {postfix}",
         )
-        self._t0 = 0.0
 
-    def start(self, index: int) -> None:
-        self.bar.set_postfix_str(self.NAMES[index])
-        self._t0 = time.perf_counter()
-
-    def done(self, index: int) -> None:
-        self.timings[self.NAMES[index]] = time.perf_counter() - self._t0
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        """Time the block as stage ``name`` and advance the bar past it."""
+        self.bar.set_postfix_str(name)
+        t0 = time.perf_counter()
+        yield
+        self.timings[name] = time.perf_counter() - t0
         self.bar.update(1)
-
-
-def _demonstration(
-    cfg: ImitationConfig, demo_path: str | Path | None
-) -> tuple[Demonstration, str, float]:
-    """The demonstration (its times from 0), where it came from, and its first sample's time."""
-    if demo_path is None:
-        demo, source = default_demonstration(cfg.demo), "default"
-    else:
-        demo, source = load_demonstration(demo_path), str(demo_path)
-    t_offset = float(demo.t_s[0])
-    if t_offset != 0.0:
-        demo = Demonstration(
-            demo.t_s - t_offset, demo.position_m, demo.quat_wxyz, row_label=demo.row_label
-        )
-    return demo, source, t_offset
 
 
 def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stages) -> _Run:
     """Model, IK, fit, simulation and outputs, each a stage of the progress bar."""
-    stages.start(0)
-    model = build_model()
-    stages.done(0)
-    stages.start(1)
-    ik = solve_ik(
-        model,
-        demo,
-        joint_names=ARM_JOINTS,
-        site_name=SWEET_SPOT_SITE,
-        q_start_rad=READY_POSE_RAD,
-        velocity_limits_radps=np.array(cfg.velocity_limits_radps),
-        settings=IKSettings(posture_cost=cfg.ik_posture_cost),
-    )
-    stages.done(1)
-    stages.start(2)
-    fit = fit_primitive(ik.t_s, ik.q_rad, cfg.n_basis, dt_s=cfg.dmp_dt_s)
-    primitive_path = fit.dmp.save(out / "primitive.npz")
-    stages.done(2)
-    stages.start(3)
-    with TBallSimulator(model, n_threads=cfg.n_threads or None) as sim:
+    with stages("model"):
+        model = build_model()
+    with stages("inverse kinematics"):
+        ik = solve_ik(
+            model,
+            demo,
+            joint_names=ARM_JOINTS,
+            site_name=SWEET_SPOT_SITE,
+            q_start_rad=READY_POSE_RAD,
+            velocity_limits_radps=np.array(cfg.velocity_limits_radps),
+            settings=IKSettings(posture_cost=cfg.ik_posture_cost),
+        )
+    with stages("DMP fit"):
+        fit = fit_primitive(ik.t_s, ik.q_rad, cfg.n_basis, dt_s=cfg.dmp_dt_s)
+        primitive_path = fit.dmp.save(out / "primitive.npz")
+    with stages("simulation"), TBallSimulator(model, n_threads=cfg.n_threads or None) as sim:
         batch = sim.simulate(
             fit.t_s, fit.q_rad[None], fit.qd_radps[None], record_every=cfg.record_every
         )
-    executed = sweet_spot_path(model, batch.qpos[0])  # (N, 3)
-    stages.done(3)
-    stages.start(4)
-    dmp_path = sweet_spot_path(model, fit.q_rad)
-    figure_path = plot_imitation(
-        out / "imitation.png",
-        demo=demo,
-        ik=ik,
-        fit=fit,
-        batch=batch,
-        dmp_path=dmp_path,
-        executed=executed,
-    )
-    recording_path = _record(
-        out / "imitation.rrd",
-        model,
-        demo=demo,
-        ik=ik,
-        dmp_path=dmp_path,
-        executed=executed,
-        batch=batch,
-    )
-    stages.done(4)
-    paths = {
+        executed = sweet_spot_path(model, batch.qpos[0])  # (N, 3)
+    with stages("outputs"):
+        dmp_path = sweet_spot_path(model, fit.q_rad)
+        figure_path = plot_imitation(
+            out / "imitation.png",
+            demo=demo,
+            ik=ik,
+            fit=fit,
+            batch=batch,
+            dmp_path=dmp_path,
+            executed=executed,
+        )
+        paths = (demo.position_m, ik.position_m, dmp_path, executed)
+        recording_path = _record(out / "imitation.rrd", model, batch, paths)
+    files = {
         "primitive": str(primitive_path),
         "summary": str(out / "summary.json"),
         "figure": str(figure_path),
         "recording": str(recording_path),
     }
-    return _Run(ik, fit, batch, executed, paths)
+    return _Run(ik, fit, batch, executed, files)
 
 
 def run_imitation(
@@ -268,7 +229,7 @@ def run_imitation(
     *,
     progress: bool = True,
 ) -> ImitationSummary:
-    """Demonstration -> IK (mink) -> DMP fit -> simulated swing -> files in ``out_dir``.
+    """Demonstration -> IK (mink) -> DMP fit -> simulated swing -> files in ``out_dir`` (created).
 
     Writes ``primitive.npz`` (:meth:`nac_robot.primitives.DMP.save`, the file learn-swing starts
     from), ``summary.json`` (:meth:`ImitationSummary.to_dict`), ``imitation.png`` (demonstration
@@ -276,8 +237,6 @@ def run_imitation(
     path, the arm, bat and ball over time).
 
     Args:
-        config: Settings (defaults if None).
-        out_dir: Output folder (created).
         demo_path: A demonstration file (:func:`~nac_robot.swing.demonstration.load_demonstration`);
             None generates :func:`~nac_robot.swing.demonstration.default_demonstration`.
         progress: Show a tqdm progress bar (on stderr).
@@ -289,7 +248,13 @@ def run_imitation(
     wall0 = time.perf_counter()
     timings: dict[str, float] = {}
     # The demonstration first, so a bad file is reported before anything else happens.
-    demo, source, t_offset = _demonstration(cfg, demo_path)
+    if demo_path is None:
+        demo, source = default_demonstration(cfg.demo), "default"
+    else:
+        demo, source = load_demonstration(demo_path), str(demo_path)
+    t_offset = float(demo.t_s[0])
+    if t_offset != 0.0:
+        demo = replace(demo, t_s=demo.t_s - t_offset)  # its times from 0, its row labels kept
     timings["demonstration"] = time.perf_counter() - wall0
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -328,6 +293,7 @@ def _summary(
     to_ball = run.executed - BALL_REST_POSITION_M
     i_close = int(np.argmin(np.linalg.norm(to_ball, axis=1)))
     fit_fraction = fit.rmse_rad / np.maximum(fit.motion_range_rad, 1e-12)
+    joint_fraction = fit.rmse_rad / (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
     lag_rms = np.sqrt(np.mean(lag**2, axis=0))
     return ImitationSummary(
         **ik.error_summary(),
@@ -335,9 +301,7 @@ def _summary(
             "per_joint": _per_joint(fit.rmse_rad),
             "max": float(fit.rmse_rad.max()),
             "fraction_of_motion_range": _per_joint(fit_fraction),
-            "fraction_of_joint_range": _per_joint(
-                fit.rmse_rad / (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
-            ),
+            "fraction_of_joint_range": _per_joint(joint_fraction),
         },
         tracking_rmse_rad={
             "per_joint": _per_joint(lag_rms),
@@ -378,18 +342,11 @@ def _summary(
 
 
 def _record(
-    path: Path,
-    model: mujoco.MjModel,
-    *,
-    demo: Demonstration,
-    ik: IKResult,
-    dmp_path: np.ndarray,
-    executed: np.ndarray,
-    batch: SwingBatch,
+    path: Path, model: mujoco.MjModel, batch: SwingBatch, paths: Sequence[np.ndarray]
 ) -> Path:
-    """``imitation.rrd``: the demonstrated, IK, DMP and executed sweet-spot paths (static line
-    strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's flight
-    to its landing with its trail and landing marker (episode 0), and the outcome under
+    """``imitation.rrd``: the demonstrated, IK, DMP and executed sweet-spot ``paths`` [m] (static
+    line strips under ``world/paths/``), the arm, bat and ball over the swing and the ball's
+    flight to its landing with its trail and landing marker (episode 0), and the outcome under
     ``metrics/``; the 3D view opens from the scene's camera ``VIEW_CAMERA``."""
     time_s, qpos = batch.time_s, batch.qpos[0]
     ball_t = batch.ball_time_s[0] if batch.ball_time_s else np.zeros(0)
@@ -402,15 +359,9 @@ def _record(
     layout = Layout(plots=(), view_camera=VIEW_CAMERA)  # one swing: its joint angles only
     options = RecorderOptions(layout=layout, joint_names=ARM_JOINTS)
     with EpisodeRecorder(path, model, options=options) as rec:
-        rec.log_path(
-            "world/paths/demonstration",
-            demo.position_m,
-            color=COLORS["demonstration"],
-            radius_m=0.006,
-        )
-        rec.log_path("world/paths/ik", ik.position_m, color=COLORS["IK"], radius_m=0.003)
-        rec.log_path("world/paths/dmp", dmp_path, color=COLORS["DMP"], radius_m=0.003)
-        rec.log_path("world/paths/executed", executed, color=COLORS["executed"], radius_m=0.003)
+        for name, points in zip(COLORS, paths, strict=True):  # demonstration, IK, DMP, executed
+            radius = 0.006 if name == "demonstration" else 0.003
+            rec.log_path(f"world/paths/{name.lower()}", points, color=COLORS[name], radius_m=radius)
         slot = rec.log_episode(0, time_s, qpos, flight=ball_flight(o))
         scalars = {
             "distance_m": o.distance_m,

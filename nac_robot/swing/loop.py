@@ -7,30 +7,25 @@ One update::
     info = learner.tell(proposal, returns)         # the step
     -> updates/update_U.json, policies/update_U.npz, a recording part, checkpoint.npz (atomic)
 
-Determinism and resumption: update ``u`` draws its noise seeds from ``(seed, u)`` only
-(:func:`nac_robot.learners.update_rng`) and everything an update depends on is in the checkpoint
-written after it, so a run killed at any point and started again with the same command continues
-from the last completed update and ends bit for bit where an uninterrupted run ends. Ctrl-C
-(SIGINT) stops the loop once the update under way is checkpointed (:class:`Interrupted`).
-
+Update ``u`` draws its noise seeds from ``(seed, u)`` only (:func:`nac_robot.learners.update_rng`)
+and everything an update depends on is in the checkpoint written after it, so a run killed at any
+point and started again with the same command ends bit for bit where an uninterrupted run ends.
+Ctrl-C (SIGINT) stops the loop once the update under way is checkpointed (:class:`Interrupted`).
 The recording (:class:`RecordingSink`) gets, per update, every exploration episode, the mean
-policy the update explored around (simulated in the same batch, without exploration) and the
-learner's figures (:func:`update_diagnostics`); after the last update, the final policy.
+policy (simulated in the same batch, without exploration) and the learner's figures
+(:func:`update_diagnostics`); after the last update, the final policy.
 
 Layout of the output folder (default ``runs/learn-swing/``)::
 
-    config.json              the configuration and its fingerprint
-    checkpoint.npz           learner state + history after the last completed update
-    policies/initial.npz     the primitive learning started from (a DMP file)
-    policies/update_0007.npz the policy (mean parameters) after update 7
-    policy_final.npz         the policy after the last update
-    updates/update_0007.json per episode of update 7: noise seed, return, reward terms, outcome;
-                             the update's theta and its mean policy's rollout
-    updates/final.json       the final policy's theta and rollout
-    recording/part_*.rrd     rerun parts, one per update and one for the final policy (readable
-                             even after a kill), each with part_*.json: where it ended on sim_time
-    episodes.rrd             all parts merged and compacted: every episode and mean policy
-                             (decimated), the curves, the blueprint
+    config.json, checkpoint.npz   the configuration and its fingerprint; learner state + history
+    policies/initial.npz          the primitive learning started from (a DMP file)
+    policies/update_0007.npz      the policy (mean parameters) after update 7
+    updates/update_0007.json      per episode of update 7: noise seed, return, reward terms,
+                                  outcome; the update's theta and its mean policy's rollout
+    policy_final.npz, updates/final.json   the final policy, its theta and rollout
+    recording/part_*.rrd          rerun parts, one per update and one for the final policy
+                                  (readable after a kill), each with part_*.json
+    episodes.rrd                  all parts merged: every episode and mean policy, the curves
     summary.json, learning_curve.png
 """
 
@@ -51,7 +46,7 @@ from tqdm import tqdm
 
 from nac_robot.errors import CheckpointError, InvalidInputError
 from nac_robot.estimators.fisher_ridge import fisher_angle_deg
-from nac_robot.learners.interface import Learner, Proposal
+from nac_robot.learners.interface import Learner
 from nac_robot.storage import jsonable, load_checkpoint, read_json, save_checkpoint, write_json
 from nac_robot.swing.config import LearnSwingConfig
 from nac_robot.swing.plots import plot_learning_curve
@@ -77,43 +72,33 @@ class UpdatePart(Protocol):
     """One update's part of the recording (:class:`~nac_robot.swing.recording.RecordingPartsSink`).
 
     ``frames`` is None where a rollout has no frames to draw (an unstable one, or a task that
-    records none); its values are recorded all the same.
-    """
+    records none); its values are recorded all the same."""
 
     def episode(self, episode: int, update: int, rollout: Rollout, frames: Frames | None) -> None:
         """An exploration episode: its swing and its values per episode."""
-        ...
 
     def mean_policy(
         self, update: int, episodes_before: int, rollout: Rollout, frames: Frames | None
     ) -> None:
-        """The mean policy that ``update`` explored around (the final one at ``update`` = the
-        number of updates), without exploration: its swing and its distance."""
-        ...
+        """The mean policy ``update`` explored around (the final one at ``update`` = the number
+        of updates), without exploration: its swing and its distance."""
 
     def diagnostics(self, update: int, episodes_after: int, values: Mapping[str, float]) -> None:
         """The learner's figures of ``update`` (:func:`update_diagnostics`)."""
-        ...
 
     def close(self) -> None: ...
 
 
 class RecordingSink(Protocol):
     """Where the loop records: one part per update (and one for the final policy), merged into
-    one file at the end.
-
-    ``open(update)`` returns the part of that update, truncating a part left by a killed run;
-    ``discard_from(update)`` drops parts of updates not yet completed; ``merge()`` writes the
-    merged recording and returns its path.
-    """
+    one file at the end. ``discard_from(update)`` drops parts of updates not yet completed;
+    ``merge()`` writes the merged recording and returns its path."""
 
     def open(self, update: int, diagnostics: Sequence[str]) -> UpdatePart:
-        """The part of ``update``; ``diagnostics`` names the figures it will record (a layout
-        made by the first part has a plot for each)."""
-        ...
+        """The part of ``update``, truncating one left by a killed run; ``diagnostics`` names the
+        figures it will record (a layout made by the first part has a plot for each)."""
 
     def discard_from(self, update: int) -> None: ...
-
     def merge(self) -> Path: ...
 
 
@@ -121,9 +106,8 @@ def update_diagnostics(record: UpdateRecord) -> dict[str, float]:
     """The figures of an update worth a plot each: every finite number its record carries (one
     level of mappings flattened as ``name/key``) but its counters, the mean policy's distance
     (plotted on its own) and the batch's means and maxima (the episodes' own values show them);
-    the exploration's standard deviations as ``exploration_sigma`` (the mean over its joints) and
-    ``duration_sigma``. A condition number, which spans orders of magnitude, is given as its
-    log10 (``log10_condition_number``)."""
+    the exploration's standard deviations as ``exploration_sigma`` (mean over the joints) and
+    ``duration_sigma``; a condition number as its log10 (``log10_condition_number``)."""
     values: dict[str, float] = {}
 
     def add(name: str, v: object) -> None:
@@ -147,22 +131,14 @@ def update_diagnostics(record: UpdateRecord) -> dict[str, float]:
 
 
 _NOT_DIAGNOSTICS = frozenset(
-    {
-        "update",
-        "episodes",
-        "mean_policy_distance_m",
-        "mean_return",
-        "max_return",
-        "mean_distance_m",
-        "max_distance_m",
-    }
+    {"update", "episodes", "mean_policy_distance_m"}  # counters; the mean policy's own plot
+    | {"mean_return", "max_return", "mean_distance_m", "max_distance_m"}  # the episodes show them
 )
 
 
 @dataclass(frozen=True)
 class Interrupted(Stopped):
-    """A run stopped by Ctrl-C after ``update`` completed updates, each one checkpointed; the same
-    command resumes it."""
+    """A run stopped by Ctrl-C after ``update`` checkpointed updates; the same command resumes."""
 
 
 def update_name(update: int) -> str:
@@ -180,21 +156,17 @@ def run_learning(
     reference_distance_m: float | None = None,
     stop_after_updates: int | None = None,
 ) -> RunSummary | Stopped:
-    """Run (or resume) the updates of ``config`` on ``task`` with ``learner``; write every output.
+    """Run (or resume) the updates of ``config`` on ``task`` with ``learner``; write every output
+    and return the summary (also ``summary.json``), or :class:`Stopped`.
 
     Args:
-        config: The run's settings (budget, output folder, ...).
-        task: The batch simulator with its reward.
         learner: The ask/tell learner, freshly constructed from the initial parameters.
         fingerprint: :func:`nac_robot.storage.config_fingerprint` of the run; a checkpoint in
             ``config.out_dir`` written with another fingerprint is a CheckpointError.
         recording: Where to record the episodes (None: no recording).
         reference_distance_m: The imitation's own distance [m], drawn as the reference line.
         stop_after_updates: Stop (as if killed, after a completed update) once this many updates
-            exist; for tests of resumption. The summary is then not written.
-
-    Returns:
-        The summary (also written to ``summary.json``), or :class:`Stopped`.
+            exist, without writing the summary; for tests of resumption.
     """
     out = config.out_dir
     for sub in ("policies", "updates", "recording"):
@@ -243,9 +215,8 @@ def run_learning(
 
 @contextmanager
 def _stop_on_interrupt() -> Iterator[threading.Event]:
-    """While the block runs, a first Ctrl-C (SIGINT) only sets the event, so the loop stops once
-    the update under way is checkpointed; a second one interrupts at once (KeyboardInterrupt).
-    Outside the main thread (where no handler can be installed) Ctrl-C acts as usual."""
+    """While the block runs, a first Ctrl-C (SIGINT) only sets the event and a second one raises
+    KeyboardInterrupt; outside the main thread (no handler can be installed there) as usual."""
     event = threading.Event()
     if threading.current_thread() is not threading.main_thread():
         yield event
@@ -291,15 +262,6 @@ def _postfix(state: RunState) -> dict[str, str]:
     }
 
 
-def _batch_inputs(proposal: Proposal) -> tuple[np.ndarray, np.ndarray | None]:
-    """Rollouts of one update: the M explorative ones, then the mean policy without exploration."""
-    params = np.vstack([proposal.params, proposal.theta[None, :]])
-    noise = proposal.accel_noise
-    if noise is not None:
-        noise = np.concatenate([noise, np.zeros_like(noise[:1])], axis=0)
-    return params, noise
-
-
 def _rollout(result: BatchResult, i: int) -> Rollout:
     return Rollout(float(result.returns[i]), result.terms[i], result.outcomes[i])
 
@@ -317,7 +279,11 @@ def _update(
     proposal = learner.ask()
     u = proposal.update
     m = len(proposal.noise_seeds)
-    params, noise = _batch_inputs(proposal)
+    # The M explorative rollouts, then the mean policy without exploration.
+    params = np.vstack([proposal.params, proposal.theta[None, :]])
+    noise = proposal.accel_noise
+    if noise is not None:
+        noise = np.concatenate([noise, np.zeros_like(noise[:1])], axis=0)
     result = task.run(params, noise, record=recording is not None)
     info = learner.tell(proposal, result.returns[:m])
     step_angle, last_step = _step_angle(learner, theta_before, state.last_step)
@@ -373,9 +339,8 @@ def _step_angle(
     learner: Learner, theta_before: np.ndarray, last_step: tuple[float, ...] | None
 ) -> tuple[float | None, tuple[float, ...] | None]:
     """The angle [deg] between the step just made and the previous non-zero one in the
-    exploration's exact Fisher metric at ``theta_before`` (:meth:`Learner.step_metric`), and the
-    step to remember for the next update. ``None`` where it cannot be measured (the learner has
-    no exact metric, took no step, or there is no previous step)."""
+    exploration's exact Fisher metric at ``theta_before`` (:meth:`Learner.step_metric`; None where
+    there is no such metric, step or previous step), and the step to remember for the next one."""
     fisher = learner.step_metric(theta_before)
     step = learner.theta - theta_before
     if fisher is None or not np.any(step):
@@ -482,12 +447,9 @@ def _finish(
         recording=None if recording is None else str(recording.merge()),
     )
     write_json(out / "summary.json", summary.to_json())
+    reference = reference_distance_m if reference_distance_m is not None else init_d
     plot_learning_curve(
-        out / "learning_curve.png",
-        out,
-        history,
-        reference_distance_m if reference_distance_m is not None else init_d,
-        final=(fd, final["return"]),
+        out / "learning_curve.png", out, history, reference, final=(fd, final["return"])
     )
     return summary
 
