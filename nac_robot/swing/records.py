@@ -17,19 +17,14 @@ import numpy as np
 from nac_robot.learners.interface import CriticInfo, UpdateInfo
 from nac_robot.policies.exploration import Sigmas
 from nac_robot.storage.json_io import JSON
-from nac_robot.swing.reward import RewardTerms
+from nac_robot.swing.reward import OutcomeLike, RewardTerms
 
 
-class Outcome(Protocol):
-    """What the loop reads of one simulated episode (the swing task's outcome, or a stand-in)."""
+class Outcome(OutcomeLike, Protocol):
+    """What the loop reads of one simulated episode (the swing task's outcome, or a stand-in):
+    what the reward reads (:class:`~nac_robot.swing.reward.OutcomeLike`), and its JSON form."""
 
-    @property
-    def distance_m(self) -> float: ...  # distance scored [m]: fair carry, 0 if foul; NaN if none
-    @property
-    def hit(self) -> bool: ...
-    @property
-    def valid(self) -> bool: ...
-    def to_dict(self) -> dict[str, JSON]: ...  # its JSON form
+    def to_dict(self) -> dict[str, JSON]: ...
 
 
 def distance_or_zero(distance_m: float | None) -> float:
