@@ -8,3 +8,7 @@ any test module is imported. A test that runs ``nac-robot`` in a subprocess pass
 import os
 
 os.environ.setdefault("MUJOCO_GL", "disable")
+# the numerical core's matrices are small: one BLAS thread, as the entry point uses (this takes
+# effect where numpy is not imported yet; subprocesses inherit it)
+for _blas in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_blas, "1")
