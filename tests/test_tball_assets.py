@@ -1,5 +1,5 @@
 """Contract tests of the T-ball assets: every file compiles, every constant names a real element,
-and the numbers in the MJCF are the physical ones the issue asks for."""
+and the numbers in the MJCF are the physical ones their sources give."""
 
 from __future__ import annotations
 
