@@ -23,8 +23,6 @@ as it goes. The implementation is the ``cma`` package (N. Hansen's pycma); this 
   pycma version that wrote the state and a learner built with the same arguments (version, seed,
   population, ``sigma0`` and ``theta0`` are checked). Nothing is unpickled, so a run folder
   cannot make the learner run code.
-
-Plain numpy + cma; never imports a simulator.
 """
 
 from __future__ import annotations

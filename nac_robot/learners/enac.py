@@ -36,8 +36,6 @@ standard deviations in theta; the same natural gradient moves them. The task onl
 unchanged (``w`` is linear in ``R`` and the step normalises its length); centred ranks
 (``returns="rank"``) are fitness shaping as in natural evolution strategies, not the paper's
 estimator.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations

@@ -19,8 +19,6 @@ holds what the learners that explore around a mean share: the checks of their ar
 the exploration's metric, and the state a checkpoint stores. Every learner reports the same
 :class:`UpdateInfo`, so the loop and the records never ask which learner they hold.
 
-Plain numpy; never imports a simulator.
-
 References:
     J. Peters, S. Schaal, "Natural Actor-Critic", Neurocomputing 71 (2008) 1180-1190:
     Table 2, Eqs. 11-12.

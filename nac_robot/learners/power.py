@@ -22,8 +22,6 @@ return [m] can be negative (a miss, penalties). The returns of the importance se
 ``exp(-beta)`` for the worst (all equal when ``R_max = R_min``), invariant to shifting and scaling
 the return. ``beta`` sets how greedy the update is (``beta -> 0``: plain average of the set,
 ``beta -> inf``: jump to the best rollout).
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations

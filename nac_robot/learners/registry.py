@@ -14,8 +14,6 @@ settings dataclass per learner (each field documented where it is declared, chec
 
 Every learner explores a :class:`~nac_robot.primitives.dmp.DMP`'s flat parameter vector (and its
 log time scale when the duration is learned); the learner itself never knows it is a DMP.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations

@@ -34,8 +34,6 @@ Step rules:
   regression. With fewer rollouts than parameters, eNAC's regression (Eq. 12) is under-determined
   and its minimum-norm solution lies in the span of the batch's ``psi``, the vanilla gradient's
   subspace; this rule shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations

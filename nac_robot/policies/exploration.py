@@ -62,8 +62,6 @@ parameters and the log time scale); the log standard deviations belong to the ex
 
 **Seeds.** Rollout ``m`` draws its noise from ``numpy.random.default_rng(noise_seeds[m])`` alone,
 so any episode is regenerated from its seed (``nac-robot replay``).
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
