@@ -31,8 +31,7 @@ class CompareConfig:
     seeds: int = 5
     """Seeds per learner."""
     seed: int = 0
-    """The first seed: the seeds are seed..seed+seeds-1 (the hyperparameters were tuned on seed
-    100)."""
+    """The first seed: seeds are seed..seed+seeds-1 (the hyperparameters were tuned on 100)."""
     episodes: int = 300
     """Exploration episodes per run, the same for every learner."""
     out_dir: Path = Path("runs/compare")

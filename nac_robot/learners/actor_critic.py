@@ -31,8 +31,7 @@ class ActorCriticSettings:
     beta: float = 0.0
     """Forgetting factor applied to the critic's statistics after an actor update (line 5.2)."""
     epsilon: float = np.pi / 180
-    """Angle threshold [rad] between successive ``w`` that triggers an update (the paper's
-    pi/180)."""
+    """Angle [rad] between successive ``w`` that triggers an update (the paper's pi/180)."""
     alpha: float = 0.1
     """Fixed learning rate (the whole step when ``kl_bound`` is None)."""
     kl_bound: float | None = 0.05

@@ -200,8 +200,7 @@ class CMAES:
         return seeds, self._asked
 
     def _tell(self, params: np.ndarray, fitness: np.ndarray) -> None:
-        """Tell pycma the asked generation (the asked solutions if ``params`` are them) and keep
-        it for :meth:`state_dict`."""
+        """Tell pycma the asked generation (its solutions if ``params`` are them); keep it."""
         solutions = self._asked
         if solutions is None or not np.array_equal(np.array(solutions), params):
             solutions = [np.array(p, dtype=float) for p in params]
@@ -220,8 +219,7 @@ class CMAES:
     def state_dict(self) -> dict[str, Any]:
         """The learner as plain arrays: the initial mean ``theta0`` (n,), every generation told
         (``told_params`` (U, M, n), ``told_fitness`` (U, M)), the update index U and the
-        settings; InvalidInputError if an ``ask`` drew from a caller's generator, which a replay
-        cannot repeat."""
+        settings; InvalidInputError if an ``ask`` drew from a caller's generator (no replay)."""
         if self._own_rng:
             raise InvalidInputError(
                 "this CMA-ES run was asked with a caller's generator; its state cannot be replayed"

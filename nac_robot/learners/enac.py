@@ -67,8 +67,7 @@ MAX_HALVINGS = 20
 @dataclass(frozen=True)
 class ENACSettings(ExplorationSettings):
     """Settings of episodic NAC on a primitive: its exploration (:class:`ExplorationSettings`),
-    its critic and its actor. The defaults are learn-swing's; the README says how they were
-    chosen."""
+    its critic and its actor. The defaults are learn-swing's; the README says why."""
 
     learn_sigma: bool = True
     """The exploration's log standard deviations (one per joint, and the duration's) are policy
@@ -90,8 +89,7 @@ class ENACSettings(ExplorationSettings):
     min_ess: float = 0.0
     """ESS at which the regression counts as determined; 0: ``n + 1``."""
     ess_floor: float = 50.0
-    """The step is halved until the memory's ESS under the new theta is at least this; 0: no
-    shortening."""
+    """Halve the step until the memory's ESS under the new theta is at least this (0: never)."""
     max_critic_batches: int = 1
     """Step anyway after this many batches without convergence (>= 1; a large value gives Table
     2 as written: it waits until the estimate is determined and converged)."""
@@ -100,8 +98,7 @@ class ENACSettings(ExplorationSettings):
     forget: float = 1.0
     """Weight factor per actor step of age of a reused batch, in (0, 1]."""
     returns: Literal["raw", "standardised", "rank"] = "raw"
-    """How returns enter the regression (``rank``, centred ranks, is fitness shaping, not the
-    paper's estimator)."""
+    """How returns enter the regression (``rank``: centred ranks, fitness shaping, not Eq. 12's)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -252,8 +249,7 @@ class EpisodicNAC(MeanLearner):
             self._batch_of = self._batch_of[keep]
 
     def _log_weights(self, theta: np.ndarray) -> np.ndarray:
-        """Log mixture importance weights of the memory for the policy ``theta`` (and the
-        forgetting factor)."""
+        """Log mixture importance weights (times forgetting) of the memory for ``theta``."""
         assert self._stats is not None
         ex = self._exploration
         batches, counts = np.unique(self._batch_of, return_counts=True)

@@ -88,8 +88,7 @@ def effort_step_rewards(dmp: DMP, effort_per_unit: float) -> StepRewards:
     ``r_t = -effort_per_unit * sum_j qdd_planned[t, j]^2 * dt`` for the planned (noise-free) mean
     acceleration of step ``t`` [rad/s^2] of the primitive ``dmp`` rolled out with the proposal's
     parameters and noise (what :class:`nac_robot.swing.task.TBallSwingTask` charges as effort),
-    and ``R - sum_t r_t`` (distance, miss, penalties) added at the last step, so each row sums to
-    its return."""
+    and ``R - sum_t r_t`` (distance, miss, penalties) at the last step: each row sums to R."""
     dt = float(dmp.dt_s)
 
     def rewards(proposal: Proposal, returns: np.ndarray) -> np.ndarray:

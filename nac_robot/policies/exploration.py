@@ -139,8 +139,7 @@ class ExplorationSettings:
     """The exploration's log standard deviations (one per joint, and the duration's) are policy
     parameters, moved by the learner's gradient like any other."""
     mirrored: bool = False
-    """Mirrored (antithetic) exploration: rollouts come in pairs with opposite noise (the batch
-    size must be even)."""
+    """Mirrored (antithetic) exploration: pairs of rollouts with opposite noise (even batches)."""
 
     def __post_init__(self) -> None:
         if self.exploration not in ("per_step", "parameter"):
