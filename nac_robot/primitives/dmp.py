@@ -177,10 +177,8 @@ class DMP:
     def get_params(self) -> np.ndarray:
         """The flat parameter vector theta, (n_params,): ``[w.ravel(), g if learn_goal]``."""
         assert self.weights is not None and self.goal is not None
-        parts = [self.weights.ravel()]
-        if self.learn_goal:
-            parts.append(self.goal)
-        return np.concatenate(parts)
+        goal = [self.goal] if self.learn_goal else []
+        return np.concatenate([self.weights.ravel(), *goal])
 
     def with_params(self, theta: np.ndarray) -> DMP:
         """A copy with weights (and goals, with ``learn_goal``) taken from ``theta`` (n_params,)."""

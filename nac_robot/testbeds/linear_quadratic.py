@@ -215,9 +215,7 @@ class LinearQuadraticTask:
 
     def natural_gradient_sigma(self, K: np.ndarray, sigma: float) -> np.ndarray:
         """``F^-1 grad J`` in ``(K, s)``: ``[-2 s^2 (h K + gamma B^T P A), -s^3 h]`` (Eq. 6)."""
-        K = self._stable_gain(K)
-        h, G = self._h_and_G(K, self._P(K))
-        return np.r_[-2.0 * sigma**2 * G, -(sigma**3) * h]
+        return self.exact_sigma(K, sigma).natural
 
     def exact(self, theta: np.ndarray) -> ExactGradients:
         """J, vanilla and natural gradient and Fisher at ``theta = [K, eta]`` (Section 4.1)."""
