@@ -73,7 +73,6 @@ class CompareConfig:
 
     @property
     def seed_list(self) -> list[int]:
-        """The seeds of every learner."""
         return list(range(self.seed, self.seed + self.seeds))
 
 

@@ -64,7 +64,6 @@ class Job:
 
     @property
     def key(self) -> str:
-        """:func:`job_key` of this job."""
         return job_key(self)
 
 

@@ -160,7 +160,6 @@ class VanillaPolicyGradient(MeanLearner):
         return gpomdp_gradient(scores, rewards).w
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
-        """One gradient step from the returns of ``proposal``'s rollouts."""
         returns = self._checked_returns(proposal, returns)
         g = self.gradient(proposal, returns)
         fisher = self.step_metric(self._theta)

@@ -330,7 +330,6 @@ class GaussianExploration:
         return self.check_theta(theta)[: self.n_task].copy()
 
     def sigmas(self, theta: np.ndarray) -> Sigmas:
-        """The exploration's standard deviations at ``theta``."""
         _, _, sigma, sd = self.split(theta)
         return Sigmas(tuple(float(v) for v in sigma), float(sd) if self.timed else None)
 
