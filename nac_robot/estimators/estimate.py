@@ -102,9 +102,8 @@ def solve_regression(
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
         raise InvalidInputError("regression data contain NaN or inf (check rewards, grad log pi)")
     mask = np.ones(d, dtype=bool) if penalised is None else np.asarray(penalised, dtype=bool)
-    # Equilibrate: scale columns, then rows, to unit 2-norm, so that unknowns of very different
-    # magnitude (value-function weights of x_i x_j ~ 1e-4 beside a constant) do not make a
-    # well-posed system look singular. We solve (Dr A Dc) y = Dr b and return x = Dc y.
+    # Equilibrated, unknowns of very different magnitude (value-function weights of x_i x_j ~ 1e-4
+    # beside a constant) do not make a well-posed system look singular: x = Dc y, Dr A Dc y = Dr b.
     col = np.linalg.norm(A, axis=0)
     col = np.where(col > 0, col, 1.0)
     As = A / col
@@ -118,8 +117,6 @@ def solve_regression(
         return RegressionSolution(np.linalg.solve(As, bs) / col, cond, False)
     if sv[0] == 0:
         return RegressionSolution(np.zeros(d), cond, True)
-    # Truncated SVD of the equilibrated system after the ridge ridge * sigma_max on the penalised
-    # unknowns: directions below rcond * sigma_max stay zero, the well-determined ones unbiased.
     A_reg = As + ridge * float(sv[0]) * np.diag(mask.astype(float))
     y, *_ = np.linalg.lstsq(A_reg, bs, rcond=max(1.0 / max_condition, 1e-15))
     return RegressionSolution(y / col, cond, True)
