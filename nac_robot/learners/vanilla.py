@@ -8,12 +8,8 @@ steps along it: the baseline the paper compares episodic NAC against (Peters & S
 4.2, Fig. 5: "vanilla policy gradients with optimal baselines").
 
 REINFORCE vs GPOMDP on the swing: GPOMDP credits the reward ``r_t`` only to the actions up to
-``t``::
-
-    g_k = E[ sum_t (sum_{tau<=t} d_k log pi_tau) (r_t - b_{t,k}) ],
-    b_{t,k} = E[(sum_{tau<=t} d_k log pi_tau)^2 r_t] / E[(sum_{tau<=t} d_k log pi_tau)^2].
-
-If the reward is *terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
+``t`` (its baseline ``b_{t,k}``: :mod:`nac_robot.estimators.vanilla`). If the reward is
+*terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
 ``t < T-1`` is exactly 0 and the only remaining term is ``(sum_tau d_k log pi_tau)(R - b_{T-1,k})``
 with ``b_{T-1,k} = E[psi_k^2 R] / E[psi_k^2]``: REINFORCE with its optimal baseline, bit for bit
 in exact arithmetic. The swing's return is terminal except for the effort
