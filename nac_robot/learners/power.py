@@ -75,8 +75,7 @@ class PoWER(MeanLearner):
         sigma: Exploration standard deviation [units of theta] (scalar or ``(n,)``); ignored
             when ``exploration`` is given.
         batch_size: New rollouts per update, >= 1 (learn-swing's loop needs >= 2).
-        n_best: Size of the importance set (best rollouts kept from all updates so far), >= 1.
-        beta: Greediness of the return transformation (module docstring), > 0.
+        n_best, beta: as in :class:`PoWERSettings`; ``n_best >= 1``, ``beta > 0``.
         exploration: A parameter exploration with fixed sigmas; default one group per parameter
             with standard deviation ``sigma``.
     """
