@@ -1,12 +1,9 @@
 """The complete Natural Actor-Critic of Table 1: LSTD-Q(lambda) critic, angle-triggered actor.
 
 The critic (:class:`~nac_robot.estimators.lstdq.LSTDQCritic`) solves the Bellman equation with
-the compatible advantage (Eqs. 9-10). The actor updates ``theta <- theta + dtheta`` when the
-angle between successive ``w`` is below ``epsilon`` (line 5), after which the statistics are
-multiplied by the forgetting factor ``beta`` (line 5.2; ``beta = 0`` resets them completely).
-
-It learns online, one transition per call, so it is not an ask/tell :class:`Learner`: the caller
-runs the environment loop.
+the compatible advantage (Eqs. 9-10); :class:`NaturalActorCritic` says when the actor steps (line
+5; ``beta = 0`` in line 5.2 resets the statistics completely). It learns online, one transition
+per call, so it is not an ask/tell :class:`Learner`.
 """
 
 from __future__ import annotations
