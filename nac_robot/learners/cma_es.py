@@ -23,8 +23,6 @@ as it goes. The implementation is the ``cma`` package (N. Hansen's pycma); this 
   pycma version that wrote the state and a learner built with the same arguments (version, seed,
   population, ``sigma0`` and ``theta0`` are checked). Nothing is unpickled, so a run folder
   cannot make the learner run code.
-
-Plain numpy + cma; never imports a simulator.
 """
 
 from __future__ import annotations
@@ -202,8 +200,7 @@ class CMAES:
         return seeds, self._asked
 
     def _tell(self, params: np.ndarray, fitness: np.ndarray) -> None:
-        """Tell pycma the asked generation (the asked solutions if ``params`` are them) and keep
-        it for :meth:`state_dict`."""
+        """Tell pycma the asked generation (its solutions if ``params`` are them); keep it."""
         solutions = self._asked
         if solutions is None or not np.array_equal(np.array(solutions), params):
             solutions = [np.array(p, dtype=float) for p in params]
@@ -222,8 +219,7 @@ class CMAES:
     def state_dict(self) -> dict[str, Any]:
         """The learner as plain arrays: the initial mean ``theta0`` (n,), every generation told
         (``told_params`` (U, M, n), ``told_fitness`` (U, M)), the update index U and the
-        settings; InvalidInputError if an ``ask`` drew from a caller's generator, which a replay
-        cannot repeat."""
+        settings; InvalidInputError if an ``ask`` drew from a caller's generator (no replay)."""
         if self._own_rng:
             raise InvalidInputError(
                 "this CMA-ES run was asked with a caller's generator; its state cannot be replayed"

@@ -8,12 +8,8 @@ steps along it: the baseline the paper compares episodic NAC against (Peters & S
 4.2, Fig. 5: "vanilla policy gradients with optimal baselines").
 
 REINFORCE vs GPOMDP on the swing: GPOMDP credits the reward ``r_t`` only to the actions up to
-``t``::
-
-    g_k = E[ sum_t (sum_{tau<=t} d_k log pi_tau) (r_t - b_{t,k}) ],
-    b_{t,k} = E[(sum_{tau<=t} d_k log pi_tau)^2 r_t] / E[(sum_{tau<=t} d_k log pi_tau)^2].
-
-If the reward is *terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
+``t`` (its baseline ``b_{t,k}``: :mod:`nac_robot.estimators.vanilla`). If the reward is
+*terminal* (``r_t = 0`` for ``t < T-1``, ``r_{T-1} = R``), every ``b_{t,k}`` with
 ``t < T-1`` is exactly 0 and the only remaining term is ``(sum_tau d_k log pi_tau)(R - b_{T-1,k})``
 with ``b_{T-1,k} = E[psi_k^2 R] / E[psi_k^2]``: REINFORCE with its optimal baseline, bit for bit
 in exact arithmetic. The swing's return is terminal except for the effort
@@ -34,8 +30,6 @@ Step rules:
   regression. With fewer rollouts than parameters, eNAC's regression (Eq. 12) is under-determined
   and its minimum-norm solution lies in the span of the batch's ``psi``, the vanilla gradient's
   subspace; this rule shows what preconditioning by the known ``F^-1`` adds at such batch sizes.
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
@@ -90,8 +84,7 @@ def effort_step_rewards(dmp: DMP, effort_per_unit: float) -> StepRewards:
     ``r_t = -effort_per_unit * sum_j qdd_planned[t, j]^2 * dt`` for the planned (noise-free) mean
     acceleration of step ``t`` [rad/s^2] of the primitive ``dmp`` rolled out with the proposal's
     parameters and noise (what :class:`nac_robot.swing.task.TBallSwingTask` charges as effort),
-    and ``R - sum_t r_t`` (distance, miss, penalties) added at the last step, so each row sums to
-    its return."""
+    and ``R - sum_t r_t`` (distance, miss, penalties) at the last step: each row sums to R."""
     dt = float(dmp.dt_s)
 
     def rewards(proposal: Proposal, returns: np.ndarray) -> np.ndarray:
@@ -163,7 +156,6 @@ class VanillaPolicyGradient(MeanLearner):
         return gpomdp_gradient(scores, rewards).w
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
-        """One gradient step from the returns of ``proposal``'s rollouts."""
         returns = self._checked_returns(proposal, returns)
         g = self.gradient(proposal, returns)
         fisher = self.step_metric(self._theta)

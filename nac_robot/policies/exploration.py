@@ -62,8 +62,6 @@ parameters and the log time scale); the log standard deviations belong to the ex
 
 **Seeds.** Rollout ``m`` draws its noise from ``numpy.random.default_rng(noise_seeds[m])`` alone,
 so any episode is regenerated from its seed (``nac-robot replay``).
-
-Plain numpy; never imports a simulator.
 """
 
 from __future__ import annotations
@@ -141,8 +139,7 @@ class ExplorationSettings:
     """The exploration's log standard deviations (one per joint, and the duration's) are policy
     parameters, moved by the learner's gradient like any other."""
     mirrored: bool = False
-    """Mirrored (antithetic) exploration: rollouts come in pairs with opposite noise (the batch
-    size must be even)."""
+    """Mirrored (antithetic) exploration: pairs of rollouts with opposite noise (even batches)."""
 
     def __post_init__(self) -> None:
         if self.exploration not in ("per_step", "parameter"):
@@ -333,7 +330,6 @@ class GaussianExploration:
         return self.check_theta(theta)[: self.n_task].copy()
 
     def sigmas(self, theta: np.ndarray) -> Sigmas:
-        """The exploration's standard deviations at ``theta``."""
         _, _, sigma, sd = self.split(theta)
         return Sigmas(tuple(float(v) for v in sigma), float(sd) if self.timed else None)
 
