@@ -30,49 +30,36 @@ class LearnSwingConfig:
     """Budget of exploration episodes (rollouts the learner learns from): ``episodes //
     batch_size`` updates. The mean policy's evaluations without exploration, once per update and
     once at the end, are not counted here (``summary.json``: ``evaluation_episodes``)."""
-
     learner: LearnerSettings = field(default_factory=ENACSettings)
     """The learner and its settings: by default episodic NAC's exploration, critic and actor
     (:class:`nac_robot.learners.ENACSettings`); any learner of :mod:`nac_robot.learners.registry`
     runs the same way."""
-
     n_basis: int = 0
     """Basis functions per joint of the learned primitive; 0 keeps the imitation's, another number
     refits the imitated joint paths (fewer parameters, fewer rollouts per good gradient)."""
-
     learn_goal: bool = False
     """Learn the primitive's goal (end posture, 7 values) as well as its weights."""
-
     learn_duration: bool = True
     """Learn the swing's duration as well: one more parameter, the log time scale s of the
     primitive (duration tau_0 exp(s), paths unchanged in shape), explored with Gaussian noise of
     standard deviation duration_sigma; a faster swing is one direction here, ~70 in the weights."""
-
     duration_sigma: float = 0.1
     """Standard deviation of the log time scale's exploration: 0.1 varies the duration by ~10 %."""
-
     seed: int = 0
     """Seed of the run: update u draws its noise from (seed, u) alone."""
-
     out_dir: Path = Path("runs/learn-swing")
     """Output folder (created; an existing run there with the same settings is resumed)."""
-
     imitation_dir: Path = Path("runs/imitation")
     """Folder of the imitation (``primitive.npz``, ``summary.json``); the imitation is run first if
     ``primitive.npz`` is missing."""
-
     n_threads: int = 0
     """Simulation threads; 0 uses every core. Results do not depend on it."""
-
     record: bool = True
     """Write ``episodes.rrd`` (every exploration episode, decimated, and per-episode scalars)."""
-
     record_max_frames: int = 40
     """Frames per episode kept in the recording (evenly spaced in time)."""
-
     progress: bool = True
     """Show a progress bar (update, episodes so far, current and best distance)."""
-
     reward: SwingRewardWeights = field(default_factory=SwingRewardWeights)
     """Weights of the reward terms (:class:`nac_robot.swing.reward.SwingRewardWeights`)."""
 

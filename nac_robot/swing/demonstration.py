@@ -168,36 +168,27 @@ class SwingDemoConfig:
 
     duration_s: float = 0.66
     """Swing duration from rest to rest [s]."""
-
     contact_time_s: float = 0.33
     """Time of bat-ball contact from the start of the swing [s], in (0, duration_s); at
     ``duration_s / 2`` the contact is at the swing's peak speed."""
-
     contact_speed_mps: float = 10.0
     """Speed of the sweet spot at contact [m/s], along +x."""
-
     arc_radius_m: float = 1.19
     """Radius of the sweet spot's circular arc [m]."""
-
     arc_centre_xy_m: tuple[float, float] | None = None
     """Horizontal position of the arc's vertical axis [m]; None = ``SHOULDER_POSITION_M[:2]``."""
-
     height_m: float | None = None
     """Height of the swing plane (the sweet spot's z) [m]; None = :data:`AIM_BELOW_BALL_M` below
     the centre of the ball on the tee (``BALL_REST_POSITION_M[2]``)."""
-
     arc_side: int = +1
     """Side of the field line the arc centre (and the arm) is on: +1 = +y (the sweet spot turns
     counter-clockwise seen from above), -1 = -y."""
-
     bat_tilt_deg: float = 8.0
     """Tilt of the bat's axis below the horizontal towards the barrel [deg]; the bat stays radial
     to the arc. The shoulder-to-ball line is tilted 13.8 deg; a flatter bat is lifted less by the
     centrifugal pull, a level one cannot be reached with the hands 0.30 m below the shoulder."""
-
     bat_roll_deg: float = 0.0
     """Rotation of the site frame about the bat's (round) axis [deg]: the wrist's twist."""
-
     sample_rate_hz: float = 500.0
     """Samples per second of the generated demonstration [Hz]."""
 

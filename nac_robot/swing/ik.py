@@ -84,46 +84,32 @@ class IKSettings:
 
     posture_rad: np.ndarray | None = None
     """Posture the redundancy is resolved towards [rad], (7,); None: the first sample's solution."""
-
     position_cost: float = 1.0
     """Cost of the frame task's position error [per m]."""
-
     orientation_cost: float = 1.0
     """Cost of the frame task's orientation error [per rad]."""
-
     posture_cost: float = 1e-3
     """Cost of the posture task [per rad]."""
-
     damping: float = 1e-6
     """Levenberg-Marquardt damping of the QP."""
-
     limit_margin_rad: float = 0.0
     """Keep this far inside the joint ranges [rad]."""
-
     max_iterations: int = 20
     """QP steps per demonstration sample at most."""
-
     start_iterations: int = 150
     """Pseudo-time steps at most to reach the first sample from the start pose."""
-
     start_step_rad: float = 0.1
     """Largest move of a joint per pseudo-time step towards the first sample [rad]."""
-
     n_restarts: int = 16
     """Further starts for the first sample, uniform within the joint ranges, if it stalls."""
-
     restart_batch: int = 8
     """Restarts tried together before the closest exact solution is kept."""
-
     seed: int = 0
     """Seed of the restarts."""
-
     tolerance: float = 1e-7
     """A sample has converged when a QP step moves the joints less than this [rad]."""
-
     solver: str = "daqp"
     """The QP solver (a ``qpsolvers`` name)."""
-
     check_reach: bool = True
     """Raise if a sample's error exceeds :data:`REACH_POSITION_TOLERANCE_M` or
     :data:`REACH_ORIENTATION_TOLERANCE_DEG`."""

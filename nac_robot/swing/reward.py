@@ -57,34 +57,27 @@ class SwingRewardWeights:
     """[m per rad^2 s^-3] cost of the effort, the integral of the squared planned joint
     acceleration summed over joints (:func:`acceleration_effort`): enough to prefer the smoother
     of two equal swings and to damp jerky plans, far too little to stop the arm swinging hard."""
-
     miss: float = 5.0
     """[m] constant penalty when the bat does not touch the ball: any hit (even a foul tip that
     flies 0 m) must beat any miss."""
-
     miss_distance_per_m: float = 20.0
     """[m per m] shaping for a miss by the closest bat-ball distance in the swing
     (``outcome.min_bat_ball_distance_m`` where the simulator gives it): a miss by 2 cm scores
     0.4 m better than one by 4 cm, so the gradient points towards contact even when the imitated
     swing misses."""
-
     joint_limit_per_hit: float = 0.01
     """[m per physics step] penalty per step with a joint at its limit: 100 steps (0.1-0.2 s of a
     swing) of pressing on a limit cost 1 m. Limits are hard stops on a real arm."""
-
     torque_saturation: float = 5.0
     """[m per unit fraction] penalty on the fraction of (step, actuator) samples at the torque
     limit (20 % costs 1 m): a saturated servo no longer executes the learner's plan."""
-
     tee_strike: float = 5.0
     """[m] penalty when arm or bat strikes the tee before or during ball contact (or at all, in a
     swing that misses): not a fair hit in T-ball, a crash on a robot. The tee yields, so a strike
     does not lengthen the flight; as large as a miss's constant penalty."""
-
     tee_or_ground_contact: float = 2.0
     """[m] penalty when arm or bat touches the ground, or the tee after the ball has left (the
     follow-through clipping it): a crash on a robot, not a change of the flight."""
-
     invalid: float = 50.0
     """[m] penalty for an invalid (non-finite or unstable) episode, whose other terms are zero:
     it scores ``-invalid``, worse than any physical swing."""
