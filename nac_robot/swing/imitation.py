@@ -11,7 +11,6 @@ world (servo lag, contact, flight) and writes the outputs.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Iterator, Sequence
@@ -24,10 +23,10 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from nac_robot.errors import CheckpointError, ConfigError
+from nac_robot.errors import CheckpointError, ConfigError, InvalidInputError
 from nac_robot.primitives import PrimitiveFit, fit_primitive
 from nac_robot.recording import EpisodeRecorder, Layout, RecorderOptions
-from nac_robot.storage import jsonable, write_json
+from nac_robot.storage import jsonable, read_json, write_json
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.demonstration import (
     Demonstration,
@@ -58,24 +57,18 @@ class ImitationConfig:
 
     demo: SwingDemoConfig = field(default_factory=SwingDemoConfig)
     """The generated demonstration (used when no demonstration file is given)."""
-
     n_basis: int = 10
     """Gaussian basis functions per joint of the primitive: 7 x 10 = 70 weights for the learner
     (the README compares the fit of 10, 15 and 20)."""
-
     dmp_dt_s: float = 0.002
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
-
     velocity_limits_radps: tuple[float, ...] = (12.0, 12.0, 15.0, 15.0, 20.0, 20.0, 20.0)
     """Joint speed limits of the IK path [rad/s], shoulder to wrist: a batting arm's shoulder
     turns at up to ~10-20 rad/s (human trunk-arm rotation in a swing), the distal joints faster."""
-
     ik_posture_cost: float = 1e-3
     """Weight of the posture task (per radian) relative to the frame task (per metre / radian)."""
-
     n_threads: int = 0
     """Simulation threads; 0 uses every core."""
-
     record_every: int = 8
     """Keep every n-th physics step of the executed swing (8 x 0.25 ms = 2 ms) for the tracking
     error, the plots and the recording."""
@@ -390,8 +383,8 @@ def ensure_imitation(imitation_dir: Path, *, progress: bool = True) -> Path:
 def imitation_distance(imitation_dir: Path) -> float | None:
     """The imitated swing's distance [m] from its ``summary.json`` (None if there is none)."""
     try:
-        d = json.loads((Path(imitation_dir) / "summary.json").read_text()).get("distance_m")
-    except (OSError, json.JSONDecodeError):
+        d = read_json(Path(imitation_dir) / "summary.json").get("distance_m")
+    except (OSError, InvalidInputError, CheckpointError):
         return None
     return float(d) if isinstance(d, int | float) else None
 

@@ -60,6 +60,7 @@ from nac_robot.swing.records import (
     Stopped,
     UpdateRecord,
     distance_or_zero,
+    update_name,
 )
 from nac_robot.swing.task import BatchResult, SwingTask
 
@@ -139,11 +140,6 @@ _NOT_DIAGNOSTICS = frozenset(
 @dataclass(frozen=True)
 class Interrupted(Stopped):
     """A run stopped by Ctrl-C after ``update`` checkpointed updates; the same command resumes."""
-
-
-def update_name(update: int) -> str:
-    """The file stem of an update's records: ``update_0007``."""
-    return f"update_{update:04d}"
 
 
 def run_learning(

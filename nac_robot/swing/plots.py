@@ -14,7 +14,7 @@ from matplotlib.patches import Circle
 
 from nac_robot.primitives import PrimitiveFit
 from nac_robot.storage import atomic_replace, read_json
-from nac_robot.swing.records import UpdateRecord
+from nac_robot.swing.records import UpdateRecord, update_name
 from nac_robot.tball.constants import (
     ARM_JOINTS,
     BALL_RADIUS_M,
@@ -47,7 +47,7 @@ def plot_learning_curve(
     ep, dist, ret = [], [], []
     x_mean, d_mean, r_mean = [], [], []
     for h in history:
-        rec = read_json(out / "updates" / f"update_{h.update:04d}.json")
+        rec = read_json(out / "updates" / f"{update_name(h.update)}.json")
         for e in rec["episodes"]:
             ep.append(e["episode"] + 1)
             dist.append(e["outcome"]["distance_m"] or 0.0)
@@ -162,7 +162,7 @@ def plot_imitation(
     joint_axes[0].legend(fontsize=8)
     joint_axes[-1].axis("off")
     fig.suptitle("Imitation: demonstration -> mink IK -> DMP -> executed in the T-ball world")
-    fig.savefig(path, dpi=90)
+    save_figure(fig, path, dpi=90)
     return path
 
 

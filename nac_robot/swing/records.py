@@ -27,6 +27,11 @@ class Outcome(OutcomeLike, Protocol):
     def to_dict(self) -> dict[str, JSON]: ...
 
 
+def update_name(update: int) -> str:
+    """The file stem of an update's records: ``update_0007``."""
+    return f"update_{update:04d}"
+
+
 def distance_or_zero(distance_m: float | None) -> float:
     """A distance [m] to plot, sum or compare: 0 where it is missing (None) or not finite."""
     if distance_m is None or not math.isfinite(distance_m):
@@ -332,4 +337,5 @@ __all__ = [
     "Stopped",
     "UpdateRecord",
     "distance_or_zero",
+    "update_name",
 ]
