@@ -11,13 +11,7 @@ from typing import Any
 import numpy as np
 
 from nac_robot.errors import ConfigError
-from nac_robot.learners import (
-    SETTINGS,
-    ENACSettings,
-    LearnerSettings,
-    learner_name,
-    make_settings,
-)
+from nac_robot.learners import SETTINGS, ENACSettings, LearnerSettings, learner_name, make_settings
 from nac_robot.swing.reward import SwingRewardWeights
 
 

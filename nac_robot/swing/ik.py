@@ -184,9 +184,8 @@ class _Problem:
 
     def aim(self, demo: Demonstration, k: int) -> None:
         """Make demonstration sample ``k`` the frame task's target."""
-        rotation = mink.SO3(demo.quat_wxyz[k])
         self.frame_task.set_target(
-            mink.SE3.from_rotation_and_translation(rotation, demo.position_m[k])
+            mink.SE3.from_rotation_and_translation(mink.SO3(demo.quat_wxyz[k]), demo.position_m[k])
         )
 
     def first_sample(self, q_start: np.ndarray) -> int:

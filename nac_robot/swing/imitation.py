@@ -3,10 +3,7 @@
 The first step of the paper's robot experiment (Peters & Schaal 2008, Sec. 4.2, Fig. 5): the
 swing is "taught in by supervised learning" (Fig. 5(b)), a demonstration turned into the 7 joint
 paths and fitted into the motor primitives of Eq. (13); this imitated swing does not hit the ball
-well (Fig. 5(c)), which the episodic NAC then improves. :func:`run_imitation` solves the joint
-path (:func:`~nac_robot.swing.ik.solve_ik`), fits it into one DMP with a shared phase
-(:func:`~nac_robot.primitives.fit_primitive`), executes the primitive's rollout in the T-ball
-world (servo lag, contact, flight) and writes the outputs.
+well (Fig. 5(c)), which the episodic NAC then improves.
 """
 
 from __future__ import annotations

@@ -101,9 +101,4 @@ def learn_swing(config: LearnSwingConfig) -> RunSummary | Interrupted:
     return summary
 
 
-__all__ = [
-    "build_learner",
-    "build_task",
-    "learn_swing",
-    "prepare_primitive",
-]
+__all__ = ["build_learner", "build_task", "learn_swing", "prepare_primitive"]

@@ -1,12 +1,5 @@
 """The learning loop: any :class:`~nac_robot.learners.Learner` on any :class:`SwingTask`.
 
-One update::
-
-    proposal = learner.ask()                       # M rollouts (parameters, noise seeds)
-    result = task.run(rollouts + the mean policy)  # returns, reward terms, outcomes (one batch)
-    info = learner.tell(proposal, returns)         # the step
-    -> updates/update_U.json, policies/update_U.npz, a recording part, checkpoint.npz (atomic)
-
 Update ``u`` draws its noise seeds from ``(seed, u)`` only (:func:`nac_robot.learners.update_rng`)
 and everything an update depends on is in the checkpoint written after it, so a run killed at any
 point and started again with the same command ends bit for bit where an uninterrupted run ends.

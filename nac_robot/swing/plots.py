@@ -152,8 +152,7 @@ def plot_imitation(
     text_style = {"va": "top", "family": "monospace", "fontsize": 9}
     ax_note.text(0.0, 1.0, "\n".join(note), transform=ax_note.transAxes, **text_style)
     joint_axes = list(axes[1]) + list(axes[2])
-    for j, name in enumerate(ARM_JOINTS):
-        ax = joint_axes[j]
+    for j, (ax, name) in enumerate(zip(joint_axes, ARM_JOINTS, strict=False)):
         ax.plot(ik.t_s, ik.q_rad[:, j], color=COLORS["IK"], lw=2.0, ls="--", label="IK")
         ax.plot(fit.t_s, fit.q_rad[:, j], color=COLORS["DMP"], lw=1.3, label="DMP (desired)")
         q_exec = batch.q_arm_rad[0, :, j]
