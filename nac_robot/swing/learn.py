@@ -82,7 +82,6 @@ def learn_swing(config: LearnSwingConfig) -> RunSummary | Interrupted:
             dmp = prepare_primitive(DMP.load(primitive), config.n_basis, config.learn_goal)
         task = build_task(config, dmp)
         learner = build_learner(config, dmp)
-        fingerprint = config_fingerprint(config.fingerprint_values(dmp.digest()))
         reference = imitation_distance(config.imitation_dir)
         recording = None
         if config.record:
@@ -93,7 +92,7 @@ def learn_swing(config: LearnSwingConfig) -> RunSummary | Interrupted:
             config,
             task,
             learner,
-            fingerprint=fingerprint,
+            fingerprint=config_fingerprint(config.fingerprint_values(dmp.digest())),
             recording=recording,
             reference_distance_m=reference,
         )

@@ -208,11 +208,10 @@ def replay_final(run_dir: Path, *, record: bool = True) -> ReplayResult:
         )
     final = read_json(path)
     theta = np.asarray(final["theta"], dtype=float)
-    result = run.task.run(theta[None, :], None, record=record, record_every=1)
     update = int(final["update"])
     return _compare(
         run,
-        result,
+        run.task.run(theta[None, :], None, record=record, record_every=1),
         0,
         final,
         what=f"the final policy (after {update} updates)",
