@@ -29,7 +29,6 @@ class CompareArgs(CompareConfig):
     overrides written as ``--set LEARNER.NAME=VALUE``."""
 
     overrides: tyro.conf.Suppress[Mapping[str, Mapping[str, JSON]]] = field(default_factory=dict)
-
     set: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
     """A hyperparameter to change, as LEARNER.NAME=VALUE (e.g. --set enac_step.step_size=0.3);
     repeatable."""

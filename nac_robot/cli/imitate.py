@@ -27,13 +27,10 @@ class ImitateArgs:
     demo: Path | None = None
     """Demonstration file (.csv with columns t,x,y,z,qw,qx,qy,qz, or .npz with arrays t,
     position, quat_wxyz); None: the generated swing (the demonstration options below)."""
-
     out_dir: Path = Path("runs/imitation")
     """Output folder."""
-
     progress: bool = True
     """Show the progress bar."""
-
     imitation: ImitationConfig = field(default_factory=ImitationConfig)
     """The imitation's settings (the generated demonstration's among them)."""
 

@@ -49,23 +49,17 @@ class ReplayArgs:
 
     out_dir: Path = Path("runs/learn-swing")
     """The learn-swing output folder."""
-
     episode: Annotated[int | None, _WHICH] = None
     """Re-simulate exploration episode N (0-based) and compare with its recorded outcome."""
-
     update: Annotated[int | None, _WHICH] = None
     """Re-simulate the mean policy of update N (the policy it explored around)."""
-
     final: Annotated[bool, _WHICH, tyro.conf.FlagCreatePairsOff] = False
     """Re-simulate the final learned policy."""
-
     serve: bool = False
     """Serve the recording (or the replay's) to a browser with rerun's web viewer on 127.0.0.1."""
-
     web_port: int | None = None
     """The web viewer's port with --serve (0: a free one; None: 9090, or a free one if it is
     taken)."""
-
     grpc_port: int | None = None
     """The viewer's data port with --serve (0: a free one; None: 9876, or a free one if it is
     taken)."""

@@ -36,10 +36,8 @@ class SwingArgs:
 
     traj: Annotated[tyro.conf.Positional[Path], tyro.conf.arg(metavar="TRAJ.npz")]
     """The trajectory file (.npz with t [s] (T,), q [rad] (T, 7), optional qd [rad/s])."""
-
     json: Path | None = None
     """Also write the outcome as JSON to this file."""
-
     n_threads: int = 1
     """Rollout threads; 0 uses every core."""
 

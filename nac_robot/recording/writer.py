@@ -63,22 +63,16 @@ class RecorderOptions:
 
     blueprint: bool = True
     """Send the layout (:attr:`layout`) with the file."""
-
     layout: Layout = field(default_factory=Layout)
     """The plots beside the 3D view, the time panel's timeline, the camera the view opens from."""
-
     joint_names: tuple[str, ...] | None = None
     """Hinge/slide joints logged under ``joints/<name>`` (None: every named one; ``()``: none)."""
-
     gap_s: float = 0.25
     """Pause [s] on ``sim_time`` after each rollout (its last frame shows that long)."""
-
     geom_groups: tuple[int, ...] = DEFAULT_GEOM_GROUPS
     """Geom groups to draw (0, 1, 2 like MuJoCo's viewer)."""
-
     plane_half_size_m: float = 5.0
     """Half side [m] used to draw an infinite MuJoCo plane."""
-
     flush_each: bool = True
     """Flush to disk after every ``log_*`` call (what makes a killed writer's file keep every
     completed rollout)."""
