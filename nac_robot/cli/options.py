@@ -47,17 +47,12 @@ def parse(
     prefixed: Collection[str] = (),
 ) -> T:
     """The instance of the dataclass ``cls`` that ``args`` (those after the sub-command's name)
-    describe; each field of ``cls`` is an option (see the module docstring).
-
-    Args:
-        prog: the program name shown in the help and in errors (``nac-robot learn-swing``).
-        description: the help's description (default: the class docstring).
-        prefixed: the dataclass fields whose options keep the field's name as prefix
-            (``reward`` -> ``--reward.miss``; see the module docstring).
-
-    Raises:
-        UsageError: the arguments do not describe a valid instance; the message is one line.
-        SystemExit: ``--help`` was given (the help is printed, exit code 0).
+    describe; each field of ``cls`` is an option (see the module docstring). ``prog`` is the
+    program name shown in the help and in errors (``nac-robot learn-swing``), ``description`` the
+    help's (default: the class docstring), ``prefixed`` the dataclass fields whose options keep the
+    field's name as prefix (``reward`` -> ``--reward.miss``). Raises :class:`UsageError` (one line)
+    where the arguments describe no valid instance, ``SystemExit`` (code 0) after printing the help
+    for ``--help``.
     """
     captured = io.StringIO()
     try:

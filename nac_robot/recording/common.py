@@ -16,16 +16,12 @@ from nac_robot.errors import NacRobotError
 
 TIMELINE_EPISODE = "episode"
 """Sequence timeline: the episode number of every row."""
-
 TIMELINE_SIM_TIME = "sim_time"
 """Duration timeline: the run's simulated clock (see :mod:`nac_robot.recording.writer`)."""
-
 TIMELINE_UPDATE = "update"
 """Sequence timeline: the learning update a row belongs to."""
-
 LOOPBACK = "127.0.0.1"
 """Every server a recording tool starts binds this interface only."""
-
 _NAME_RE = re.compile(r"[^A-Za-z0-9_.\-]")
 
 

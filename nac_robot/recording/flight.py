@@ -27,17 +27,13 @@ from nac_robot.errors import InvalidInputError
 
 TRAIL_RGB: tuple[int, int, int] = (255, 199, 41)
 """The trail's colour (sRGB): a yellow seen against sky and grass."""
-
 MARKER_RGB: tuple[int, int, int] = (230, 41, 41)
 """The landing marker's colour (sRGB)."""
-
 SWING_SHARE = 0.6
 """Share of a rollout's kept frames spent while the rest of the model moves (the swing is short
 and fast, the flight long and slow)."""
-
 MOVE_TOLERANCE_M = 1e-3
 """How far [m] the body must be from its first position to count as moved (struck)."""
-
 TRAIL_RADIUS_M = 0.012
 TRAIL_MAX_ROWS = 60
 """The most rows of a trail after its start, and points per row (see :func:`trail_columns`)."""

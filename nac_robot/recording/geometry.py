@@ -22,7 +22,6 @@ from nac_robot.recording.common import entity_name, entity_path, rgba_u8
 DEFAULT_GEOM_GROUPS: tuple[int, ...] = (0, 1, 2)
 """Geom groups drawn, as MuJoCo's own viewer does by default (groups 3-5 are hidden there and are
 where models usually put collision-only geoms)."""
-
 _MUJOCO_DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0])
 """MuJoCo's default geom rgba; a geom with a material and this rgba takes the material's colour."""
 

@@ -28,7 +28,6 @@ from nac_robot.recording.common import LOOPBACK, rerun_executable
 
 DEFAULT_WEB_PORT = 9090
 """rerun's own default port of the web viewer's page."""
-
 DEFAULT_GRPC_PORT = 9876
 """rerun's own default port of its gRPC data server."""
 

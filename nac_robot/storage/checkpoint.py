@@ -107,12 +107,8 @@ def save_checkpoint(
 
 def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Checkpoint:
     """Read and verify a checkpoint written by :func:`save_checkpoint`, by a run with the
-    configuration ``fingerprint`` if one is given.
-
-    Raises:
-        CheckpointError: missing, truncated or corrupt file, unknown format version, digest or
-            fingerprint mismatch; the message names the file and says what to do.
-    """
+    configuration ``fingerprint`` if one is given: a :class:`CheckpointError` naming the file and
+    what to do for each fault the module docstring lists."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")

@@ -63,7 +63,6 @@ from nac_robot.tball import constants as C
 
 MPH_TO_MPS = 0.44704
 """One mile per hour in [m/s]."""
-
 KRPM_TO_RADPS = 1000.0 * 2.0 * math.pi / 60.0
 """One thousand revolutions per minute in [rad/s]."""
 

@@ -147,7 +147,6 @@ ARM_REACH_M = (
 arm + forearm + hand + bat from grip to barrel end + barrel and ball radii + a 5 cm margin."""
 FIELD_DIRECTION: np.ndarray = np.array([1.0, 0.0, 0.0])
 """Unit vector along which the flight distance is measured (a ball hit backwards is negative)."""
-
 AIR_DENSITY_KG_PER_M3 = 1.2
 AIR_VISCOSITY_PA_S = 1.8e-5
 GRAVITY_MPS2 = 9.81

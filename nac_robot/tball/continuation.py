@@ -37,18 +37,15 @@ from nac_robot.tball.readouts import (
 
 CHUNK_S = 0.25
 """Simulated time [s] of one rollout chunk after the swing phase."""
-
 REACH_CHUNK_S = 0.05
 """The same for a continuation that stops once the ball is out of reach, which a ball mostly
 leaves within a few tens of milliseconds (the steps of a chunk run whole)."""
-
 FLIGHT_ODE = "ode"
 """The flight came from the aerodynamics ODE, integrated from the launch."""
 FLIGHT_BALL_ONLY = "mujoco_ball_only"
 """The flight came from MuJoCo's ball-only model (the scene without the robot)."""
 FLIGHT_FULL = "mujoco_full"
 """The flight came from the full MuJoCo model (arm, bat, tee, ball)."""
-
 Rollout = Callable[
     [mujoco.MjModel, list[mujoco.MjData], np.ndarray, np.ndarray],
     tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]],

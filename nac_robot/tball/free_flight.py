@@ -33,7 +33,6 @@ from nac_robot.tball.aerodynamics import BaseballAero
 DEFAULT_TIME_STEP_S = 0.05
 """Integration step [s]: a landing error well below 1 cm against a fine reference, with a margin
 for the kink of C_L; the cost per ball scales with 1 / step."""
-
 _MAX_ROOT_ITERATIONS = 60
 
 
@@ -224,7 +223,9 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     # depend on which other balls share the batch
     done = np.zeros(len(idx), dtype=bool)
     for _ in range(_MAX_ROOT_ITERATIONS):
-        g, dg = _hermite_scalar(s, g0, gd0, g1, gd1)
+        g = _hermite_state(s, g0, gd0, g1, gd1)
+        s2 = s * s
+        dg = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * gd0 + (3 * s2 - 2 * s) * gd1
         positive = g > 0
         lo = np.where(positive, s, lo)
         hi = np.where(positive, hi, s)
@@ -241,12 +242,6 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     y_land[2] = np.where(above, r, y_land[2])
     y_land[5] = np.where(above, y_land[5], np.minimum(y_land[5], 0.0))
     return idx, t0 + s * h, y_land
-
-
-def _hermite_scalar(s, p0, d0, p1, d1):
-    s2 = s * s
-    slope = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
-    return _hermite_state(s, p0, d0, p1, d1), slope
 
 
 def _hermite_state(s, y0, d0, y1, d1):

@@ -24,7 +24,6 @@ from nac_robot.tball.free_flight import integrate_flight
 BALL_STATE_SIZE = 13
 """A ball state row as in MuJoCo's free joint: position (3) [m], quaternion w, x, y, z (4), linear
 velocity (3) [m/s, world frame], angular velocity (3) [rad/s, the ball's body frame]."""
-
 SECOND_CONTACT_GAP_S = 0.001
 """Bat-ball contacts at least this long [s] after the previous one ended are a new contact (a gap
 of a step or two within one impact is the contact chattering)."""
