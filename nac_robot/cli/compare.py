@@ -30,8 +30,7 @@ class CompareArgs(CompareConfig):
 
     overrides: tyro.conf.Suppress[Mapping[str, Mapping[str, JSON]]] = field(default_factory=dict)
     set: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
-    """A hyperparameter to change, as LEARNER.NAME=VALUE (e.g. --set enac_step.step_size=0.3);
-    repeatable."""
+    """A hyperparameter to set, LEARNER.NAME=VALUE (--set enac_step.step_size=0.3); repeatable."""
 
     def config(self) -> CompareConfig:
         """The comparison's settings, the overrides parsed (and checked) from ``set``."""

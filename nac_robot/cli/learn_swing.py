@@ -42,8 +42,7 @@ def parse(argv: Sequence[str], prog: str = "nac-robot learn-swing") -> LearnSwin
 
 
 def _same_command(config: LearnSwingConfig) -> str:
-    """The command line that resumes this run: this process's own, where it is ``nac-robot
-    learn-swing ...``."""
+    """The command line resuming this run: this process's own if it is ``nac-robot learn-swing``."""
     if sys.argv[1:2] == ["learn-swing"]:
         return shlex.join(["nac-robot", *sys.argv[1:]])
     return shlex.join(["nac-robot", "learn-swing", "--out-dir", str(config.out_dir)]) + " ..."

@@ -58,11 +58,9 @@ class ReplayArgs:
     serve: bool = False
     """Serve the recording (or the replay's) to a browser with rerun's web viewer on 127.0.0.1."""
     web_port: int | None = None
-    """The web viewer's port with --serve (0: a free one; None: 9090, or a free one if it is
-    taken)."""
+    """The web viewer's port with --serve (0: a free one; None: 9090, or a free one if taken)."""
     grpc_port: int | None = None
-    """The viewer's data port with --serve (0: a free one; None: 9876, or a free one if it is
-    taken)."""
+    """The viewer's data port with --serve (0: a free one; None: 9876, or a free one if taken)."""
 
     def __post_init__(self) -> None:
         for name in ("web_port", "grpc_port"):

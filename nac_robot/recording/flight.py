@@ -159,9 +159,8 @@ def trail_columns(
 
 
 def marker_columns(landing_m: np.ndarray, label: str | None) -> rr.ComponentColumnList:
-    """The landing marker's two rows: none (the rollout's start), then a flat disc lying on the
-    ground under ``landing_m`` (raised by half its thickness so it does not z-fight the ground),
-    with ``label``."""
+    """The landing marker's two rows: none (the rollout's start), then a flat disc with ``label``
+    on the ground under ``landing_m`` (raised by half its thickness so as not to z-fight it)."""
     centre = np.array([landing_m[0], landing_m[1], MARKER_THICKNESS_M / 2.0])
     fields: dict[str, object] = {} if label is None else {"labels": [label], "show_labels": [True]}
     return rr.Cylinders3D.columns(

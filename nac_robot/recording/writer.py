@@ -74,8 +74,7 @@ class RecorderOptions:
     plane_half_size_m: float = 5.0
     """Half side [m] used to draw an infinite MuJoCo plane."""
     flush_each: bool = True
-    """Flush to disk after every ``log_*`` call (what makes a killed writer's file keep every
-    completed rollout)."""
+    """Flush to disk after every ``log_*`` call (so a killed writer's file keeps every rollout)."""
 
 
 class Slot(NamedTuple):

@@ -288,9 +288,8 @@ def free_flights(
     swing: Track, ends: EpisodeEnds, launch: Launch, hit: np.ndarray, *, time_limit_s: float
 ) -> np.ndarray:
     """The indices (E,) of the balls whose flight is the free flight from their launch: valid, hit
-    (``hit`` (B,)), launched before ``time_limit_s`` [s], and landed or touching neither the robot
-    nor the tee in the last full-model step (a ball still resting on the tee or the bat then was
-    never launched)."""
+    (``hit`` (B,)), launched before ``time_limit_s`` [s], and landed or touching neither robot nor
+    tee in the last full-model step (one still resting on the tee or the bat was never launched)."""
     touching = swing.touch[:, -1].copy()
     for b, tr in enumerate(ends.tracks):
         if tr is not None and tr.touch.size:

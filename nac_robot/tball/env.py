@@ -40,9 +40,8 @@ _OBSERVED += ("sweet_spot_position", "sweet_spot_velocity")
 
 
 class TBallPhysics(mujoco.Physics):
-    """Physics of the T-ball world with named read-outs; ``step`` advances one MuJoCo step at a
-    time to catch the ball's first ground touch (a bouncing ball may leave the ground again within
-    a control step)."""
+    """Physics of the T-ball world with named read-outs; ``step`` advances one MuJoCo step at a time
+    to catch the ball's first ground touch (a bouncing ball may leave it within a control step)."""
 
     _landing: np.ndarray | None = None
 

@@ -38,8 +38,7 @@ _MAX_ROOT_ITERATIONS = 60
 
 @dataclass(frozen=True)
 class FlightResult:
-    """Each ball's state where its flight ended: when it landed, or at the time limit (B balls,
-    T recorded samples)."""
+    """Each ball's state where its flight ended: landing or time limit (B balls, T samples)."""
 
     landed: np.ndarray
     """(B,) bool: the ball reached the ground within the time limit."""
@@ -201,9 +200,8 @@ def _has_landed(y: np.ndarray, r: float) -> np.ndarray:
 
 
 def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Landing time and state of every ball that landed, from the steps where each landed: the
-    root in ``s = (t - t0) / h`` of the step's cubic Hermite interpolant (module docstring), all
-    balls solved together."""
+    """Landing time and state of each ball that landed, from the step it landed in: the root in
+    ``s = (t - t0) / h`` of that step's cubic Hermite interpolant (module docstring); batched."""
     idx = np.concatenate([c[0] for c in crossings])
     t0 = np.concatenate([np.full(len(c[0]), c[1]) for c in crossings])
     h = np.concatenate([np.full(len(c[0]), c[2]) for c in crossings])

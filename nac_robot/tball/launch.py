@@ -58,9 +58,8 @@ def first_true(a: np.ndarray) -> np.ndarray:
 
 
 def last_touch_step(touch: np.ndarray, ground: np.ndarray) -> np.ndarray:
-    """Per ball (B,) the last step ``k`` with ``touch[k]`` (the ball touches the robot or the
-    tee) and no ``ground`` contact at any step up to ``k``, -1 if there is none; ``touch`` and
-    ``ground`` are (B, N)."""
+    """Per ball (B,) the last step ``k`` with ``touch[k]`` (the ball touches the robot or the tee)
+    and no ``ground`` contact up to ``k``, -1 if none; ``touch`` and ``ground`` are (B, N)."""
     touch = np.asarray(touch, dtype=bool)
     ground = np.asarray(ground, dtype=bool)
     if touch.ndim != 2 or touch.shape != ground.shape:

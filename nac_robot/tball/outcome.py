@@ -59,8 +59,7 @@ class SwingOutcome(NamedTuple):
     sweet_spot_speed_at_contact_mps: float
     """Speed of the sweet-spot site at the first bat-ball contact [m/s] (NaN: no hit)."""
     torque_saturation_fraction: float
-    """Fraction of (time step, joint) pairs of the swing phase with a joint's drive torque at its
-    limit, in [0, 1]."""
+    """Fraction in [0, 1] of the swing phase's (time step, joint) pairs with torque at its limit."""
     joint_limit_hits: int
     """Onsets of an active joint-limit constraint in the swing phase, summed over the 7 joints."""
     tee_or_ground_contact: bool

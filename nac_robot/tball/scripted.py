@@ -79,8 +79,7 @@ def varied_swings() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
 
 
 def low_swing_batches() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """The :data:`LOW_SWINGS` as batches ``(t (T,), q (B, T, 7), qd (B, T, 7))``, one per
-    duration."""
+    """The :data:`LOW_SWINGS` as batches ``(t (T,), q (B, T, 7), qd (B, T, 7))``, one a duration."""
     out = []
     for d in sorted({s[0] for s in LOW_SWINGS}):
         swings = [min_jerk_swing(d, aim) for dd, aim in LOW_SWINGS if dd == d]

@@ -98,9 +98,8 @@ def _sensor_specs() -> tuple[SensorSpec, ...]:
 
 
 SENSORS: tuple[SensorSpec, ...] = _sensor_specs()
-"""The sensors :func:`build_model` adds, in ``sensordata`` order. An ``XBODY`` object of a contact
-sensor matches the whole subtree of that body (the arm and the bat it holds; the tee's base and
-tube)."""
+"""The sensors :func:`build_model` adds, in ``sensordata`` order. A contact sensor's ``XBODY``
+matches that body's whole subtree (the arm and the bat it holds; the tee's base and tube)."""
 
 
 def compile_mjcf(root: mjcf.RootElement, add_sensors: bool = True) -> mujoco.MjModel:
@@ -181,9 +180,8 @@ FIXED_BAT_ORIGIN_M = (-0.6, 0.0, 1.0)
 
 
 def world_digest() -> str:
-    """16 hex digits of SHA-256 over the MJCF assets and the source of ``nac_robot.tball``, which
-    decide a swing's outcome: cached results (the comparison's jobs) carry it and are recomputed
-    when the world changes."""
+    """16 hex digits of SHA-256 over the MJCF assets and ``nac_robot.tball``'s source, which decide
+    a swing's outcome: cached results (the comparison's jobs) carry it, recomputed on a change."""
     h = hashlib.sha256()
     package = Path(__file__).resolve().parent
     for path in (C.SCENE_XML, C.ARM_XML, C.BAT_XML, *sorted(package.glob("*.py"))):
@@ -193,10 +191,9 @@ def world_digest() -> str:
 
 
 def build_fixed_bat_model() -> mujoco.MjModel:
-    """The bat welded to the world, horizontal along +x with its grip at
-    :data:`FIXED_BAT_ORIGIN_M` (sweet spot at ``+ (0.60, 0, 0)``), and the free ball (its
-    ``qpos``/``qvel`` the model's first 7 / 6 entries), with the scene's options: for restitution
-    and tunnelling checks."""
+    """The bat welded to the world, horizontal along +x with its grip at :data:`FIXED_BAT_ORIGIN_M`
+    (sweet spot at ``+ (0.60, 0, 0)``), and the free ball (its ``qpos``/``qvel`` the model's first
+    7 / 6 entries), with the scene's options: for restitution and tunnelling checks."""
     scene = mjcf.from_path(str(C.SCENE_XML))
     scene.find("body", C.TEE_BODY).remove()
     bat = mjcf.from_path(str(C.BAT_XML))
