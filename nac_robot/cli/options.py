@@ -71,8 +71,7 @@ def parse(
     if type(parsed) is cls:
         return parsed
     # the subclass made for the options: the same values in the class asked for
-    values = {f.name: getattr(parsed, f.name) for f in dataclasses.fields(parsed) if f.init}
-    return cls(**values)
+    return cls(**{f.name: getattr(parsed, f.name) for f in dataclasses.fields(parsed) if f.init})
 
 
 @cache

@@ -27,8 +27,7 @@ _NAME_RE = re.compile(r"[^A-Za-z0-9_.\-]")
 
 def entity_name(name: str, fallback: str) -> str:
     """A MuJoCo name made safe as one entity-path part (no '/', spaces or quotes)."""
-    clean = _NAME_RE.sub("_", name) if name else ""
-    return clean or fallback
+    return (_NAME_RE.sub("_", name) if name else "") or fallback
 
 
 def entity_path(name: str, fallback: str) -> str:

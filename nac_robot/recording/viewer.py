@@ -92,8 +92,7 @@ def serve_instructions(
     p = Path(path)
     args = serve_web_command(p, web_port=web_port, grpc_port=grpc_port)
     script = Path(sys.executable).parent / "rerun"  # the venv's console script, as a user types it
-    rerun = str(script) if script.exists() else args[0]
-    cmd = shlex.join([rerun, *args[1:]])
+    cmd = shlex.join([str(script) if script.exists() else args[0], *args[1:]])
     return (
         f"{why}: serve {p} to a browser with rerun's web viewer.\n"
         f"  1. On this machine:  {cmd}\n"

@@ -40,8 +40,7 @@ class ProbeError(NacRobotError):
 
 def _rollout(model: mujoco.MjModel, d: mujoco.MjData, init: np.ndarray, ctrl: np.ndarray):
     """``mujoco.rollout`` of the states ``init (B, nstate)`` under ``ctrl (B, n, nu)``, cold."""
-    warm = np.zeros((len(init), model.nv))
-    return rollout.rollout(model, d, init, ctrl, initial_warmstart=warm)
+    return rollout.rollout(model, d, init, ctrl, initial_warmstart=np.zeros((len(init), model.nv)))
 
 
 def _state(model: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:

@@ -27,8 +27,7 @@ def python_rollout(
     (B, nstep, nu), step k applying ``control[:, k]``: states (B, nstep, nstate) after each step
     and sensordata (B, nstep, nsensordata)."""
     nbatch, nstep, _ = control.shape
-    nstate = mujoco.mj_stateSize(model, STATE_SPEC)
-    state = np.empty((nbatch, nstep, nstate))
+    state = np.empty((nbatch, nstep, mujoco.mj_stateSize(model, STATE_SPEC)))
     sensordata = np.empty((nbatch, nstep, model.nsensordata))
     for b in range(nbatch):
         mujoco.mj_resetData(model, data)
