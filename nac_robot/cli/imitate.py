@@ -67,8 +67,7 @@ def run(args: ImitateArgs) -> int:
     print(f"tracking RMSE    {summary.tracking_rmse_rad['all']:.3f} rad (desired - executed)")
     print(
         f"swing            hit={summary.hit}  distance {summary.distance_m:.2f} m  launch "
-        f"{fmt(summary.launch_speed_mps, '.1f')} m/s at {fmt(summary.launch_angle_deg, '.1f')} "
-        "deg"
+        f"{fmt(summary.launch_speed_mps, '.1f')} m/s at {fmt(summary.launch_angle_deg, '.1f')} deg"
     )
     print(f"written          {', '.join(summary.paths.values())}")
     return 0

@@ -116,14 +116,10 @@ def stop_group(proc: subprocess.Popen, *, grace_s: float = 5.0) -> None:
 
 
 class WebViewerServer:
-    """``rerun --serve-web`` for one ``.rrd`` file on 127.0.0.1; a context manager.
-
-    Args:
-        web_port: the page's port (None: 9090 if free, else a free one; 0: a free one).
-        grpc_port: the data server's port (the same choices; default 9876).
-        start_timeout_s: how long to wait for both ports to answer [s].
-        attempts: tries with fresh ports when the server exits at start (ports picked here only).
-    """
+    """``rerun --serve-web`` for one ``.rrd`` file on 127.0.0.1; a context manager. The page's
+    ``web_port`` and the data server's ``grpc_port`` are chosen as :func:`resolve_port` says
+    (defaults 9090 and 9876); ``start_timeout_s`` [s] is how long to wait for both to answer,
+    ``attempts`` the tries with fresh ports when the server exits at start (ports picked here)."""
 
     def __init__(
         self,
