@@ -80,20 +80,17 @@ class Series:
 
 @dataclass(frozen=True)
 class Plot:
-    """A time-series view: a title with units (e.g. ``"distance per episode [m]"``) and its series.
-
-    Attributes:
-        subtree: an entity path whose every ``Scalars`` descendant is drawn too (for series whose
-            names are known only when they are logged, e.g. the return's terms).
-        y_range: a fixed range of the value axis (None: fitted to the data).
-        legend: the legend's corner (None: no legend, for a plot its title names).
-    """
+    """A time-series view: a title with units (e.g. ``"distance per episode [m]"``), its series."""
 
     title: str
     series: tuple[Series, ...] = ()
     subtree: str | None = None
+    """An entity path whose every ``Scalars`` descendant is drawn too (for series whose names are
+    known only when they are logged, e.g. the return's terms)."""
     y_range: tuple[float, float] | None = None
+    """A fixed range of the value axis (None: fitted to the data)."""
     legend: rrb.Corner2D | None = rrb.Corner2D.LeftTop
+    """The legend's corner (None: no legend, for a plot its title names)."""
 
     def view(self) -> rrb.TimeSeriesView:
         contents = [f"+ /{s.entity}" for s in self.series]
@@ -127,19 +124,16 @@ class Tab:
 
 @dataclass(frozen=True)
 class Layout:
-    """What a recording opens with besides its 3D view.
-
-    Attributes:
-        plots: views stacked beside the 3D view, top to bottom.
-        tabs: tabs under them (e.g. a grid of a learner's figures); the joint angles are the last.
-        timeline: the timeline the time panel opens on (every plot is drawn against it).
-        view_camera: the MuJoCo camera the 3D view opens from (None: rerun frames the scene).
-    """
+    """What a recording opens with besides its 3D view."""
 
     plots: tuple[Plot, ...] = (Plot("per episode", subtree="metrics"),)
+    """Views stacked beside the 3D view, top to bottom."""
     tabs: tuple[Tab, ...] = ()
+    """Tabs under them (e.g. a grid of a learner's figures); the joint angles are the last."""
     timeline: str = TIMELINE_SIM_TIME
+    """The timeline the time panel opens on (every plot is drawn against it)."""
     view_camera: str | None = None
+    """The MuJoCo camera the 3D view opens from (None: rerun frames the scene)."""
 
     def series(self) -> list[Series]:
         """Every series of every plot (their styles are logged static, once)."""

@@ -71,39 +71,37 @@ _TRACK_FIELDS = ("time_s", "ball", "touch", "ground", "bat")
 
 @dataclass
 class EpisodeEnds:
-    """How each episode of a batch of B ends; filled in place as its phases are simulated.
-
-    Attributes:
-        landing: Ball centre at the first ground touch [m], NaN if not landed. # (B, 3)
-        land_time: Time of that touch [s], NaN if not landed. # (B,)
-        landing_spin: Ball angular velocity then, world frame [rad/s], NaN if not landed. # (B, 3)
-        final_pos: Ball centre at the end of the simulation [m]. # (B, 3)
-        end_time: Simulated time at the end [s]. # (B,)
-        ball_t, ball_p, ball_v: Per episode, the times [s] (M,) of the ball's path after the swing
-            phase (a free flight: after the launch), its centre [m] (M, 3) and, on a free flight,
-            its velocity [m/s] (M, 3) (else empty).
-        warnings: Per episode, the simulator's warnings so far.
-        valid: The episode's physics can be trusted. # (B,)
-        flight_model: Per episode, the model that gave the ball's flight (``FLIGHT_*``).
-        tracks: Per episode, its ball in the full-model continuation (None if it had none).
-        n_flight, n_continuation: Steps run in the ball-only flight model and in the full model
-            after the swing phase. # (B,)
-    """
+    """How each episode of a batch of B ends; filled in place as its phases are simulated."""
 
     landing: np.ndarray
+    """Ball centre at the first ground touch [m], NaN if not landed. # (B, 3)"""
     land_time: np.ndarray
+    """Time of that touch [s], NaN if not landed. # (B,)"""
     landing_spin: np.ndarray
+    """Ball angular velocity then, world frame [rad/s], NaN if not landed. # (B, 3)"""
     final_pos: np.ndarray
+    """Ball centre at the end of the simulation [m]. # (B, 3)"""
     end_time: np.ndarray
+    """Simulated time at the end [s]. # (B,)"""
     ball_t: list[np.ndarray]
+    """Per episode, the times [s] (M,) of the ball's path after the swing phase (a free flight:
+    after the launch)."""
     ball_p: list[np.ndarray]
+    """Per episode, the ball's centre on that path [m] (M, 3)."""
     ball_v: list[np.ndarray]
+    """Per episode, on a free flight, the ball's velocity on that path [m/s] (M, 3) (else empty)."""
     warnings: list[list[str]]
+    """Per episode, the simulator's warnings so far."""
     valid: np.ndarray
+    """The episode's physics can be trusted. # (B,)"""
     flight_model: list[str]
+    """Per episode, the model that gave the ball's flight (``FLIGHT_*``)."""
     tracks: list[Track | None]
+    """Per episode, its ball in the full-model continuation (None if it had none)."""
     n_flight: np.ndarray
+    """Steps run in the ball-only flight model after the swing phase. # (B,)"""
     n_continuation: np.ndarray
+    """Steps run in the full model after the swing phase. # (B,)"""
 
     @classmethod
     def after_swing(
@@ -155,33 +153,31 @@ class EpisodeEnds:
 
 @dataclass(frozen=True)
 class Phase:
-    """One way to simulate episodes on after their swing phase.
-
-    Attributes:
-        model: The model it runs (ball-only flight model, or the full model).
-        datas: One ``MjData`` of that model per rollout thread of the lane running it.
-        ball_qpos, ball_qvel: Index of the ball's position, linear velocity in a state of it.
-        ctrl_hold: The control each episode holds, ``(B, nu)`` of the whole batch; None for the
-            flight model, which has no actuators.
-        steps: The :class:`EpisodeEnds` counter of physics steps this phase adds to. # (B,)
-        flight_model: What :attr:`EpisodeEnds.flight_model` says of an episode that lands in it.
-        sensors: Where the ball's contact sensors are, to record each episode's :class:`Track`;
-            None: no track (the ball-only model).
-        reach: ``(centre [m] (3,), radius [m])``: an episode also stops once its ball is
-            farther than ``radius`` from ``centre``; None: only landing or the time limit.
-        chunk_s: Simulated time of one rollout chunk [s].
-    """
+    """One way to simulate episodes on after their swing phase."""
 
     model: mujoco.MjModel
+    """The model it runs (ball-only flight model, or the full model)."""
     datas: list[mujoco.MjData]
+    """One ``MjData`` of that model per rollout thread of the lane running it."""
     ball_qpos: int
+    """Index of the ball's position in a state of the model."""
     ball_qvel: int
+    """Index of the ball's linear velocity in a state of the model."""
     ctrl_hold: np.ndarray | None
+    """The control each episode holds, ``(B, nu)`` of the whole batch; None for the flight model,
+    which has no actuators."""
     steps: np.ndarray
+    """The :class:`EpisodeEnds` counter of physics steps this phase adds to. # (B,)"""
     flight_model: str
+    """What :attr:`EpisodeEnds.flight_model` says of an episode that lands in it."""
     sensors: Layout | None = None
+    """Where the ball's contact sensors are, to record each episode's :class:`Track`; None: no
+    track (the ball-only model)."""
     reach: tuple[np.ndarray, float] | None = None
+    """``(centre [m] (3,), radius [m])``: an episode also stops once its ball is farther than
+    ``radius`` from ``centre``; None: only landing or the time limit."""
     chunk_s: float = CHUNK_S
+    """Simulated time of one rollout chunk [s]."""
 
 
 def continue_episodes(
