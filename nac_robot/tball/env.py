@@ -179,9 +179,7 @@ class HitTask(base.Task):
 
     def get_reward(self, physics: TBallPhysics) -> float:
         """Displacement of the ball along +x in this control step, up to its landing [m]."""
-        if self._landed_before:
-            return 0.0
-        return self._field_x(physics) - self._x_before
+        return 0.0 if self._landed_before else self._field_x(physics) - self._x_before
 
     def get_termination(self, physics: TBallPhysics) -> float | None:
         return 0.0 if physics.landing_point() is not None else None

@@ -104,9 +104,8 @@ def interpolate_landing(times: np.ndarray, pos: np.ndarray, k: int) -> tuple[np.
     """Linear interpolation of the ground touch (z = r) between samples k-1 and k."""
     z1, z2 = pos[k - 1, 2] - C.BALL_RADIUS_M, pos[k, 2] - C.BALL_RADIUS_M
     a = z1 / (z1 - z2)
-    return pos[k - 1] + a * (pos[k] - pos[k - 1]), float(
-        times[k - 1] + a * (times[k] - times[k - 1])
-    )
+    t = float(times[k - 1] + a * (times[k] - times[k - 1]))
+    return pos[k - 1] + a * (pos[k] - pos[k - 1]), t
 
 
 @dataclass(frozen=True)
