@@ -97,8 +97,7 @@ def cut_at_landing(
 
 
 def _even_in_time(time_s: np.ndarray, lo: int, hi: int, n: int) -> np.ndarray:
-    """Indices in ``[lo, hi]`` of the frames nearest to ``n`` evenly spaced times from
-    ``time_s[lo]`` to ``time_s[hi]``."""
+    """Indices in ``[lo, hi]`` of the frames nearest ``n`` even times ``time_s[lo]..time_s[hi]``."""
     if n <= 0 or hi < lo:
         return np.zeros(0, dtype=np.int64)
     targets = np.linspace(time_s[lo], time_s[hi], max(n, 2) if hi > lo else 1)

@@ -238,8 +238,7 @@ class EpisodeRecorder:
             raise NacRobotError(f"the recorder of {self.path} is closed")
 
     def slot(self, episode: int | None = None, update: int | None = None) -> Slot:
-        """A place at the current clock, reserving no time: for the scalars of a rollout that is
-        not drawn, or a value per update."""
+        """A place at the clock, reserving no time: an undrawn rollout's scalars, or an update's."""
         self._check_open()
         return Slot(
             self._clock_s, _sequence_value("episode", episode), _sequence_value("update", update)

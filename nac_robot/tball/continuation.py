@@ -171,8 +171,7 @@ class Phase:
     flight_model: str
     """What :attr:`EpisodeEnds.flight_model` says of an episode that lands in it."""
     sensors: Layout | None = None
-    """Where the ball's contact sensors are, to record each episode's :class:`Track`; None: no
-    track (the ball-only model)."""
+    """The ball's contact sensors, for each episode's :class:`Track`; None: none (ball-only)."""
     reach: tuple[np.ndarray, float] | None = None
     """``(centre [m] (3,), radius [m])``: an episode also stops once its ball is farther than
     ``radius`` from ``centre``; None: only landing or the time limit."""

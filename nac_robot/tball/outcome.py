@@ -21,8 +21,7 @@ class SwingOutcome(NamedTuple):
     landed: bool
     """The ball touched the ground before the time limit."""
     landing_point_m: tuple[float, float, float]
-    """Ball centre at the first ground touch [m] (NaN if not landed) in the ``flight_model``,
-    interpolated between time steps."""
+    """Ball centre at the first ground touch [m] in ``flight_model``, interpolated (NaN: none)."""
     distance_m: float
     """The distance the swing scores [m]: ``carry_m`` if fair, else 0 (NaN: invalid episode); for a
     ball that did not land, the same for its final position (0 for a ball left on the tee)."""

@@ -105,8 +105,7 @@ def free_flight(
 
 
 def landing(times: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
-    """The interpolated position (3,) [m] and time [s] at which the ball's centre first comes
-    down to its radius above the ground."""
+    """Interpolated position (3,) [m] and time [s] where the ball's centre first falls to z = r."""
     k = int(first_crossing(pos[None, :, 2], C.BALL_RADIUS_M)[0])
     if k < 0:
         raise ProbeError("the ball did not land")
