@@ -27,13 +27,10 @@ class ImitateArgs:
     demo: Path | None = None
     """Demonstration file (.csv with columns t,x,y,z,qw,qx,qy,qz, or .npz with arrays t,
     position, quat_wxyz); None: the generated swing (the demonstration options below)."""
-
     out_dir: Path = Path("runs/imitation")
     """Output folder."""
-
     progress: bool = True
     """Show the progress bar."""
-
     imitation: ImitationConfig = field(default_factory=ImitationConfig)
     """The imitation's settings (the generated demonstration's among them)."""
 
@@ -70,8 +67,7 @@ def run(args: ImitateArgs) -> int:
     print(f"tracking RMSE    {summary.tracking_rmse_rad['all']:.3f} rad (desired - executed)")
     print(
         f"swing            hit={summary.hit}  distance {summary.distance_m:.2f} m  launch "
-        f"{fmt(summary.launch_speed_mps, '.1f')} m/s at {fmt(summary.launch_angle_deg, '.1f')} "
-        "deg"
+        f"{fmt(summary.launch_speed_mps, '.1f')} m/s at {fmt(summary.launch_angle_deg, '.1f')} deg"
     )
     print(f"written          {', '.join(summary.paths.values())}")
     return 0

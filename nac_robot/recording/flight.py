@@ -27,17 +27,13 @@ from nac_robot.errors import InvalidInputError
 
 TRAIL_RGB: tuple[int, int, int] = (255, 199, 41)
 """The trail's colour (sRGB): a yellow seen against sky and grass."""
-
 MARKER_RGB: tuple[int, int, int] = (230, 41, 41)
 """The landing marker's colour (sRGB)."""
-
 SWING_SHARE = 0.6
 """Share of a rollout's kept frames spent while the rest of the model moves (the swing is short
 and fast, the flight long and slow)."""
-
 MOVE_TOLERANCE_M = 1e-3
 """How far [m] the body must be from its first position to count as moved (struck)."""
-
 TRAIL_RADIUS_M = 0.012
 TRAIL_MAX_ROWS = 60
 """The most rows of a trail after its start, and points per row (see :func:`trail_columns`)."""
@@ -101,8 +97,7 @@ def cut_at_landing(
 
 
 def _even_in_time(time_s: np.ndarray, lo: int, hi: int, n: int) -> np.ndarray:
-    """Indices in ``[lo, hi]`` of the frames nearest to ``n`` evenly spaced times from
-    ``time_s[lo]`` to ``time_s[hi]``."""
+    """Indices in ``[lo, hi]`` of the frames nearest ``n`` even times ``time_s[lo]..time_s[hi]``."""
     if n <= 0 or hi < lo:
         return np.zeros(0, dtype=np.int64)
     targets = np.linspace(time_s[lo], time_s[hi], max(n, 2) if hi > lo else 1)
@@ -163,9 +158,8 @@ def trail_columns(
 
 
 def marker_columns(landing_m: np.ndarray, label: str | None) -> rr.ComponentColumnList:
-    """The landing marker's two rows: none (the rollout's start), then a flat disc lying on the
-    ground under ``landing_m`` (raised by half its thickness so it does not z-fight the ground),
-    with ``label``."""
+    """The landing marker's two rows: none (the rollout's start), then a flat disc with ``label``
+    on the ground under ``landing_m`` (raised by half its thickness so as not to z-fight it)."""
     centre = np.array([landing_m[0], landing_m[1], MARKER_THICKNESS_M / 2.0])
     fields: dict[str, object] = {} if label is None else {"labels": [label], "show_labels": [True]}
     return rr.Cylinders3D.columns(

@@ -63,25 +63,18 @@ class RecorderOptions:
 
     blueprint: bool = True
     """Send the layout (:attr:`layout`) with the file."""
-
     layout: Layout = field(default_factory=Layout)
     """The plots beside the 3D view, the time panel's timeline, the camera the view opens from."""
-
     joint_names: tuple[str, ...] | None = None
     """Hinge/slide joints logged under ``joints/<name>`` (None: every named one; ``()``: none)."""
-
     gap_s: float = 0.25
     """Pause [s] on ``sim_time`` after each rollout (its last frame shows that long)."""
-
     geom_groups: tuple[int, ...] = DEFAULT_GEOM_GROUPS
     """Geom groups to draw (0, 1, 2 like MuJoCo's viewer)."""
-
     plane_half_size_m: float = 5.0
     """Half side [m] used to draw an infinite MuJoCo plane."""
-
     flush_each: bool = True
-    """Flush to disk after every ``log_*`` call (what makes a killed writer's file keep every
-    completed rollout)."""
+    """Flush to disk after every ``log_*`` call (so a killed writer's file keeps every rollout)."""
 
 
 class Slot(NamedTuple):
@@ -245,8 +238,7 @@ class EpisodeRecorder:
             raise NacRobotError(f"the recorder of {self.path} is closed")
 
     def slot(self, episode: int | None = None, update: int | None = None) -> Slot:
-        """A place at the current clock, reserving no time: for the scalars of a rollout that is
-        not drawn, or a value per update."""
+        """A place at the clock, reserving no time: an undrawn rollout's scalars, or an update's."""
         self._check_open()
         return Slot(
             self._clock_s, _sequence_value("episode", episode), _sequence_value("update", update)

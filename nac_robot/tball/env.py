@@ -40,9 +40,8 @@ _OBSERVED += ("sweet_spot_position", "sweet_spot_velocity")
 
 
 class TBallPhysics(mujoco.Physics):
-    """Physics of the T-ball world with named read-outs; ``step`` advances one MuJoCo step at a
-    time to catch the ball's first ground touch (a bouncing ball may leave the ground again within
-    a control step)."""
+    """Physics of the T-ball world with named read-outs; ``step`` advances one MuJoCo step at a time
+    to catch the ball's first ground touch (a bouncing ball may leave it within a control step)."""
 
     _landing: np.ndarray | None = None
 
@@ -180,9 +179,7 @@ class HitTask(base.Task):
 
     def get_reward(self, physics: TBallPhysics) -> float:
         """Displacement of the ball along +x in this control step, up to its landing [m]."""
-        if self._landed_before:
-            return 0.0
-        return self._field_x(physics) - self._x_before
+        return 0.0 if self._landed_before else self._field_x(physics) - self._x_before
 
     def get_termination(self, physics: TBallPhysics) -> float | None:
         return 0.0 if physics.landing_point() is not None else None

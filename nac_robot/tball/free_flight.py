@@ -33,14 +33,12 @@ from nac_robot.tball.aerodynamics import BaseballAero
 DEFAULT_TIME_STEP_S = 0.05
 """Integration step [s]: a landing error well below 1 cm against a fine reference, with a margin
 for the kink of C_L; the cost per ball scales with 1 / step."""
-
 _MAX_ROOT_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
 class FlightResult:
-    """Each ball's state where its flight ended: when it landed, or at the time limit (B balls,
-    T recorded samples)."""
+    """Each ball's state where its flight ended: landing or time limit (B balls, T samples)."""
 
     landed: np.ndarray
     """(B,) bool: the ball reached the ground within the time limit."""
@@ -202,9 +200,8 @@ def _has_landed(y: np.ndarray, r: float) -> np.ndarray:
 
 
 def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Landing time and state of every ball that landed, from the steps where each landed: the
-    root in ``s = (t - t0) / h`` of the step's cubic Hermite interpolant (module docstring), all
-    balls solved together."""
+    """Landing time and state of each ball that landed, from the step it landed in: the root in
+    ``s = (t - t0) / h`` of that step's cubic Hermite interpolant (module docstring); batched."""
     idx = np.concatenate([c[0] for c in crossings])
     t0 = np.concatenate([np.full(len(c[0]), c[1]) for c in crossings])
     h = np.concatenate([np.full(len(c[0]), c[2]) for c in crossings])
@@ -224,7 +221,9 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     # depend on which other balls share the batch
     done = np.zeros(len(idx), dtype=bool)
     for _ in range(_MAX_ROOT_ITERATIONS):
-        g, dg = _hermite_scalar(s, g0, gd0, g1, gd1)
+        g = _hermite_state(s, g0, gd0, g1, gd1)
+        s2 = s * s
+        dg = (6 * s2 - 6 * s) * (g0 - g1) + (3 * s2 - 4 * s + 1) * gd0 + (3 * s2 - 2 * s) * gd1
         positive = g > 0
         lo = np.where(positive, s, lo)
         hi = np.where(positive, hi, s)
@@ -241,12 +240,6 @@ def _locate_landings(crossings: list, r: float) -> tuple[np.ndarray, np.ndarray,
     y_land[2] = np.where(above, r, y_land[2])
     y_land[5] = np.where(above, y_land[5], np.minimum(y_land[5], 0.0))
     return idx, t0 + s * h, y_land
-
-
-def _hermite_scalar(s, p0, d0, p1, d1):
-    s2 = s * s
-    slope = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * d0 + (3 * s2 - 2 * s) * d1
-    return _hermite_state(s, p0, d0, p1, d1), slope
 
 
 def _hermite_state(s, y0, d0, y1, d1):

@@ -21,8 +21,7 @@ class SwingOutcome(NamedTuple):
     landed: bool
     """The ball touched the ground before the time limit."""
     landing_point_m: tuple[float, float, float]
-    """Ball centre at the first ground touch [m] (NaN if not landed) in the ``flight_model``,
-    interpolated between time steps."""
+    """Ball centre at the first ground touch [m] in ``flight_model``, interpolated (NaN: none)."""
     distance_m: float
     """The distance the swing scores [m]: ``carry_m`` if fair, else 0 (NaN: invalid episode); for a
     ball that did not land, the same for its final position (0 for a ball left on the tee)."""
@@ -59,8 +58,7 @@ class SwingOutcome(NamedTuple):
     sweet_spot_speed_at_contact_mps: float
     """Speed of the sweet-spot site at the first bat-ball contact [m/s] (NaN: no hit)."""
     torque_saturation_fraction: float
-    """Fraction of (time step, joint) pairs of the swing phase with a joint's drive torque at its
-    limit, in [0, 1]."""
+    """Fraction in [0, 1] of the swing phase's (time step, joint) pairs with torque at its limit."""
     joint_limit_hits: int
     """Onsets of an active joint-limit constraint in the swing phase, summed over the 7 joints."""
     tee_or_ground_contact: bool

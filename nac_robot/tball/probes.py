@@ -40,8 +40,7 @@ class ProbeError(NacRobotError):
 
 def _rollout(model: mujoco.MjModel, d: mujoco.MjData, init: np.ndarray, ctrl: np.ndarray):
     """``mujoco.rollout`` of the states ``init (B, nstate)`` under ``ctrl (B, n, nu)``, cold."""
-    warm = np.zeros((len(init), model.nv))
-    return rollout.rollout(model, d, init, ctrl, initial_warmstart=warm)
+    return rollout.rollout(model, d, init, ctrl, initial_warmstart=np.zeros((len(init), model.nv)))
 
 
 def _state(model: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
@@ -106,8 +105,7 @@ def free_flight(
 
 
 def landing(times: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
-    """The interpolated position (3,) [m] and time [s] at which the ball's centre first comes
-    down to its radius above the ground."""
+    """Interpolated position (3,) [m] and time [s] where the ball's centre first falls to z = r."""
     k = int(first_crossing(pos[None, :, 2], C.BALL_RADIUS_M)[0])
     if k < 0:
         raise ProbeError("the ball did not land")
