@@ -26,12 +26,3 @@ class CheckpointError(NacRobotError):
 
 class SimulationError(NacRobotError):
     """The simulator could not be set up (missing asset, model does not compile)."""
-
-
-__all__ = [
-    "CheckpointError",
-    "ConfigError",
-    "InvalidInputError",
-    "NacRobotError",
-    "SimulationError",
-]

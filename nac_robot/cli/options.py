@@ -127,6 +127,3 @@ def one_line(rendered: str) -> str:
         body.append(line)
     message = " ".join(" ".join(body or [title]).split()) or "invalid arguments"
     return re.sub(r"^Error parsing [A-Za-z_]\w*: ", "", message)
-
-
-__all__ = ["UsageError", "one_line", "parse"]

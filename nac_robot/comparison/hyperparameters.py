@@ -69,6 +69,3 @@ def hyperparameters(row: str, overrides: Mapping[str, Any] | None = None) -> Lea
         raise ConfigError(f"unknown learner {row!r}; known: {', '.join(LEARNERS)}")
     learner, values = ROWS[row]
     return make_settings(learner, {**values, **(overrides or {})}, label=row)
-
-
-__all__ = ["LEARNERS", "ROWS", "hyperparameters"]

@@ -156,6 +156,3 @@ def run_job(job: dict[str, JSON], work_dir: str) -> dict[str, JSON]:
         "actor_steps": summary.steps.actor_steps,
         "sigma_last": None if summary.steps.sigma_last is None else list(summary.steps.sigma_last),
     }
-
-
-__all__ = ["SIM_THREADS_ENV", "WORKER", "build_compare_learner", "compare_jobs", "run_job"]

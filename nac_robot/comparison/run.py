@@ -129,6 +129,3 @@ def run_compare(
     plot_curves(out_dir / "learning_curves.png", curves, reference)
     paths = {"table_json": "table.json", "table_md": "table.md", "plot": "learning_curves.png"}
     return CompareResult(table, report, {k: str(out_dir / v) for k, v in paths.items()})
-
-
-__all__ = ["CompareConfig", "CompareResult", "run_compare"]

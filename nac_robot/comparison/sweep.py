@@ -283,15 +283,3 @@ def forget(cache_dir: Path, keys: Iterable[str]) -> list[str]:
             path.unlink()
             removed.append(key)
     return removed
-
-
-__all__ = [
-    "Job",
-    "JobResult",
-    "SweepReport",
-    "execute_job",
-    "forget",
-    "job_key",
-    "resolve_worker",
-    "run_sweep",
-]

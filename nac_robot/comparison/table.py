@@ -196,6 +196,3 @@ def plot_curves(
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
-
-
-__all__ = ["LearnerCurves", "collect_curves", "plot_curves", "summarise", "table_markdown"]

@@ -97,6 +97,3 @@ def enac_gradient(
     centred = psi - psi.mean(axis=0)
     fisher = centred.T @ centred / M
     return GradientEstimate(w, J, fisher, sol.condition_number, sol.regularised)
-
-
-__all__ = ["enac_gradient", "episode_sums"]

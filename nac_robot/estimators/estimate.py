@@ -120,12 +120,3 @@ def solve_regression(
     A_reg = As + ridge * float(sv[0]) * np.diag(mask.astype(float))
     y, *_ = np.linalg.lstsq(A_reg, bs, rcond=max(1.0 / max_condition, 1e-15))
     return RegressionSolution(y / col, cond, True)
-
-
-__all__ = [
-    "MAX_CONDITION",
-    "GradientEstimate",
-    "RegressionSolution",
-    "masked_steps",
-    "solve_regression",
-]

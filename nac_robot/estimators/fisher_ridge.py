@@ -143,6 +143,3 @@ def enac_fisher_ridge(
     cond = float(top / eig.min()) if np.all(eig > tol) else float("inf")
     J = r_bar - float(psi_bar @ w)
     return RegressionEstimate(w, J, F, cond, dof, float(ridge))
-
-
-__all__ = ["PINV_RCOND", "RegressionEstimate", "enac_fisher_ridge", "fisher_angle_deg"]

@@ -76,11 +76,3 @@ def truncated_log_weights(log_weights: np.ndarray, max_ratio: float) -> np.ndarr
         raise InvalidInputError(f"max_ratio must be >= 1, got {max_ratio}")
     lw = np.asarray(log_weights, dtype=float)
     return np.log(np.minimum(normalised_weights(lw), max_ratio / lw.size))
-
-
-__all__ = [
-    "effective_sample_size",
-    "mixture_log_weights",
-    "normalised_weights",
-    "truncated_log_weights",
-]

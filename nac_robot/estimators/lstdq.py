@@ -184,6 +184,3 @@ def lstdq_gradient(
     fisher = g.T @ g / T
     J = float(np.mean(phi @ v))
     return GradientEstimate(w, J, fisher, sol.condition_number, sol.regularised)
-
-
-__all__ = ["LSTDQCritic", "angle_between", "lstdq_gradient", "quadratic_features"]

@@ -68,6 +68,3 @@ def trust_region_step(
     capped = fisher_normalised_step(w, fisher, kl_bound)
     free = fixed_step(w, alpha)
     return capped if np.linalg.norm(capped) < np.linalg.norm(free) else free
-
-
-__all__ = ["fisher_normalised_step", "fixed_step", "trust_region_step"]

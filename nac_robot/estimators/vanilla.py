@@ -85,6 +85,3 @@ def gpomdp_gradient(
     b = _optimal_baseline(cum**2, np.broadcast_to(dr[:, :, None], cum.shape))  # (T, n)
     w = np.einsum("mtn,mtn->n", cum, dr[:, :, None] - b[None]) / g.shape[0]
     return GradientEstimate(w, float(dr.sum(axis=1).mean()), None, 1.0, False)
-
-
-__all__ = ["gpomdp_gradient", "reinforce_gradient"]

@@ -4,7 +4,6 @@ from nac_robot.learners.actor_critic import ActorCriticSettings, NaturalActorCri
 from nac_robot.learners.cma_es import CMAES, CMAESSettings
 from nac_robot.learners.enac import ENACSettings, EpisodicNAC
 from nac_robot.learners.interface import (
-    SEED_HIGH,
     CriticInfo,
     Learner,
     MeanLearner,
@@ -22,6 +21,7 @@ from nac_robot.learners.registry import (
     make_settings,
 )
 from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings
+from nac_robot.policies.exploration import SEED_HIGH
 
 __all__ = [
     "CMAES",

@@ -136,6 +136,3 @@ class NaturalActorCritic:
             self.w_prev[update] = 0.0
             self.n_updates[update] += 1
         return update
-
-
-__all__ = ["ActorCriticSettings", "NaturalActorCritic"]

@@ -36,7 +36,6 @@ import numpy as np
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.learners.interface import (
-    SEED_HIGH,
     Proposal,
     UpdateInfo,
     check_positive,
@@ -46,7 +45,7 @@ from nac_robot.learners.interface import (
     update_info,
     update_rng,
 )
-from nac_robot.policies.exploration import GaussianExploration
+from nac_robot.policies.exploration import SEED_HIGH, GaussianExploration
 
 
 class _UpdateRandn:
@@ -262,6 +261,3 @@ class CMAES:
             self._ask(update_rng(self.seed, k))
             self._tell(params[k], fitness[k])
         self._update = u
-
-
-__all__ = ["CMAES", "CMAESSettings", "default_popsize"]

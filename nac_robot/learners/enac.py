@@ -345,6 +345,3 @@ class EpisodicNAC(MeanLearner):
         shapes = {"mean_w": (m, n_w), "a": (m, n_w), "sq": (m, n_g), "c": (m,), "s": (m,)}
         columns = (np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f]) for f in shapes)
         self._stats = RolloutStats(*columns) if m else None
-
-
-__all__ = ["MAX_HALVINGS", "ENACSettings", "EpisodicNAC"]

@@ -31,7 +31,7 @@ from typing import Any, ClassVar, NamedTuple, Protocol
 import numpy as np
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.policies.exploration import SEED_HIGH, GaussianExploration, Perturbation
+from nac_robot.policies.exploration import GaussianExploration, Perturbation
 
 
 class Proposal(NamedTuple):
@@ -322,19 +322,3 @@ class MeanLearner:
         self._theta = theta.copy()
         self._update = update
         self._pending = None
-
-
-__all__ = [
-    "SEED_HIGH",
-    "CriticInfo",
-    "Learner",
-    "MeanLearner",
-    "Proposal",
-    "UpdateInfo",
-    "check_positive",
-    "check_state",
-    "checked_returns",
-    "checked_theta0",
-    "update_info",
-    "update_rng",
-]

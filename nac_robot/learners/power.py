@@ -157,6 +157,3 @@ class PoWER(MeanLearner):
             )
         self._memory_params = mp.copy()
         self._memory_returns = mr.copy()
-
-
-__all__ = ["PoWER", "PoWERSettings", "power_weights"]

@@ -187,6 +187,3 @@ def build_learner(
         )
     step_rewards = effort_step_rewards(dmp, effort_per_unit) if gpomdp else None
     return _learner(settings, theta0, exploration, seed=seed, step_rewards=step_rewards)
-
-
-__all__ = ["SETTINGS", "LearnerSettings", "build_learner", "learner_name", "make_settings"]

@@ -179,12 +179,3 @@ class VanillaPolicyGradient(MeanLearner):
             "step_size": self.step_size,
             "step_rule": self.step_rule,
         }
-
-
-__all__ = [
-    "StepRewards",
-    "VanillaPolicyGradient",
-    "VanillaSettings",
-    "effort_step_rewards",
-    "terminal_step_rewards",
-]

@@ -541,15 +541,3 @@ def primitive_exploration(
         learn_sigma=learn_sigma,
         mirrored=mirrored,
     )
-
-
-__all__ = [
-    "SEED_HIGH",
-    "ExplorationKind",
-    "ExplorationSettings",
-    "GaussianExploration",
-    "Perturbation",
-    "RolloutStats",
-    "Sigmas",
-    "primitive_exploration",
-]

@@ -146,6 +146,3 @@ class LinearGaussianPolicy:
         F[: self.n_state, : self.n_state] = xs.T @ xs / (xs.shape[0] * s**2)
         F[-1, -1] = 2.0 * float(dsigma_deta(eta)) ** 2 / s**2
         return F
-
-
-__all__ = ["SIGMA_MIN", "LinearGaussianPolicy", "dsigma_deta", "eta_of_sigma", "sigma_of_eta"]

@@ -59,6 +59,3 @@ def derivatives(
     qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="interp")
     qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="interp")
     return qd, qdd
-
-
-__all__ = ["DEFAULT_ALPHA_X", "basis_centres_widths", "derivatives", "phase_closed_form"]

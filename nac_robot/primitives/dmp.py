@@ -446,6 +446,3 @@ class DMP:
     def digest(self) -> str:
         """SHA-256 of the primitive's configuration and arrays (not of its file)."""
         return arguments_digest(self.arguments())
-
-
-__all__ = ["MAX_ALPHA_Z_DT_OVER_TAU", "DMP", "DMPRollout"]

@@ -109,14 +109,3 @@ def arguments_digest(arguments: Mapping[str, Any]) -> str:
         if isinstance(value, np.ndarray):
             h.update(np.ascontiguousarray(value, dtype=np.float64).tobytes())
     return h.hexdigest()
-
-
-__all__ = [
-    "FIELDS",
-    "FILE_FORMAT",
-    "arguments_digest",
-    "arguments_from_json",
-    "arguments_to_json",
-    "load_arguments",
-    "save_arguments",
-]

@@ -169,6 +169,3 @@ def fit_primitive(
     q_ref = np.stack([np.interp(r.t_s, t, q[:, j]) for j in range(q.shape[1])], axis=1)
     rmse = np.sqrt(np.mean((r.q[0] - q_ref) ** 2, axis=0))
     return PrimitiveFit(dmp, r.t_s, r.q[0], r.qd[0], rmse, np.ptp(q, axis=0))
-
-
-__all__ = ["FitSettings", "PrimitiveFit", "fit_dmp", "fit_primitive"]

@@ -27,6 +27,3 @@ def timed_primitive(dmp: DMP, theta: np.ndarray) -> DMP:
     """
     k = math.exp(float(np.clip(theta[-1], *LOG_TIME_SCALE_BOUNDS)))
     return dmp.replace(duration_s=dmp.duration_s * k, dt_s=dmp.dt_s * k).with_params(theta[:-1])
-
-
-__all__ = ["LOG_TIME_SCALE_BOUNDS", "timed_primitive"]

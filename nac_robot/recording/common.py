@@ -69,18 +69,3 @@ def run_rerun_cli(args: Sequence[str], *, timeout_s: float = 300.0) -> subproces
     """Run ``rerun ARGS...`` (the binary), capturing its output as text."""
     command = [str(rerun_executable()), *args]
     return subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
-
-
-__all__ = [
-    "LOOPBACK",
-    "TIMELINE_EPISODE",
-    "TIMELINE_SIM_TIME",
-    "TIMELINE_UPDATE",
-    "entity_name",
-    "entity_path",
-    "is_scalar_joint",
-    "rerun_executable",
-    "rgba_u8",
-    "run_rerun_cli",
-    "xyzw",
-]

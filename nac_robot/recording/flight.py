@@ -175,18 +175,3 @@ def marker_columns(landing_m: np.ndarray, label: str | None) -> rr.ComponentColu
 def empty_marker_column() -> rr.ComponentColumnList:
     """One row without a marker (a rollout that did not land clears the previous one's)."""
     return rr.Cylinders3D.columns(centers=[]).partition([0])
-
-
-__all__ = [
-    "MARKER_RGB",
-    "SWING_SHARE",
-    "TRAIL_RGB",
-    "Flight",
-    "cut_at_landing",
-    "departure",
-    "empty_marker_column",
-    "flight_frames",
-    "free_body_adr",
-    "marker_columns",
-    "trail_columns",
-]

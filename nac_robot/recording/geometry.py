@@ -189,14 +189,3 @@ def geom_archetype(
             albedo_factor=color,
         )
     return None  # hfield, sdf, flex, ...: not drawn
-
-
-__all__ = [
-    "DEFAULT_GEOM_GROUPS",
-    "DrawnGeoms",
-    "GeomVisual",
-    "collect_geoms",
-    "geom_archetype",
-    "material_rgba",
-    "mesh_vertex_normals",
-]

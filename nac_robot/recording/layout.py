@@ -173,6 +173,3 @@ def blueprint(
         rrb.BlueprintPanel(state="collapsed"),  # the 3D view gets the room
         rrb.SelectionPanel(state="collapsed"),
     )
-
-
-__all__ = ["VIEW_BACKGROUND_RGB", "Layout", "Plot", "Series", "Tab", "blueprint", "eye_from_camera"]

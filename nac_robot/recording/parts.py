@@ -227,14 +227,3 @@ def chunk_stats(path: str | Path) -> ChunkStats:
     if proc.returncode != 0:
         raise InvalidInputError(f"rerun rrd stats failed on {p}: {proc.stderr.strip()[-300:]}")
     return parse_chunk_stats(proc.stdout + proc.stderr)
-
-
-__all__ = [
-    "ChunkStats",
-    "PartRecorder",
-    "RecordingParts",
-    "chunk_stats",
-    "merge_recordings",
-    "parse_chunk_stats",
-    "verify_recording",
-]

@@ -230,6 +230,3 @@ class _IndexedTable:
             if cell:
                 out[i] = cell[0]
         return out
-
-
-__all__ = ["BodyPoses", "RecordingContents", "ScalarSeries", "StaticPose", "read_recording"]

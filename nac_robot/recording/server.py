@@ -218,18 +218,3 @@ class WebViewerServer:
     def __exit__(self, *exc: object) -> None:
         self.stop()
         self._log.close()
-
-
-__all__ = [
-    "DEFAULT_GRPC_PORT",
-    "DEFAULT_WEB_PORT",
-    "PortInUseError",
-    "ViewerStartError",
-    "WebViewerServer",
-    "free_port",
-    "port_is_free",
-    "resolve_port",
-    "serve_web_command",
-    "stop_group",
-    "viewer_url",
-]

@@ -152,6 +152,3 @@ def open_viewer(path: str | Path) -> int:
     why = f"The native viewer could not start ({errors[-1].strip()[:200]})"
     print(serve_instructions(p, why=why))
     return 0
-
-
-__all__ = ["display_available", "display_problem", "open_viewer", "serve_instructions", "serve_web"]

@@ -418,6 +418,3 @@ class EpisodeRecorder:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-__all__ = ["EpisodeRecorder", "RecorderOptions", "Slot", "decimate_indices"]

@@ -49,6 +49,3 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 def atomic_write_text(path: str | Path, text: str) -> None:
     """:func:`atomic_write_bytes` for UTF-8 text (JSON records, tables)."""
     atomic_write_bytes(path, text.encode())
-
-
-__all__ = ["atomic_replace", "atomic_write_bytes", "atomic_write_text"]

@@ -144,13 +144,3 @@ def load_checkpoint(path: str | Path, *, fingerprint: str | None = None) -> Chec
             "resume, or choose another output folder"
         )
     return Checkpoint(fingerprint=str(header["fingerprint"]), arrays=data, meta=state)
-
-
-__all__ = [
-    "FORMAT_VERSION",
-    "Checkpoint",
-    "config_fingerprint",
-    "file_digest",
-    "load_checkpoint",
-    "save_checkpoint",
-]

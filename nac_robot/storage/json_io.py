@@ -62,6 +62,3 @@ def read_json(path: str | Path) -> JSON:
         raise InvalidInputError(f"{path} does not exist") from exc
     except json.JSONDecodeError as exc:
         raise CheckpointError(f"{path} is not valid JSON ({exc})") from exc
-
-
-__all__ = ["JSON", "canonical_json", "jsonable", "read_json", "write_json"]

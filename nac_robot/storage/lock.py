@@ -113,6 +113,3 @@ class RunLock:
 
     def __exit__(self, *exc: object) -> None:
         self.release()
-
-
-__all__ = ["LOCK_NAME", "RunFolderLockedError", "RunLock"]

@@ -139,6 +139,3 @@ class LearnSwingConfig:
             d.pop(k)
         d["initial_policy_sha256"] = initial_policy_digest
         return d
-
-
-__all__ = ["LearnSwingConfig"]

@@ -400,16 +400,3 @@ def _load_csv(path: Path) -> Demonstration:
         table[:, 4:8],
         row_label=lambda i: f"{path.name}: row {i} (line {file_lines[i]})",
     )
-
-
-__all__ = [
-    "AIM_BELOW_BALL_M",
-    "CSV_COLUMNS",
-    "Demonstration",
-    "MIN_SAMPLES",
-    "SwingDemoConfig",
-    "bat_frame",
-    "default_demonstration",
-    "load_demonstration",
-    "save_demonstration",
-]

@@ -346,12 +346,3 @@ def _unreachable(
         f"{1e3 * REACH_POSITION_TOLERANCE_M:.0f} mm, "
         f"{REACH_ORIENTATION_TOLERANCE_DEG:g} deg)"
     )
-
-
-__all__ = [
-    "REACH_ORIENTATION_TOLERANCE_DEG",
-    "REACH_POSITION_TOLERANCE_M",
-    "IKResult",
-    "IKSettings",
-    "solve_ik",
-]

@@ -384,13 +384,3 @@ def imitation_distance(imitation_dir: Path) -> float | None:
     except (OSError, InvalidInputError, CheckpointError):
         return None
     return float(d) if isinstance(d, int | float) else None
-
-
-__all__ = [
-    "ImitationConfig",
-    "ImitationSummary",
-    "ensure_imitation",
-    "imitation_distance",
-    "run_imitation",
-    "sweet_spot_path",
-]

@@ -98,6 +98,3 @@ def learn_swing(config: LearnSwingConfig) -> RunSummary | Interrupted:
         )
     assert isinstance(summary, RunSummary | Interrupted)  # no stop_after_updates here
     return summary
-
-
-__all__ = ["build_learner", "build_task", "learn_swing", "prepare_primitive"]

@@ -441,14 +441,3 @@ def _finish(
         out / "learning_curve.png", out, history, reference, final=(fd, final["return"])
     )
     return summary
-
-
-__all__ = [
-    "Frames",
-    "Interrupted",
-    "RecordingSink",
-    "UpdatePart",
-    "run_learning",
-    "update_diagnostics",
-    "update_name",
-]

@@ -163,6 +163,3 @@ def plot_imitation(
     fig.suptitle("Imitation: demonstration -> mink IK -> DMP -> executed in the T-ball world")
     save_figure(fig, path, dpi=90)
     return path
-
-
-__all__ = ["COLORS", "plot_imitation", "plot_learning_curve", "save_figure"]

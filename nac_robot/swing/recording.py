@@ -175,18 +175,3 @@ class RecordingPartsSink:
 
     def merge(self) -> Path:
         return self.parts.merge(self.out_dir / "episodes.rrd")
-
-
-__all__ = [
-    "EPISODE_DISTANCE",
-    "EPISODE_RETURN",
-    "EPISODE_TERMS",
-    "IMITATION_DISTANCE",
-    "LEARNER",
-    "MEAN_POLICY_DISTANCE",
-    "VIEW_CAMERA",
-    "RecordingPartsSink",
-    "ball_flight",
-    "learn_swing_layout",
-    "rollout_values",
-]

@@ -323,19 +323,3 @@ class RunSummary:
         if self.recording is None:
             del out["recording"]
         return out
-
-
-__all__ = [
-    "BestEpisode",
-    "CriticRecord",
-    "EpisodeRecord",
-    "Outcome",
-    "Rollout",
-    "RunState",
-    "RunSummary",
-    "StepStatistics",
-    "Stopped",
-    "UpdateRecord",
-    "distance_or_zero",
-    "update_name",
-]

@@ -218,6 +218,3 @@ def replay_final(run_dir: Path, *, record: bool = True) -> ReplayResult:
         at=(None, update),
         name="final" if record else None,
     )
-
-
-__all__ = ["ReplayResult", "replay_episode", "replay_final", "replay_update"]

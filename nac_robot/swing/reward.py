@@ -180,13 +180,3 @@ def acceleration_effort(qdd_radps2: np.ndarray, dt_s: float) -> np.ndarray:
     if not (dt_s > 0 and math.isfinite(dt_s)):
         raise InvalidInputError(f"dt_s must be a finite number > 0, got {dt_s!r}")
     return np.sum(qdd**2, axis=(-2, -1)) * dt_s
-
-
-__all__ = [
-    "TERM_NAMES",
-    "OutcomeLike",
-    "RewardTerms",
-    "SwingRewardWeights",
-    "acceleration_effort",
-    "swing_reward",
-]

@@ -276,6 +276,3 @@ class TBallSwingTask:
 
     def save_policy(self, path: Path, theta: np.ndarray) -> None:
         self.primitive(theta).save(path)
-
-
-__all__ = ["BatchResult", "SwingTask", "TBallSwingTask", "TaskOutcome"]

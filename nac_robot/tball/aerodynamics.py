@@ -257,6 +257,3 @@ def _vectors(value: np.ndarray, name: str, rows: int | None = None) -> np.ndarra
     if rows is not None and len(arr) != rows:
         raise InvalidInputError(f"{name} must have {rows} rows like the velocities, got {len(arr)}")
     return arr
-
-
-__all__ = ["KRPM_TO_RADPS", "MPH_TO_MPS", "BaseballAero"]

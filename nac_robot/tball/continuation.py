@@ -313,20 +313,3 @@ def fly_from_launches(
         ends.ball_t[b] = flights.path_time_s[j]
         ends.ball_p[b] = flights.path_position_m[j]
         ends.ball_v[b] = flights.path_velocity_mps[j]
-
-
-__all__ = [
-    "CHUNK_S",
-    "REACH_CHUNK_S",
-    "FLIGHT_BALL_ONLY",
-    "FLIGHT_FULL",
-    "FLIGHT_ODE",
-    "EpisodeEnds",
-    "Phase",
-    "Rollout",
-    "Track",
-    "continue_episodes",
-    "episode_launches",
-    "fly_from_launches",
-    "free_flights",
-]

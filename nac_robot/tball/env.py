@@ -205,6 +205,3 @@ def load(
     return control.Environment(
         physics, task, time_limit=time_limit_s, control_timestep=control_timestep_s
     )
-
-
-__all__ = ["HitTask", "TBallPhysics", "load"]

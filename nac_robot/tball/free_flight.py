@@ -275,6 +275,3 @@ def _positive(value: float, name: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise InvalidInputError(f"{name} must be finite and > 0, got {value}")
     return value
-
-
-__all__ = ["DEFAULT_TIME_STEP_S", "FlightResult", "integrate_flight", "interpolate_path"]

@@ -44,6 +44,3 @@ def closest_approach(
                 best = min(best, gap)
         out.append(max(0.0, best))
     return out
-
-
-__all__ = ["closest_approach"]

@@ -167,17 +167,3 @@ def fly_from_launch(
                 out.path_position_m[i] = np.vstack([pp[keep, j], res.position_m[j]])
                 out.path_velocity_mps[i] = np.vstack([pv[keep, j], res.velocity_mps[j]])
     return out
-
-
-__all__ = [
-    "BALL_STATE_SIZE",
-    "SECOND_CONTACT_GAP_S",
-    "FreeFlights",
-    "Launch",
-    "contact_onsets",
-    "first_true",
-    "fly_from_launch",
-    "last_touch_step",
-    "launch_from_track",
-    "world_spin",
-]

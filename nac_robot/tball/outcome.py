@@ -140,6 +140,3 @@ def append_flight(
     flight = np.repeat(qpos[-1:], flight_time_s.size, axis=0)
     flight[:, ball_qpos_adr : ball_qpos_adr + 3] = flight_ball_m
     return np.concatenate([time_s, flight_time_s]), np.concatenate([qpos, flight])
-
-
-__all__ = ["SwingBatch", "SwingOutcome", "append_flight"]

@@ -343,29 +343,3 @@ def strike_tee(
 def roughness(x: np.ndarray, y: np.ndarray) -> float:
     """Largest deviation of ``y`` from its least-squares cubic in ``x``."""
     return float(np.max(np.abs(y - np.polyval(np.polyfit(x, y, 3), x))))
-
-
-__all__ = [
-    "DRIBBLE_M",
-    "LINE_OFFSETS_RAD",
-    "SCENE_DRAG_COEFFICIENT",
-    "STRIKE_PROBE_MASS_KG",
-    "FixedBatShots",
-    "ProbeError",
-    "SquareHit",
-    "TeeStrike",
-    "ball_addresses",
-    "bare_tee",
-    "effective_mass",
-    "fire_at_fixed_bat",
-    "flight_models",
-    "free_flight",
-    "frequency_and_damping",
-    "landing",
-    "no_air",
-    "quadratic_drag_landing",
-    "roll_on",
-    "roughness",
-    "square_hit",
-    "strike_tee",
-]

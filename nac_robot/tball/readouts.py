@@ -170,19 +170,3 @@ def read_swing(
         tee_touch_after_launch=tee.touch_after_launch,
         robot_ground=np.asarray((sens[:, :, lay.s_robot_ground] > 0).any(axis=1)),
     )
-
-
-__all__ = [
-    "MAX_PLAUSIBLE_BALL_SPEED_MPS",
-    "MAX_PLAUSIBLE_JOINT_SPEED_RADPS",
-    "QPOS_IN_STATE",
-    "Layout",
-    "SwingReadouts",
-    "ball_contacts",
-    "ball_rows",
-    "first_crossing",
-    "interpolate_landing",
-    "is_fatal",
-    "layout",
-    "read_swing",
-]

@@ -93,6 +93,3 @@ def record_states(
         [q_at_steps[:, :1], q_at_steps[:, np.minimum(idx + 1, n_swing - 1)]], axis=1
     )
     return Recorded(time_s, qpos, qpos[:, :, arm_qpos], q_des, ends.ball_t, ends.ball_p)
-
-
-__all__ = ["Part", "Recorded", "join_parts", "record_states"]

@@ -188,17 +188,3 @@ def launch_errors(outcomes: Iterable[Any]) -> np.ndarray:
         scored = o.distance_m if o.fair else o.carry_m
         rows.append((abs(carry - scored) / max(scored, 1.0), abs(o.flight_time_s - t) / t))
     return np.array(rows).reshape(-1, 2)
-
-
-__all__ = [
-    "VACUUM",
-    "ReferenceModel",
-    "corner_launches",
-    "launch",
-    "launch_errors",
-    "nathan_drag",
-    "random_launches",
-    "reference_flight",
-    "rhs",
-    "sawicki_lift",
-]

@@ -83,6 +83,3 @@ def swing_outcomes(
             )
         )
     return outcomes
-
-
-__all__ = ["swing_outcomes"]

@@ -92,17 +92,3 @@ def hold_pose(pose: np.ndarray, duration_s: float, n: int = 2) -> tuple[np.ndarr
     """A trajectory that holds ``pose`` (7,) for ``duration_s`` [s]: ``t (n,)``, ``q (n, 7)``."""
     t = np.linspace(0.0, duration_s, n)
     return t, np.repeat(np.asarray(pose, dtype=float)[None], n, axis=0)
-
-
-__all__ = [
-    "ABOVE_AIM",
-    "FOUL_AIM",
-    "HIT_AIM",
-    "LOW_SWINGS",
-    "READY",
-    "hold_pose",
-    "low_swing_batches",
-    "min_jerk_swing",
-    "varied_swings",
-    "yaw_swing",
-]

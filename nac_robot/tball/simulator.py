@@ -435,6 +435,3 @@ def simulate_one(
     q = np.asarray(q_des_rad, dtype=float)
     qd = None if qd_des_radps is None else np.asarray(qd_des_radps, dtype=float)[None]
     return sim.simulate(t_s, q[None] if q.ndim == 2 else q, qd).outcomes[0]
-
-
-__all__ = ["ARM_REACH_M", "TBallSimulator", "simulate_one"]

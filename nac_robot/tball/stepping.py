@@ -85,12 +85,3 @@ def attribute_warnings(
         for w in d.warning:
             w.number = 0
     return out
-
-
-__all__ = [
-    "STATE_SPEC",
-    "attribute_warnings",
-    "default_n_threads",
-    "python_rollout",
-    "shared_state_indices",
-]

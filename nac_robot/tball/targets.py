@@ -124,6 +124,3 @@ def interp_weights(t_grid: np.ndarray, t_query: np.ndarray) -> tuple[np.ndarray,
     """Indices i and weights w such that f(t_query) = (1 - w) f[i] + w f[i + 1] (clamped)."""
     i = np.clip(np.searchsorted(t_grid, t_query, side="right") - 1, 0, len(t_grid) - 2)
     return i, np.clip((t_query - t_grid[i]) / (t_grid[i + 1] - t_grid[i]), 0.0, 1.0)
-
-
-__all__ = ["checked_targets", "control_warnings", "interp_weights", "servo_controls"]

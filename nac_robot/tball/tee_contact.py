@@ -56,6 +56,3 @@ def classify_tee_contact(ball_bat: np.ndarray, robot_tee: np.ndarray) -> TeeCont
         strike=np.asarray((touching & before).any(axis=1)),
         touch_after_launch=np.asarray((touching & ~before).any(axis=1)),
     )
-
-
-__all__ = ["TeeContact", "classify_tee_contact"]

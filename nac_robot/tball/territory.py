@@ -64,6 +64,3 @@ def fair_territory(
     azimuth = np.degrees(np.arctan2(dy, dx))
     fair = ~missing & (np.abs(azimuth) <= FOUL_LINE_DEG)
     return Territory(fair=fair, carry_m=np.hypot(dx, dy), azimuth_deg=azimuth)
-
-
-__all__ = ["FOUL_LINE_DEG", "Territory", "fair_territory"]

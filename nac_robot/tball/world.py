@@ -200,19 +200,3 @@ def build_fixed_bat_model() -> mujoco.MjModel:
     scene.worldbody.add("site", name="bat_mount", pos=list(FIXED_BAT_ORIGIN_M)).attach(bat)
     add_ball_bat_pairs(scene, bat)
     return compile_mjcf(scene, add_sensors=False)
-
-
-__all__ = [
-    "FIXED_BAT_ORIGIN_M",
-    "SENSORS",
-    "SensorSpec",
-    "add_ball_bat_pairs",
-    "build_fixed_bat_model",
-    "build_flight_model",
-    "build_mjcf",
-    "build_model",
-    "compile_mjcf",
-    "disable_robot_tee_collisions",
-    "tee_geom_ids",
-    "world_digest",
-]

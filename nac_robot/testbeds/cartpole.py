@@ -190,6 +190,3 @@ class CartPole:
     def riccati_gain(self) -> np.ndarray:
         """Optimal gain ``K*`` (4,) of the linearised task, state order [x, xd, theta, thetad]."""
         return self.linearised().riccati_gain()
-
-
-__all__ = ["PAPER_K", "CartPole"]

@@ -297,17 +297,3 @@ def lqr_task(
     """The 1-D LQR ``x' = a x + b u``, ``r = -(q x^2 + r u^2)``, ``x0 ~ N(0, x0_std^2)``."""
     A, B, Q, x0_cov = np.array([[a]]), np.array([b]), np.array([[q]]), np.array([[x0_std**2]])
     return LinearQuadraticTask(A, B, Q, r, gamma, np.zeros(1), x0_cov)
-
-
-__all__ = [
-    "A_1D",
-    "B_1D",
-    "GAMMA_1D",
-    "Q_1D",
-    "R_1D",
-    "X0_STD_1D",
-    "ExactGradients",
-    "LinearQuadraticTask",
-    "lqr_task",
-    "zoh_discretise",
-]

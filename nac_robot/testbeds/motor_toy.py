@@ -197,6 +197,3 @@ class MotorToyTask:
         qdd = np.r_[v / dt, np.zeros(n)]
         cost = n * self.c1 * v**2 + self.c2 * (n * dt * v - g) ** 2
         return ToyOptimum(theta=None, cost=float(cost), t_s=t_s, q=q, qd=qd, qdd=qdd)
-
-
-__all__ = ["LinearMap", "MotorToyTask", "ToyOptimum"]
