@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from nac_robot.comparison.hyperparameters import ROWS, hyperparameters
-from nac_robot.comparison.jobs import settings_json
+from nac_robot.learners import settings_to_json
 
 
 def rows(caches: list[Path], seeds: set[int] | None) -> dict[tuple[str, str, str, int], list[dict]]:
@@ -37,7 +37,7 @@ def rows(caches: list[Path], seeds: set[int] | None) -> dict[tuple[str, str, str
                 continue
             hp = j["config"]["hyperparameters"]
             row = j["learner"]
-            base = settings_json(hyperparameters(row)) if row in ROWS else {}
+            base = settings_to_json(hyperparameters(row)) if row in ROWS else {}
             diff = ",".join(f"{k}={v}" for k, v in sorted(hp.items()) if base.get(k) != v)
             world = str(j["config"].get("world", "-"))[:8]  # the world's digest
             key = (j["learner"], diff or "-", world, int(j["config"]["episodes"]))

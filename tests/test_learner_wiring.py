@@ -27,6 +27,7 @@ from nac_robot.learners import (
     VanillaPolicyGradient,
     build_learner,
     make_settings,
+    settings_from_json,
 )
 from nac_robot.primitives import fit_dmp
 from nac_robot.swing.config import LearnSwingConfig
@@ -91,6 +92,8 @@ def test_config_round_trips_and_fingerprints_every_learner_setting():
     cfg = LearnSwingConfig(learner=make_settings("power", {"n_best": 4}))
     again = LearnSwingConfig.from_json(json.loads(json.dumps(cfg.to_json())))
     assert again == cfg and again.learner == cfg.learner
+    with pytest.raises(ConfigError, match="name their learner"):
+        settings_from_json({"batch_size": 3})
     base = LearnSwingConfig().fingerprint_values("x")
     assert base["learner"]["name"] == "enac" and set(asdict(ENACSettings())) < set(base["learner"])
     changed = LearnSwingConfig(learner=ENACSettings(ess_floor=3.0)).fingerprint_values("x")

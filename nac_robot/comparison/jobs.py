@@ -20,12 +20,11 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
 
 from nac_robot.comparison.hyperparameters import hyperparameters
 from nac_robot.comparison.sweep import Job
 from nac_robot.errors import ConfigError
-from nac_robot.learners import Learner, LearnerSettings, learner_name, make_settings
+from nac_robot.learners import Learner, settings_from_json, settings_to_json
 from nac_robot.primitives import DMP
 from nac_robot.storage import config_fingerprint
 from nac_robot.storage.json_io import JSON
@@ -42,11 +41,6 @@ WORKER = "nac_robot.comparison.jobs:run_job"
 SIM_THREADS_ENV = "NAC_ROBOT_SIM_THREADS"
 """Simulation threads per job (default 1: the sweep runs one job per core). Results do not
 depend on it, so it is not part of a job's key."""
-
-
-def settings_json(settings: LearnerSettings) -> dict[str, Any]:
-    """A learner's settings as JSON: the registry's name and every field."""
-    return {"name": learner_name(settings), **asdict(settings)}
 
 
 def compare_jobs(
@@ -75,7 +69,7 @@ def compare_jobs(
         config: dict[str, JSON] = {
             "episodes": int(episodes),
             "learn_duration": False,
-            "hyperparameters": settings_json(settings),
+            "hyperparameters": settings_to_json(settings),
             "reward": asdict(weights),
             "primitive": dmp.to_json(),
             "world": digest,
@@ -89,10 +83,9 @@ def job_config(job: Mapping[str, JSON], work_dir: Path | None = None) -> LearnSw
     cfg = job["config"]
     if cfg.get("learn_duration", False):
         raise ConfigError("the comparison learns the DMP weights only (learn_duration=False)")
-    values = dict(cfg["hyperparameters"])
     return LearnSwingConfig(
         episodes=int(cfg["episodes"]),
-        learner=make_settings(str(values.pop("name")), values),
+        learner=settings_from_json(cfg["hyperparameters"]),
         learn_duration=False,
         seed=int(job["seed"]),
         out_dir=Path(work_dir or ".") / "run",

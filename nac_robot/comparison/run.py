@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import NamedTuple
 
 from nac_robot.comparison.hyperparameters import LEARNERS, hyperparameters
-from nac_robot.comparison.jobs import WORKER, compare_jobs, settings_json
+from nac_robot.comparison.jobs import WORKER, compare_jobs
 from nac_robot.comparison.sweep import JobResult, SweepReport, run_sweep
 from nac_robot.comparison.table import collect_curves, plot_curves, summarise, table_markdown
 from nac_robot.errors import ConfigError
+from nac_robot.learners import settings_to_json
 from nac_robot.primitives import DMP
 from nac_robot.storage import atomic_write_text, write_json
 from nac_robot.storage.json_io import JSON
@@ -119,7 +120,7 @@ def run_compare(
         "failed": [{"key": r.key, "error": r.error} for r in report.failed],
     }
     table["hyperparameters"] = {
-        name: settings_json(hyperparameters(name, config.overrides.get(name)))
+        name: settings_to_json(hyperparameters(name, config.overrides.get(name)))
         for name in config.learners
     }
     table["wall_seconds_this_call"] = report.wall_seconds  # ~0 when every job was cached

@@ -19,6 +19,8 @@ from nac_robot.learners.registry import (
     build_learner,
     learner_name,
     make_settings,
+    settings_from_json,
+    settings_to_json,
 )
 from nac_robot.learners.vanilla import VanillaPolicyGradient, VanillaSettings
 from nac_robot.policies.exploration import SEED_HIGH
@@ -46,5 +48,7 @@ __all__ = [
     "checked_returns",
     "learner_name",
     "make_settings",
+    "settings_from_json",
+    "settings_to_json",
     "update_rng",
 ]

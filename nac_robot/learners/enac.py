@@ -251,7 +251,7 @@ class EpisodicNAC(MeanLearner):
     def _log_weights(self, theta: np.ndarray) -> np.ndarray:
         """Log mixture importance weights (times forgetting) of the memory for ``theta``."""
         assert self._stats is not None
-        ex = self._exploration
+        ex = self.exploration
         batches, counts = np.unique(self._batch_of, return_counts=True)
         log_target = ex.log_prob(theta, self._stats)
         if batches.size == 1 and np.array_equal(self._batch_theta[batches[0]], theta):
@@ -269,7 +269,7 @@ class EpisodicNAC(MeanLearner):
     def _critic(self, theta: np.ndarray) -> tuple[RegressionEstimate, float]:
         """The weighted Fisher-ridge regression of Eq. 12 at ``theta``, and its ESS."""
         assert self._stats is not None
-        ex = self._exploration
+        ex = self.exploration
         lw = self._log_weights(theta)
         ess = effective_sample_size(lw)
         v = normalised_weights(lw)
@@ -340,7 +340,7 @@ class EpisodicNAC(MeanLearner):
         )
         self._batch_step = np.asarray(state["mem_batch_step"], dtype=np.int64).reshape(-1)
         m = self._returns.size
-        n_w, n_g = self._exploration.n_w, self._exploration.n_groups
+        n_w, n_g = self.exploration.n_w, self.exploration.n_groups
         assert n_w is not None
         shapes = {"mean_w": (m, n_w), "a": (m, n_w), "sq": (m, n_g), "c": (m,), "s": (m,)}
         columns = (np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f]) for f in shapes)

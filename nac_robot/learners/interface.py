@@ -82,7 +82,11 @@ class Learner(Protocol):
 
     n_params: int  # length of theta (the task's parameters, and learned log sigmas)
     batch_size: int
-    exploration: GaussianExploration | None  # None: a black-box learner with its own sampling
+
+    @property
+    def exploration(self) -> GaussianExploration | None:
+        """How its rollouts explore (None: a black-box learner with its own sampling)."""
+        ...
 
     @property
     def update(self) -> int: ...
@@ -225,8 +229,7 @@ class MeanLearner:
             raise InvalidInputError(
                 f"mirrored exploration needs an even batch_size, got {batch_size}"
             )
-        self.exploration: GaussianExploration | None = exploration
-        self._exploration = exploration
+        self.exploration = exploration
         self._theta = exploration.initial_theta(checked_theta0(task_theta0))
         self.n_params = int(self._theta.size)
         self.batch_size = int(batch_size)
@@ -246,17 +249,17 @@ class MeanLearner:
 
     def mean(self) -> np.ndarray:
         """The current mean parameters (the policy without exploration). # (n_task,)"""
-        return self._exploration.task_params(self._theta)
+        return self.exploration.task_params(self._theta)
 
     def step_metric(self, theta: np.ndarray) -> np.ndarray:
         """The exploration's exact Fisher matrix at ``theta``. # (n, n)"""
-        return self._exploration.fisher(theta)
+        return self.exploration.fisher(theta)
 
     def ask(self, rng: np.random.Generator | None = None) -> Proposal:
         """The next batch: ``batch_size`` noise seeds and the rollouts they define."""
         rng = update_rng(self.seed, self._update) if rng is None else rng
-        seeds = self._exploration.draw_seeds(rng, self.batch_size)
-        pert = self._exploration.perturb(self._theta, seeds)
+        seeds = self.exploration.draw_seeds(rng, self.batch_size)
+        pert = self.exploration.perturb(self._theta, seeds)
         self._pending = (self._update, seeds.copy(), pert)
         return Proposal(
             update=self._update,
@@ -274,14 +277,14 @@ class MeanLearner:
             update, seeds, pert = self._pending
             if update == proposal.update and np.array_equal(seeds, proposal.noise_seeds):
                 return pert
-        return self._exploration.perturb(self._theta, proposal.noise_seeds)
+        return self.exploration.perturb(self._theta, proposal.noise_seeds)
 
     def _checked_returns(self, proposal: Proposal, returns: np.ndarray) -> np.ndarray:
         return checked_returns(proposal, returns, update=self._update, batch_size=self.batch_size)
 
     def _settings(self) -> dict[str, Any]:
         """The settings a checkpoint must share with this learner to be resumed by it."""
-        ex = self._exploration
+        ex = self.exploration
         return {
             "seed": self.seed,
             "batch_size": self.batch_size,

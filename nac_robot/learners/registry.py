@@ -59,6 +59,19 @@ def learner_name(settings: LearnerSettings) -> str:
     raise ConfigError(f"no learner takes settings of type {type(settings).__name__}")
 
 
+def settings_to_json(settings: LearnerSettings) -> dict[str, Any]:
+    """A learner's settings as JSON: the registry's name and every field."""
+    return {"name": learner_name(settings), **dataclasses.asdict(settings)}
+
+
+def settings_from_json(values: Mapping[str, Any]) -> LearnerSettings:
+    """Inverse of :func:`settings_to_json` (a bad name or value is a ConfigError)."""
+    fields = dict(values)
+    if "name" not in fields:
+        raise ConfigError("learner settings must name their learner ('name')")
+    return make_settings(str(fields.pop("name")), fields)
+
+
 def make_settings(
     name: str, values: Mapping[str, Any] | None = None, *, label: str | None = None
 ) -> LearnerSettings:

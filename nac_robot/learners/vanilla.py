@@ -143,7 +143,7 @@ class VanillaPolicyGradient(MeanLearner):
         assert proposal.psi is not None
         if self.estimator == "reinforce":
             return reinforce_gradient(proposal.psi[:, None, :], returns[:, None]).w
-        scores = self._exploration.step_scores(self._theta, self._perturbation(proposal))
+        scores = self.exploration.step_scores(self._theta, self._perturbation(proposal))
         if self.step_rewards is None:
             rewards = terminal_step_rewards(proposal, returns, scores.shape[1])
         else:

@@ -11,7 +11,13 @@ from typing import Any
 import numpy as np
 
 from nac_robot.errors import ConfigError
-from nac_robot.learners import SETTINGS, ENACSettings, LearnerSettings, learner_name, make_settings
+from nac_robot.learners import (
+    SETTINGS,
+    ENACSettings,
+    LearnerSettings,
+    settings_from_json,
+    settings_to_json,
+)
 from nac_robot.swing.reward import SwingRewardWeights
 
 
@@ -108,7 +114,7 @@ class LearnSwingConfig:
     def to_json(self) -> dict[str, Any]:
         """The configuration as JSON-able values (paths as strings)."""
         d = asdict(self)
-        d["learner"] = {"name": learner_name(self.learner), **d["learner"]}
+        d["learner"] = settings_to_json(self.learner)
         d["out_dir"] = str(self.out_dir)
         d["imitation_dir"] = str(self.imitation_dir)
         return d
@@ -124,8 +130,7 @@ class LearnSwingConfig:
         if isinstance(kwargs.get("reward"), Mapping):
             kwargs["reward"] = SwingRewardWeights(**kwargs["reward"])
         if isinstance(kwargs.get("learner"), Mapping):
-            settings = dict(kwargs["learner"])
-            kwargs["learner"] = make_settings(str(settings.pop("name", "enac")), settings)
+            kwargs["learner"] = settings_from_json(kwargs["learner"])
         return cls(**kwargs)
 
     def fingerprint_values(self, initial_policy_digest: str) -> dict[str, Any]:
