@@ -20,7 +20,13 @@ from scipy.integrate import solve_ivp
 from nac_robot.tball import BaseballAero, TBallSimulator, world
 from nac_robot.tball import constants as C
 from nac_robot.tball.probes import fire_at_fixed_bat
-from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
+from nac_robot.tball.scripted import (
+    ABOVE_AIM,
+    HIT_AIM,
+    SCRIPTED_TRACKING,
+    hold_pose,
+    min_jerk_swing,
+)
 
 
 def fixed_bat_rebound(speeds: list[float], n_phase: int = 8) -> tuple[np.ndarray, np.ndarray]:
@@ -70,7 +76,7 @@ def _scripted_hit(sim: TBallSimulator) -> dict:
     swing = min_jerk_swing(0.3, HIT_AIM)
     hit = {}
     for flight in ("ode", "mujoco", "full"):
-        with TBallSimulator(n_threads=1, flight=flight) as s:
+        with TBallSimulator(n_threads=1, flight=flight, tracking=SCRIPTED_TRACKING) as s:
             hit[flight] = s.simulate(*swing).outcomes[0]
     o = hit["ode"]
 
@@ -106,7 +112,7 @@ def physics_figures(sim: TBallSimulator) -> dict:
     fast = 1.5 * C.TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS
     _, pen = fixed_bat_rebound([fast])
     t, q = hold_pose(C.READY_POSE_RAD, 3.0)
-    with TBallSimulator(n_threads=1, post_swing_s=0.0) as s1:
+    with TBallSimulator(n_threads=1, post_swing_s=0.0, tracking=SCRIPTED_TRACKING) as s1:
         rest = s1.simulate(t, q, record_every=40)
     ball = s1.model.joint(C.BALL_JOINT).qposadr[0]
     drift = np.linalg.norm(rest.qpos[0, :, ball : ball + 3] - C.BALL_REST_POSITION_M, axis=1)

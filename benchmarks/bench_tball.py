@@ -40,7 +40,7 @@ from bench_physics import landing_errors_m, physics_figures, print_physics  # be
 
 from nac_robot.tball import TBallSimulator, default_n_threads
 from nac_robot.tball import constants as C
-from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
+from nac_robot.tball.scripted import HIT_AIM, SCRIPTED_TRACKING, min_jerk_swing
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 FLIGHTS = ("mujoco", "ode")  # old, new
@@ -48,7 +48,8 @@ FLIGHTS = ("mujoco", "ode")  # old, new
 
 def make_batch(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` fast swings (0.3 s) with aims scattered around the scripted hit: mostly hits that
-    fly 10-45 m, some misses. Returns ``t (T,)``, ``q (n, T, 7)``, ``qd (n, T, 7)``."""
+    fly 10-45 m, some misses, under the PD law they were aimed for (``SCRIPTED_TRACKING``).
+    Returns ``t (T,)``, ``q (n, T, 7)``, ``qd (n, T, 7)``."""
     rng = np.random.default_rng(seed)
     qs, qds = [], []
     for _ in range(n):
@@ -149,7 +150,11 @@ def _rates_table(result: dict) -> None:
 def _measure(args: argparse.Namespace) -> dict:
     """Every timing of the run, interleaved, and the figures derived from them."""
     t, q, qd = make_batch(args.episodes)
-    sims = {(f, n): TBallSimulator(n_threads=n, flight=f) for f in FLIGHTS for n in (1, 2)}
+    sims = {
+        (f, n): TBallSimulator(n_threads=n, flight=f, tracking=SCRIPTED_TRACKING)
+        for f in FLIGHTS
+        for n in (1, 2)
+    }
     work = {}  # mean steps per episode of each MuJoCo phase, per flight (and a warm-up)
     for f in FLIGHTS:
         b = sims[f, 1].simulate(t, q, qd)
@@ -174,7 +179,7 @@ def _measure(args: argparse.Namespace) -> dict:
     )
     # every step at the world's time step, the bat-ball contact under-resolved: what the fine
     # steps around impacts cost
-    coarse = TBallSimulator(n_threads=2, impact_substeps=1)
+    coarse = TBallSimulator(n_threads=2, impact_substeps=1, tracking=SCRIPTED_TRACKING)
     sims["coarse", 2] = coarse
     fns["coarse_2thread"] = (lambda: coarse.simulate(t, q, qd), args.repeats)
     fns["raw_full"] = (raw_full_run(sim, t, q, qd, work["ode"]["swing"]), args.repeats)
@@ -267,7 +272,7 @@ def main() -> int:
         "machine": platform.processor() or platform.machine(),
         "mujoco": mujoco.__version__,
     }
-    with TBallSimulator(n_threads=2) as sim:
+    with TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING) as sim:
         result["physics"] = phys = physics_figures(sim)
     w = result["steps_per_episode"]
     print(

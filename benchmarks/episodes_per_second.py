@@ -18,14 +18,17 @@ import numpy as np
 from bench_tball import make_batch  # beside this script
 
 import nac_robot
-from nac_robot.tball import TBallSimulator
+from nac_robot.tball import TBallSimulator, scripted
 
 
 def main() -> int:
     t, q, qd = make_batch(64)
     rates = {}
     for n in (1, 2):
-        sim = TBallSimulator(n_threads=n)
+        # the PD law the scripted batch is aimed for; a checkout from before the tracking choice
+        # has only that law
+        tracking = getattr(scripted, "SCRIPTED_TRACKING", None)
+        sim = TBallSimulator(n_threads=n, **({"tracking": tracking} if tracking else {}))
         sim.simulate(t, q[:4], qd[:4])  # warm-up
         wall, cpu = np.inf, np.inf
         for _ in range(3):

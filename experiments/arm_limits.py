@@ -67,7 +67,7 @@ from nac_robot.swing.imitation import ensure_imitation
 from nac_robot.swing.reward import SwingRewardWeights
 from nac_robot.swing.task import TBallSwingTask
 from nac_robot.tball import constants as C
-from nac_robot.tball.scripted import min_jerk_swing
+from nac_robot.tball.scripted import SCRIPTED_TRACKING, min_jerk_swing
 from nac_robot.tball.simulator import TBallSimulator
 
 POST_SWING_S = 0.1  # the simulator's default hold after the swing [s]
@@ -109,9 +109,12 @@ def unsquash(x: np.ndarray, lo: np.ndarray | float, hi: np.ndarray | float) -> n
 
 
 class KnotFamily:
-    """Servo targets at KNOTS knots per joint over a searched duration (module docstring)."""
+    """Servo targets at KNOTS knots per joint over a searched duration (module docstring),
+    tracked by the drives' PD law: piecewise-linear targets have no accelerations to feed
+    forward (a computed torque would kick at every knot), and the PD law smooths them."""
 
     name = "knots"
+    tracking = SCRIPTED_TRACKING
 
     def __init__(self) -> None:
         self.lo, self.hi = C.JOINT_LOWER_RAD, C.JOINT_UPPER_RAD
@@ -146,9 +149,11 @@ class KnotFamily:
 
 
 class PrimitiveFamily:
-    """The imitated DMP: weights, goals and log time scale (module docstring)."""
+    """The imitated DMP: weights, goals and log time scale (module docstring), tracked as
+    learn-swing tracks it (computed torque)."""
 
     name = "primitive"
+    tracking = "computed_torque"
 
     def __init__(self, dmp: DMP, sim: TBallSimulator) -> None:
         self.dmp = dmp.replace(learn_goal=True)
@@ -179,10 +184,12 @@ class PrimitiveFamily:
         return t, q, qd
 
 
-def _simulator(t_end_s: float, n_threads: int | None) -> TBallSimulator:
+def _simulator(t_end_s: float, n_threads: int | None, tracking: str) -> TBallSimulator:
     """A simulator whose episodes end just after the swing phase (no flight: only the swing's
     read-outs are needed)."""
-    return TBallSimulator(n_threads=n_threads, time_limit_s=t_end_s + POST_SWING_S + 0.005)
+    return TBallSimulator(
+        n_threads=n_threads, time_limit_s=t_end_s + POST_SWING_S + 0.005, tracking=tracking
+    )
 
 
 def _score(outcomes: list[Any], objective: str) -> np.ndarray:
@@ -200,8 +207,8 @@ def _score(outcomes: list[Any], objective: str) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
-SimulatorFactory = Callable[[float, int | None], TBallSimulator]
-"""(end of the target grid [s], threads) -> a simulator for swings on that grid."""
+SimulatorFactory = Callable[[float, int | None, str], TBallSimulator]
+"""(end of the target grid [s], threads, tracking) -> a simulator for swings on that grid."""
 
 
 class Evaluator:
@@ -220,7 +227,7 @@ class Evaluator:
     def sim_for(self, t_end_s: float) -> TBallSimulator:
         key = int(math.ceil(t_end_s / 0.1))  # one simulator per 0.1 s of grid length
         if key not in self._sims:
-            self._sims[key] = self.make_sim(key * 0.1, self.n_threads)
+            self._sims[key] = self.make_sim(key * 0.1, self.n_threads, self.family.tracking)
         return self._sims[key]
 
     def __call__(self, xs: np.ndarray) -> list[Any]:
@@ -338,7 +345,7 @@ def search(
 def where(family: Any, x: np.ndarray, n_threads: int | None) -> dict[str, Any]:
     """Re-simulate one swing and say where its sweet spot is fastest (and at contact)."""
     t, q, qd = family.targets(x[None])
-    sim = _simulator(float(t[-1]), n_threads)
+    sim = _simulator(float(t[-1]), n_threads, family.tracking)
     try:
         outcome = sim.simulate(t, q, qd).outcomes[0]
         n = int(math.ceil((t[-1] + sim.post_swing_s) / sim.dt - 1e-9))

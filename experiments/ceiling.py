@@ -12,8 +12,12 @@ much harder. This script runs CMA-ES with IPOP restarts (``experiments/arm_limit
   alone. Restart 0 starts at the imitation sped up to 0.7 of its duration (where learn-swing's
   runs settle; at its own duration the imitation carries 4-5 m), later ones at random
   perturbations of it.
-* ``knots``: any path of servo targets (8 knots per joint over a searched duration). Restart 0
-  starts at the fast scripted swing, later ones at random knots.
+* ``knots``: any path of servo targets (8 knots per joint over a searched duration), tracked by
+  the drives' PD law. Restart 0 starts at the fast scripted swing, later ones at random knots.
+
+The primitive family is tracked by computed torque, as learn-swing's swings are; the knots by
+the PD law (their piecewise-linear paths have no accelerations to feed forward). Both are ways
+this arm's drives can be run, so the ceiling is the better of the two.
 
 Every episode is a whole episode of the world as learn-swing simulates it (the swing, then the
 flight until the ball lands or 6 s). The search maximises a shaped value: the ``distance_m`` of
@@ -129,9 +133,9 @@ class FixedGridPrimitive(PrimitiveFamily):
         return t, q, qd
 
 
-def _episode_sim(_t_end_s: float, n_threads: int | None) -> TBallSimulator:
+def _episode_sim(_t_end_s: float, n_threads: int | None, tracking: str) -> TBallSimulator:
     """The world's whole episode, as learn-swing simulates it (swing, then the flight)."""
-    return TBallSimulator(n_threads=n_threads)
+    return TBallSimulator(n_threads=n_threads, tracking=tracking)
 
 
 def shaped_score(outcomes: list[SwingOutcome]) -> np.ndarray:
@@ -163,7 +167,7 @@ def spin_rpm(o: SwingOutcome) -> tuple[float, float]:
 def resimulate(family: Any, x: np.ndarray, n_threads: int | None) -> SwingOutcome:
     """The swing at search point ``x`` alone, in a fresh simulator."""
     t, q, qd = family.targets(x[None])
-    with TBallSimulator(n_threads=n_threads) as sim:
+    with TBallSimulator(n_threads=n_threads, tracking=family.tracking) as sim:
         return sim.simulate(t, q, qd).outcomes[0]
 
 

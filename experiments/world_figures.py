@@ -35,7 +35,12 @@ from nac_robot.tball import BaseballAero, TBallSimulator, integrate_flight, worl
 from nac_robot.tball import constants as C
 from nac_robot.tball import probes as P
 from nac_robot.tball import reference_flight as ref
-from nac_robot.tball.scripted import hold_pose, low_swing_batches, varied_swings
+from nac_robot.tball.scripted import (
+    SCRIPTED_TRACKING,
+    hold_pose,
+    low_swing_batches,
+    varied_swings,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 SWINGS = DATA / "swings"
@@ -102,7 +107,7 @@ def tee_fairness() -> dict:
         ("tee", world.build_model()),
         ("free", world.build_model(robot_tee_collisions=False)),
     ):
-        with TBallSimulator(model, n_threads=2) as sim:
+        with TBallSimulator(model, n_threads=2, tracking=SCRIPTED_TRACKING) as sim:
             res[name] = [o for t, q, qd in batches for o in sim.simulate(t, q, qd).outcomes]
     pairs = [(a, b) for a, b in zip(res["tee"], res["free"], strict=True)]
     strikes = [(a, b) for a, b in pairs if a.hit and a.tee_strike and b.hit]
@@ -279,11 +284,15 @@ def aerodynamics(full: bool) -> dict:
 def launches_and_flights() -> dict:
     """Real swings (scripted; the imitation and learned swings of ``tests/data/swings``): their
     flights re-integrated from the recorded launch, and MuJoCo's flight of the same swings."""
-    with TBallSimulator(n_threads=2) as sim, TBallSimulator(n_threads=2, flight="mujoco") as muj:
+    with (
+        TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING) as pd,
+        TBallSimulator(n_threads=2, flight="mujoco", tracking=SCRIPTED_TRACKING) as muj,
+    ):
         ode_out, muj_out = [], []
         for t, q, qd in varied_swings():
-            ode_out += sim.simulate(t, q, qd).outcomes
+            ode_out += pd.simulate(t, q, qd).outcomes
             muj_out += muj.simulate(t, q, qd).outcomes
+    with TBallSimulator(n_threads=2) as sim:
         learned = []
         for path in sorted(SWINGS.glob("*.npz")):
             dmp = DMP.load(path)

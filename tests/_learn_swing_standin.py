@@ -116,16 +116,14 @@ if __name__ == "__main__":  # subprocess used by the SIGKILL test: a slow task, 
         print(f"stopped: {result!r}", flush=True)
 
 
-def make_scripted_imitation(imitation_dir: Path, duration_s: float = 0.5) -> Path:
-    """An imitation folder without running the imitation: a DMP fitted to a scripted swing that
-    hits the ball (nac_robot.tball.scripted), and a summary with its distance."""
+def make_imitation_dir(imitation_dir: Path) -> Path:
+    """An imitation folder without running the imitation: the default imitation's primitive
+    (``tests/data/swings/imitation.npz``) and a summary with a stand-in distance."""
     import json  # noqa: PLC0415
-
-    from nac_robot.primitives import FitSettings, fit_dmp  # noqa: PLC0415
-    from nac_robot.tball.scripted import min_jerk_swing  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
 
     imitation_dir.mkdir(parents=True, exist_ok=True)
-    t, q, _ = min_jerk_swing(duration_s=duration_s, n=int(round(duration_s / 0.002)) + 1)
-    fit_dmp(t, q, 6, settings=FitSettings(dt_s=0.002)).save(imitation_dir / "primitive.npz")
+    shutil.copy(Path(__file__).parent / "data" / "swings" / "imitation.npz",
+                imitation_dir / "primitive.npz")  # fmt: skip
     (imitation_dir / "summary.json").write_text(json.dumps({"distance_m": 30.0}))
     return imitation_dir / "primitive.npz"

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from _exploration_swings import exploration_targets
-from _learn_swing_standin import make_scripted_imitation
+from _learn_swing_standin import make_imitation_dir
 
 from nac_robot.tball import constants as C
 from nac_robot.tball.simulator import TBallSimulator
@@ -30,7 +30,7 @@ def test_help():
 
 
 def test_arm_limits_experiment_on_its_ci_budget(tmp_path):
-    make_scripted_imitation(tmp_path / "imitation")
+    make_imitation_dir(tmp_path / "imitation")
     proc = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / "arm_limits.py"), "--out",
          str(tmp_path / "out"), "--seed", "0", "--imitation", str(tmp_path / "imitation")],
@@ -61,7 +61,7 @@ def test_exploration_episodes_never_beat_the_top_sweet_spot_speed():
     to 1/2 and to learn-swing's fastest 0.3 of their duration. None of them may pass the
     searched top (C.TOP_SWEET_SPOT_SPEED_MPS) by more than 1 %."""
     # episodes end just after the swing phase: the peak speed is a swing-phase read-out
-    sim = TBallSimulator(time_limit_s=1.2)  # > the longest swing, 0.66 s x exp(4.5 x 0.1)
+    sim = TBallSimulator(time_limit_s=1.6)  # > the longest swing, 0.9 s x exp(4.5 x 0.1)
     peaks = []
     try:
         for t, q, qd in exploration_targets(sim, (1.0, 0.5, 0.3), per_batch=6):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _learn_swing_standin import make_scripted_imitation
+from _learn_swing_standin import make_imitation_dir
 from browser_check import tball_view
 from browser_support import (
     BrowserUnavailableError,
@@ -246,7 +246,7 @@ def test_a_learn_swing_recording_shows_the_swing_its_trail_and_landing(tmp_path:
     """A short learn-swing run (from a scripted imitation that hits): the recording opens on the
     final policy's swing, with the ball's trail and its landing marker in view."""
     _skip_without_browser()
-    make_scripted_imitation(tmp_path / "imitation")
+    make_imitation_dir(tmp_path / "imitation")
     out = tmp_path / "run"
     assert cli(["learn-swing", "--episodes", "4", "--batch-size", "2", "--out-dir", str(out),
                 "--imitation-dir", str(tmp_path / "imitation"), "--no-progress"]) == 0  # fmt: skip

@@ -14,7 +14,7 @@ import pytest
 
 from nac_robot.cli import main
 from nac_robot.tball import constants as C
-from nac_robot.tball.scripted import HIT_AIM, min_jerk_swing
+from nac_robot.tball.scripted import HIT_AIM, SCRIPTED_TRACKING, min_jerk_swing
 
 
 @pytest.fixture(scope="module")
@@ -31,15 +31,19 @@ def test_swing_prints_the_outcome_and_writes_json(tmp_path, swing_arrays, capsys
     t, q, qd = swing_arrays
     traj = _save(tmp_path / "swing.npz", t=t, q=q, qd=qd)
     out = tmp_path / "sub" / "outcome.json"
-    assert main(["swing", traj, "--json", str(out)]) == 0
+    pd = ["--tracking", SCRIPTED_TRACKING]  # the PD law the scripted swing was aimed for
+    assert main(["swing", traj, "--json", str(out), *pd]) == 0
     printed = capsys.readouterr().out
     assert "distance_m" in printed and "launch_speed_mps" in printed
     outcome = json.loads(out.read_text())
     assert outcome["hit"] and outcome["valid"] and outcome["distance_m"] > 5.0
     # without qd: the simulator differentiates q; the ball still flies forward
     traj2 = _save(tmp_path / "noqd.npz", t=t, q=q)
-    assert main(["swing", traj2, "--json", str(out)]) == 0
+    assert main(["swing", traj2, "--json", str(out), *pd]) == 0
     assert json.loads(out.read_text())["distance_m"] > 5.0
+    # the default, computed torque, tracks the same targets differently
+    assert main(["swing", traj, "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["distance_m"] != outcome["distance_m"]
 
 
 def _bad_cases(tmp_path, t, q):

@@ -125,7 +125,7 @@ def test_unreachable_row_is_named(model, tmp_path) -> None:
 def test_dmp_fit_reproduces_the_ik_paths(default_ik) -> None:
     _, ik = default_ik
     fit = fit_primitive(ik.t_s, ik.q_rad, ImitationConfig().n_basis)
-    assert fit.dmp.n_dofs == 7 and fit.dmp.n_params == 70
+    assert fit.dmp.n_dofs == 7 and fit.dmp.n_params == 7 * 15
     # RMS below 1% of each joint's range: of its range of motion in the swing, and (weaker) of
     # its joint-limit range.
     assert (fit.rmse_rad < 0.01 * fit.motion_range_rad).all(), fit.rmse_rad / fit.motion_range_rad
@@ -137,18 +137,16 @@ def test_dmp_fit_reproduces_the_ik_paths(default_ik) -> None:
     assert np.abs(fit.qd_radps[0]).max() == 0.0
 
 
-def test_default_imitated_swing_touches_the_ball(model, default_ik) -> None:
+def test_default_imitated_swing_hits_without_a_tee_strike(model, default_ik) -> None:
+    """The imitated swing meets the ball first (its follow-through may clip the cup afterwards)
+    within the joint limits; its tracking and distance: ``tests/test_computed_torque.py``."""
     _, ik = default_ik
     fit = fit_primitive(ik.t_s, ik.q_rad, ImitationConfig().n_basis)
     with TBallSimulator(model, n_threads=1) as sim:
-        batch = sim.simulate(fit.t_s, fit.q_rad[None], fit.qd_radps[None], record_every=8)
-    outcome = batch.outcomes[0]
-    assert outcome.valid and outcome.hit, outcome
-    assert outcome.launch_speed_mps > 1.0 and outcome.distance_m > 0.5
-    assert not outcome.tee_or_ground_contact and outcome.joint_limit_hits == 0
-    # Servo lag is real but bounded: the executed joints trail the desired ones.
-    lag = batch.q_des_rad[0] - batch.q_arm_rad[0]
-    assert 1e-3 < np.sqrt(np.mean(lag**2)) < 0.5
+        outcome = sim.simulate(fit.t_s, fit.q_rad[None], fit.qd_radps[None]).outcomes[0]
+    assert outcome.valid and outcome.hit and outcome.fair, outcome
+    assert not outcome.tee_strike and not outcome.robot_ground_contact
+    assert outcome.joint_limit_hits == 0
 
 
 def test_imitation_config_validation() -> None:

@@ -17,7 +17,7 @@ from nac_robot.tball.impact_stepping import (
     separation_impulse,
     wood_bat_restitution,
 )
-from nac_robot.tball.scripted import ABOVE_AIM, min_jerk_swing, varied_swings
+from nac_robot.tball.scripted import ABOVE_AIM, SCRIPTED_TRACKING, min_jerk_swing, varied_swings
 from nac_robot.tball.simulator import TBallSimulator
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -27,7 +27,7 @@ STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 def batch():
     """Scripted swings of many kinds (hits, a turned face, second contacts) and their outcomes."""
     swings = varied_swings()
-    with TBallSimulator(n_threads=2) as sim:
+    with TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING) as sim:
         return [sim.simulate(*s).outcomes[0] for s in swings]
 
 
@@ -57,8 +57,8 @@ def test_far_from_the_ball_the_fine_steps_change_nothing():
     chunks restarts the solver's warm start at each chunk: ~1e-20 m here)."""
     swing = min_jerk_swing(0.3, ABOVE_AIM)
     with (
-        TBallSimulator(n_threads=1) as fine,
-        TBallSimulator(n_threads=1, impact_substeps=1) as coarse,
+        TBallSimulator(n_threads=1, tracking=SCRIPTED_TRACKING) as fine,
+        TBallSimulator(n_threads=1, impact_substeps=1, tracking=SCRIPTED_TRACKING) as coarse,
     ):
         a, b = fine.simulate(*swing).outcomes[0], coarse.simulate(*swing).outcomes[0]
     assert not a.hit
@@ -78,12 +78,16 @@ def test_the_contact_in_fine_steps_is_what_a_fine_world_gives():
     windows cover the whole contact."""
     model = world.build_model()
     swing = min_jerk_swing(0.3, (0.1, 0.2, 0.0, 0.0))
-    with TBallSimulator(model, n_threads=1, bat_vibration=False) as windows:
+    with TBallSimulator(
+        model, n_threads=1, bat_vibration=False, tracking=SCRIPTED_TRACKING
+    ) as windows:
         a = windows.simulate(*swing).outcomes[0]
     everywhere = world.build_model()
     everywhere.opt.timestep /= IMPACT_SUBSTEPS
     # the controller still runs at the world's step: the targets sampled at the coarse grid
-    with TBallSimulator(everywhere, n_threads=1, impact_substeps=1) as fine:
+    with TBallSimulator(
+        everywhere, n_threads=1, impact_substeps=1, tracking=SCRIPTED_TRACKING
+    ) as fine:
         t, q, qd = swing
         b = fine.simulate(t, q, qd).outcomes[0]
     assert a.hit and b.hit

@@ -39,7 +39,7 @@ def planned(model):
 def _check_contact(geometry, cfg: SwingDemoConfig) -> None:
     assert geometry is not None
     assert 5.0 <= geometry.attack_angle_deg <= 15.0
-    assert 0.015 <= geometry.undercut_m <= 0.03
+    assert 0.015 - 1e-9 <= geometry.undercut_m <= 0.03 + 1e-9  # the band, to rounding
     assert geometry.from_barrel_end_m == pytest.approx(C.SWEET_SPOT_FROM_BARREL_END_M, abs=5e-3)
     assert geometry.speed_mps == pytest.approx(cfg.contact_speed_mps, rel=0.02)
     assert abs(geometry.direction_deg) < 15.0  # towards the field, fair

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _learn_swing_standin import D_MAX, make, make_scripted_imitation, standin_config  # noqa: E402
+from _learn_swing_standin import D_MAX, make, make_imitation_dir, standin_config  # noqa: E402
 
 from nac_robot.cli import main  # noqa: E402
 from nac_robot.errors import CheckpointError, ConfigError  # noqa: E402
@@ -28,6 +28,7 @@ from nac_robot.swing.loop import run_learning  # noqa: E402
 from nac_robot.swing.records import RunSummary, Stopped  # noqa: E402
 
 STANDIN = Path(__file__).parent / "_learn_swing_standin.py"
+SWINGS = Path(__file__).parent / "data" / "swings"
 
 
 def _run(cfg: LearnSwingConfig, **kw: object) -> dict:
@@ -270,7 +271,7 @@ def test_config_json_roundtrip_and_unknown_key() -> None:
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     root = tmp_path_factory.mktemp("learn_swing_cli")
-    make_scripted_imitation(root / "imitation")
+    make_imitation_dir(root / "imitation")
     args = ["learn-swing", "--episodes", "9", "--batch-size", "3", "--seed", "1",
             "--out-dir", str(root / "run"), "--imitation-dir", str(root / "imitation"),
             "--n-threads", "2", "--no-progress"]  # fmt: skip
@@ -278,32 +279,32 @@ def cli_run(tmp_path_factory: pytest.TempPathFactory) -> dict:
     return {"root": root, "out": root / "run", "args": args}
 
 
-def test_learning_on_the_real_swing_lengthens_the_hit_by_half(tmp_path: Path) -> None:
+def test_learning_on_the_real_swing_lengthens_the_imitation(tmp_path: Path) -> None:
     """Episodic NAC (the batch critic) in the T-ball world itself: four updates of 10 rollouts,
-    from a scripted swing that hits but launches the ball too steeply. Every update's mean
-    policy must score a higher return and fly farther than the start, one of them more than
-    1.6x as far, the learned swing at least 1.4x; a learner that does not ascend (a flipped
-    gradient, a broken step) cannot pass. (The return, not the distance, is what it ascends: a
-    step can trade distance for a penalty avoided, or the reverse, so the distance is not
-    checked at every update.)"""
-    make_scripted_imitation(tmp_path / "imitation", duration_s=0.6)
+    from the imitation (``tests/data/swings/imitation.npz``). Every update's mean policy must
+    score a higher return and fly farther than the start, the learned swing at least 1.15x as
+    far; a learner that does not ascend (a flipped gradient, a broken step) cannot pass. (The
+    return, not the distance, is what it ascends: a step can trade distance for a penalty
+    avoided, or the reverse, so the distance is not checked at every update.)"""
+    imitation = tmp_path / "imitation"
+    imitation.mkdir()
+    shutil.copy(SWINGS / "imitation.npz", imitation / "primitive.npz")
     out = tmp_path / "run"
     args = ["learn-swing", "--episodes", "40", "--batch-size", "10", "--seed", "0",
             "--reuse", "none", "--max-critic-batches", "1", "--ess-floor", "0",
-            "--no-learn-sigma", "--out-dir", str(out),
-            "--imitation-dir", str(tmp_path / "imitation"),
+            "--no-learn-sigma", "--out-dir", str(out), "--imitation-dir", str(imitation),
             "--no-record", "--no-progress"]  # fmt: skip
     assert main(args) == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["updates"] == 4 and s["episodes"] == 40
     start = s["initial_distance_m"]
-    assert start > 5.0 and s["initial_outcome"]["hit"]  # the imitated swing hits
+    assert start > 40.0 and s["initial_outcome"]["hit"]  # the imitated swing hits
     curve = [h["mean_policy_distance_m"] for h in s["history"]][1:] + [s["final_distance_m"]]
     returns = [h["mean_policy_return"] for h in s["history"]][1:] + [s["final_return"]]
     assert all(r > s["initial_return"] for r in returns), (s["initial_return"], returns)
     assert all(d > start for d in curve), (start, curve)
-    # measured (seed 0): 15.5 m -> best 29.3 m, final 25.0 m
-    assert max(curve) > 1.6 * start and s["final_distance_m"] > 1.4 * start, (start, curve)
+    # measured (seed 0): 43.96 m -> 47.2, 48.5, 50.9, final 52.6 m
+    assert s["final_distance_m"] > 1.15 * start, (start, curve)
     assert s["final_outcome"]["hit"] and s["final_outcome"]["valid"]
 
 

@@ -16,7 +16,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from _learn_swing_standin import make_scripted_imitation  # noqa: E402
+from _learn_swing_standin import make_imitation_dir  # noqa: E402
 
 from nac_robot.cli import main  # noqa: E402
 from nac_robot.errors import InvalidInputError  # noqa: E402
@@ -29,7 +29,7 @@ from nac_robot.swing.replay import replay_episode, replay_final, replay_update  
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("replay")
-    make_scripted_imitation(root / "imitation")
+    make_imitation_dir(root / "imitation")
     out = root / "run"
     assert main(["learn-swing", "--episodes", "4", "--batch-size", "2", "--seed", "5",
                  "--out-dir", str(out), "--imitation-dir", str(root / "imitation"),

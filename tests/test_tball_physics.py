@@ -23,7 +23,13 @@ from nac_robot.tball.probes import (
     no_air,
     quadratic_drag_landing,
 )
-from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, hold_pose, min_jerk_swing
+from nac_robot.tball.scripted import (
+    ABOVE_AIM,
+    HIT_AIM,
+    SCRIPTED_TRACKING,
+    hold_pose,
+    min_jerk_swing,
+)
 from nac_robot.tball.simulator import TBallSimulator
 
 G = C.GRAVITY_MPS2
@@ -32,7 +38,7 @@ AREA = np.pi * C.BALL_RADIUS_M**2
 
 @pytest.fixture(scope="module")
 def sim() -> TBallSimulator:
-    s = TBallSimulator(n_threads=2)
+    s = TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING)
     yield s
     s.close()
 
@@ -40,7 +46,9 @@ def sim() -> TBallSimulator:
 # ---- the ball at rest -----------------------------------------------------------------------
 def test_ball_stays_on_the_tee_for_3_s_with_the_arm_at_ready(sim):
     t, q = hold_pose(C.READY_POSE_RAD, 3.0)
-    batch = TBallSimulator(n_threads=1, post_swing_s=0.0).simulate(t, q, record_every=40)
+    batch = TBallSimulator(n_threads=1, post_swing_s=0.0, tracking=SCRIPTED_TRACKING).simulate(
+        t, q, record_every=40
+    )
     o = batch.outcomes[0]
     assert o.valid and not o.hit and not o.landed and not o.tee_or_ground_contact
     ball = batch.qpos[0, :, -7:-4]

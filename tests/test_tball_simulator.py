@@ -14,13 +14,13 @@ import pytest
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball import SwingOutcome, TBallSimulator, world
 from nac_robot.tball import constants as C
-from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, min_jerk_swing
+from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, SCRIPTED_TRACKING, min_jerk_swing
 from nac_robot.tball.stepping import python_rollout, shared_state_indices
 
 
 @pytest.fixture(scope="module")
 def sim() -> TBallSimulator:
-    s = TBallSimulator(n_threads=2)
+    s = TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING)
     yield s
     s.close()
 
@@ -57,7 +57,7 @@ def test_deterministic_across_calls_threads_and_batch_splits(sim, batch_inputs):
     t, q, qd = batch_inputs
     ref = sim.simulate(t, q, qd).outcomes
     again = sim.simulate(t, q, qd).outcomes
-    with TBallSimulator(n_threads=1, max_batch=2) as one:
+    with TBallSimulator(n_threads=1, max_batch=2, tracking=SCRIPTED_TRACKING) as one:
         split = one.simulate(t, q, qd).outcomes
     alone = [sim.simulate(t, q[b], qd[b]).outcomes[0] for b in range(3)]
     for outs in (again, split, alone):
@@ -67,8 +67,8 @@ def test_deterministic_across_calls_threads_and_batch_splits(sim, batch_inputs):
 def test_ball_only_flight_lands_where_the_full_model_lands(batch_inputs):
     t, q, qd = batch_inputs
     with (
-        TBallSimulator(n_threads=2, flight="mujoco") as fast,
-        TBallSimulator(n_threads=2, flight="full") as full,
+        TBallSimulator(n_threads=2, flight="mujoco", tracking=SCRIPTED_TRACKING) as fast,
+        TBallSimulator(n_threads=2, flight="full", tracking=SCRIPTED_TRACKING) as full,
     ):
         a, b = fast.simulate(t, q[:2], qd[:2]), full.simulate(t, q[:2], qd[:2])
     for x, y in zip(a.outcomes, b.outcomes, strict=True):
@@ -85,7 +85,7 @@ def test_the_flights_share_the_swing_and_the_launch(batch_inputs):
     t, q, qd = batch_inputs
     out = {}
     for flight in ("ode", "mujoco", "full"):
-        with TBallSimulator(n_threads=2, flight=flight) as s:
+        with TBallSimulator(n_threads=2, flight=flight, tracking=SCRIPTED_TRACKING) as s:
             out[flight] = s.simulate(t, q[:2], qd[:2]).outcomes
     for ode, muj, full in zip(out["ode"], out["mujoco"], out["full"], strict=True):
         assert (ode.flight_model, muj.flight_model, full.flight_model) == (
@@ -113,7 +113,7 @@ def test_unstable_episode_is_flagged_and_does_not_spoil_the_batch(batch_inputs, 
     model = world.build_model()
     model.jnt_actfrclimited[:] = 0
     model.actuator_forcelimited[:] = 0
-    with TBallSimulator(model, n_threads=2) as wild:
+    with TBallSimulator(model, n_threads=2, tracking=SCRIPTED_TRACKING) as wild:
         bad_qd = qd.copy()
         bad_qd[1] = qd_bad
         out = wild.simulate(t, q, bad_qd).outcomes
@@ -148,7 +148,7 @@ def test_recording(sim, batch_inputs):
     after = rec.time_s > o.launch_time_s
     assert after.any() and not after.all()
     ball = rec.qpos[0][:, bq : bq + 3]
-    with TBallSimulator(n_threads=2, flight="mujoco") as muj:
+    with TBallSimulator(n_threads=2, flight="mujoco", tracking=SCRIPTED_TRACKING) as muj:
         muj_rec = muj.simulate(t, q, qd, record_every=20)
     np.testing.assert_array_equal(muj_rec.qpos[0][~after], rec.qpos[0][~after])
     np.testing.assert_array_equal(muj_rec.qpos[2], rec.qpos[2])  # the miss: MuJoCo's ball

@@ -8,7 +8,7 @@ import pytest
 
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball import world
-from nac_robot.tball.scripted import min_jerk_swing
+from nac_robot.tball.scripted import SCRIPTED_TRACKING, min_jerk_swing
 from nac_robot.tball.simulator import TBallSimulator
 from nac_robot.tball.tee_contact import classify_tee_contact
 
@@ -80,8 +80,10 @@ def test_simulator_reports_strikes_and_later_touches_of_real_swings():
         (0.3, (0.22, 0.1, 0.0, 0.0)),
     ]
     with (
-        TBallSimulator(n_threads=2) as sim,
-        TBallSimulator(world.build_model(robot_tee_collisions=False), n_threads=2) as free,
+        TBallSimulator(n_threads=2, tracking=SCRIPTED_TRACKING) as sim,
+        TBallSimulator(
+            world.build_model(robot_tee_collisions=False), n_threads=2, tracking=SCRIPTED_TRACKING
+        ) as free,
     ):
         out = [sim.simulate(*min_jerk_swing(d, aim)).outcomes[0] for d, aim in cases]
         ref = [free.simulate(*min_jerk_swing(d, aim)).outcomes[0] for d, aim in cases]

@@ -8,6 +8,7 @@ The swing set: low scripted swings whose barrel passes through the tee post arou
 grid of min-jerk swings below the level hit) and two swings learned by PoWER (``nac-robot
 compare``, seeds 0 and 1, each run's best mean policy; ``tests/data/learned_tee_strike_swings.npz``)
 on an earlier rigid tee post; in this world their bats clip the cup after the first contact.
+All are servo targets aimed for the drives' PD law, and simulated with it (``SCRIPTED_TRACKING``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import pytest
 from nac_robot.tball import world
 from nac_robot.tball.impact_stepping import step_model
 from nac_robot.tball.probes import DRIBBLE_M
-from nac_robot.tball.scripted import low_swing_batches
+from nac_robot.tball.scripted import SCRIPTED_TRACKING, low_swing_batches
 from nac_robot.tball.simulator import TBallSimulator
 
 DATA = Path(__file__).parent / "data" / "learned_tee_strike_swings.npz"
@@ -42,7 +43,7 @@ def with_and_without_tee():
         ("tee", world.build_model()),
         ("free", world.build_model(robot_tee_collisions=False)),
     ):
-        with TBallSimulator(model, n_threads=2) as sim:
+        with TBallSimulator(model, n_threads=2, tracking=SCRIPTED_TRACKING) as sim:
             res[name] = [o for t, q, qd in _batches() for o in sim.simulate(t, q, qd).outcomes]
     return res["tee"], res["free"]
 
@@ -92,7 +93,7 @@ def test_a_touch_of_the_tee_after_the_first_contact_changes_the_carry_by_under_1
 def _first_contact_states(model, t, q, qd):
     """For each swing: the state two steps before the first bat-ball contact and the controls
     from there on (None for a miss)."""
-    sim = TBallSimulator(model, n_threads=1)
+    sim = TBallSimulator(model, n_threads=1, tracking=SCRIPTED_TRACKING)
     n = int(np.ceil((t[-1] + sim.post_swing_s) / sim.dt))
     ctrl, _ = sim.control_sequence(t, q, qd, n)
     init = sim.initial_states(q[:, 0])

@@ -18,10 +18,10 @@ SWING = """
 import json, pathlib, sys
 import nac_robot
 from nac_robot.tball import TBallSimulator, constants
-from nac_robot.tball.scripted import min_jerk_swing
+from nac_robot.tball.scripted import SCRIPTED_TRACKING, min_jerk_swing
 
 t, q, qd = min_jerk_swing()
-with TBallSimulator(n_threads=1) as sim:
+with TBallSimulator(n_threads=1, tracking=SCRIPTED_TRACKING) as sim:
     o = sim.simulate(t, q, qd).outcomes[0]
 print(json.dumps({"package": nac_robot.__file__, "scene": str(constants.SCENE_XML),
                   "hit": o.hit, "distance_m": o.distance_m}))

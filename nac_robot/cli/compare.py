@@ -34,7 +34,7 @@ class CompareArgs(CompareConfig):
 
     def config(self) -> CompareConfig:
         """The comparison's settings, the overrides parsed (and checked) from ``set``."""
-        values = {f.name: getattr(self, f.name) for f in fields(CompareConfig)}
+        values: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(CompareConfig)}
         return CompareConfig(**values | {"overrides": parse_overrides(self.set)})
 
 

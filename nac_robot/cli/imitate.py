@@ -81,7 +81,12 @@ def run(args: ImitateArgs) -> int:
             f"{contact['speed_mps']:.1f} m/s"
         )
     print(f"DMP fit RMSE     max over joints {summary.dmp_fit_rmse_rad['max']:.2e} rad")
-    print(f"tracking RMSE    {summary.tracking_rmse_rad['all']:.3f} rad (desired - executed)")
+    track = summary.tracking_rmse_rad
+    print(
+        f"tracking RMSE    {track['to_contact_max']:.4f} rad to contact (worst joint), "
+        f"{track['all']:.3f} rad with the ball's impact after; sweet spot "
+        f"{100 * track['sweet_spot_error_at_contact_m']:.2f} cm off the plan at contact"
+    )
     print(
         f"swing            hit={summary.hit}  distance {summary.distance_m:.2f} m  launch "
         f"{fmt(summary.launch_speed_mps, '.1f')} m/s at {fmt(summary.launch_angle_deg, '.1f')} deg"

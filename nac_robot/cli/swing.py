@@ -19,7 +19,7 @@ import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import tyro
@@ -40,6 +40,9 @@ class SwingArgs:
     """Also write the outcome as JSON to this file."""
     n_threads: int = 1
     """Rollout threads; 0 uses every core."""
+    tracking: Literal["computed_torque", "pd"] = "computed_torque"
+    """How the drives track the targets: PD plus the arm's inverse dynamics along them, or the PD
+    law alone (:mod:`nac_robot.tball.targets`)."""
 
     def __post_init__(self) -> None:
         if self.n_threads < 0:
@@ -116,8 +119,8 @@ def format_outcome(outcome: dict[str, Any]) -> str:
 def run(args: SwingArgs) -> int:
     """Simulate the trajectory of ``args`` and print its outcome; returns the exit code."""
     t, q, qd = load_trajectory(args.traj)
-    with TBallSimulator(n_threads=args.n_threads or None) as sim:
-        t, q3, qd3 = sim.validate(t, q, qd)  # one-line errors for NaN, time, joint limits
+    with TBallSimulator(n_threads=args.n_threads or None, tracking=args.tracking) as sim:
+        t, q3, qd3, _ = sim.validate(t, q, qd)  # one-line errors for NaN, time, joint limits
         outcome = sim.simulate(t, q3, qd3).outcomes[0].to_dict()
     print(f"swing {args.traj} ({t.shape[0]} samples, {t[-1]:.3f} s):")
     print(format_outcome(outcome))

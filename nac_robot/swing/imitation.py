@@ -29,7 +29,12 @@ from nac_robot.storage import jsonable, read_json, write_json
 from nac_robot.storage.json_io import JSON
 from nac_robot.swing.demonstration import Demonstration, load_demonstration
 from nac_robot.swing.ik import IKResult, IKSettings, solve_ik
-from nac_robot.swing.kinetic_chain import SwingDemoConfig, contact_geometry, default_demonstration
+from nac_robot.swing.kinetic_chain import (
+    ContactGeometry,
+    SwingDemoConfig,
+    contact_geometry,
+    default_demonstration,
+)
 from nac_robot.swing.plan_torques import PlanTorques, plan_torques
 from nac_robot.swing.plots import COLORS, plot_imitation
 from nac_robot.swing.recording import VIEW_CAMERA, ball_flight
@@ -53,9 +58,11 @@ class ImitationConfig:
 
     demo: SwingDemoConfig = field(default_factory=SwingDemoConfig)
     """The generated demonstration (used when no demonstration file is given)."""
-    n_basis: int = 10
-    """Gaussian basis functions per joint of the primitive: 7 x 10 = 70 weights for the learner
-    (the README compares the fit of 10, 15 and 20)."""
+    n_basis: int = 15
+    """Gaussian basis functions per joint of the primitive: 7 x 15 = 105 weights for the learner.
+    Fewer cannot follow the kinetic chain's accelerations: with 10 the primitive asks the wrist-yaw
+    drive for 1.5x its peak torque where the demonstration asks 0.83x (the README compares 10, 15
+    and 20)."""
     dmp_dt_s: float = 0.002
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
     velocity_limits_radps: tuple[float, ...] = (12.0, 12.0, 15.0, 15.0, 20.0, 20.0, 20.0)
@@ -102,6 +109,7 @@ class ImitationSummary(NamedTuple):
     ik_orientation_error_deg: dict[str, float]
     plan_torques: dict[str, JSON]
     planned_contact: dict[str, JSON] | None
+    contact_on_barrel: dict[str, JSON]
     dmp_fit_rmse_rad: dict[str, JSON]
     tracking_rmse_rad: dict[str, JSON]
     distance_m: float
@@ -116,6 +124,11 @@ class ImitationSummary(NamedTuple):
         return jsonable(self._asdict())  # type: ignore[no-any-return]
 
 
+def _rms(lag: np.ndarray) -> np.ndarray:
+    """RMS per joint of (N, 7) errors (zeros if N = 0). # (7,)"""
+    return np.sqrt(np.mean(lag**2, axis=0)) if lag.shape[0] else np.zeros(lag.shape[1])
+
+
 def _per_joint(values: np.ndarray) -> dict[str, float]:
     return {name.split("/")[-1]: float(v) for name, v in zip(ARM_JOINTS, values, strict=True)}
 
@@ -123,10 +136,17 @@ def _per_joint(values: np.ndarray) -> dict[str, float]:
 def sweet_spot_path(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
     """Sweet-spot positions in the world frame [m] ``(N, 3)`` by forward kinematics of full
     ``qpos`` rows or of arm joint angles [rad] (the rest at ``qpos0``) ``(N, nq|7)``."""
+    return sweet_spot_frames(model, qpos)[0]
+
+
+def sweet_spot_frames(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sweet-spot positions ``(N, 3)`` [m] and site frames ``(N, 3, 3)`` (x: the bat's axis) in the
+    world frame, as :func:`sweet_spot_path`."""
     data = mujoco.MjData(model)
     site = model.site(SWEET_SPOT_SITE).id
     qadr = np.array([model.joint(name).qposadr[0] for name in ARM_JOINTS])
-    out = np.empty((qpos.shape[0], 3))
+    pos = np.empty((qpos.shape[0], 3))
+    rot = np.empty((qpos.shape[0], 3, 3))
     for i, row in enumerate(np.asarray(qpos, dtype=float)):
         if row.shape[0] == model.nq:
             data.qpos[:] = row
@@ -134,8 +154,9 @@ def sweet_spot_path(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
             data.qpos[:] = model.qpos0
             data.qpos[qadr] = row
         mujoco.mj_kinematics(model, data)
-        out[i] = data.site_xpos[site]
-    return out
+        pos[i] = data.site_xpos[site]
+        rot[i] = data.site_xmat[site].reshape(3, 3)
+    return pos, rot
 
 
 class _Run(NamedTuple):
@@ -147,6 +168,8 @@ class _Run(NamedTuple):
     batch: SwingBatch
     executed: np.ndarray  # (N, 3) the executed sweet-spot path [m]
     paths: dict[str, str]  # the files written
+    model: mujoco.MjModel  # the world it ran in
+    contacts: dict[str, ContactGeometry | None]  # the DMP's and the executed swing's contact
 
 
 class _Stages:
@@ -198,9 +221,13 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
         batch = sim.simulate(
             fit.t_s, fit.q_rad[None], fit.qd_radps[None], record_every=cfg.record_every
         )
-        executed = sweet_spot_path(model, batch.qpos[0])  # (N, 3)
+        executed, executed_rot = sweet_spot_frames(model, batch.qpos[0])  # (N, 3), (N, 3, 3)
     with stages("outputs"):
-        dmp_path = sweet_spot_path(model, fit.q_rad)
+        dmp_path, dmp_rot = sweet_spot_frames(model, fit.q_rad)
+        contacts = {
+            "DMP": contact_geometry(fit.t_s, dmp_path, dmp_rot),
+            "executed": contact_geometry(batch.time_s, executed, executed_rot),
+        }
         figure_path = plot_imitation(
             out / "imitation.png",
             demo=demo,
@@ -209,6 +236,7 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
             batch=batch,
             dmp_path=dmp_path,
             executed=executed,
+            contacts=contacts,
         )
         paths = (demo.position_m, ik.position_m, dmp_path, executed)
         recording_path = _record(out / "imitation.rrd", model, batch, paths)
@@ -218,7 +246,7 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
         "figure": str(figure_path),
         "recording": str(recording_path),
     }
-    return _Run(ik, torques, fit, batch, executed, files)
+    return _Run(ik, torques, fit, batch, executed, files, model, contacts)
 
 
 def _check_deliverable(torques: PlanTorques, allow: bool) -> None:
@@ -303,6 +331,12 @@ def _summary(
     ik, fit, batch = run.ik, run.fit, run.batch
     outcome = batch.outcomes[0]
     lag = batch.q_des_rad[0] - batch.q_arm_rad[0]  # (N, 7) desired - executed [rad]
+    # the ball's impulse knocks the bat back at contact: the tracking up to it, and after
+    first = outcome.launch_time_s - outcome.contact_duration_s if outcome.hit else math.inf
+    before = batch.time_s < (first if math.isfinite(first) else math.inf)
+    lag_before, lag_after = lag[before], lag[~before]
+    k_contact = max(int(np.count_nonzero(before)) - 1, 0)  # the last record before contact
+    planned_at = sweet_spot_path(run.model, batch.q_des_rad[0][k_contact : k_contact + 1])[0]
     to_ball = run.executed - BALL_REST_POSITION_M
     i_close = int(np.argmin(np.linalg.norm(to_ball, axis=1)))
     fit_fraction = fit.rmse_rad / np.maximum(fit.motion_range_rad, 1e-12)
@@ -314,6 +348,9 @@ def _summary(
         **ik.error_summary(),
         plan_torques=run.torques.to_dict(),  # type: ignore[arg-type]
         planned_contact=None if planned is None else planned._asdict(),
+        contact_on_barrel={
+            name: None if c is None else c._asdict() for name, c in run.contacts.items()
+        },
         dmp_fit_rmse_rad={
             "per_joint": _per_joint(fit.rmse_rad),
             "max": float(fit.rmse_rad.max()),
@@ -324,6 +361,14 @@ def _summary(
             "per_joint": _per_joint(lag_rms),
             "all": float(np.sqrt(np.mean(lag**2))),
             "max_abs_per_joint": _per_joint(np.abs(lag).max(axis=0)),
+            "to_contact_per_joint": _per_joint(_rms(lag_before)),
+            "to_contact_max": float(_rms(lag_before).max()),
+            "after_contact_per_joint": _per_joint(_rms(lag_after)),
+            "first_contact_s": first if math.isfinite(first) else None,
+            "sweet_spot_error_at_contact_m": float(
+                np.linalg.norm(run.executed[k_contact] - planned_at)
+            ),
+            "tracking": "computed torque (PD + the arm's inverse dynamics along the plan)",
         },
         distance_m=float(outcome.distance_m),
         hit=bool(outcome.hit),

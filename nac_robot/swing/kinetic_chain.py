@@ -81,20 +81,22 @@ class SwingDemoConfig:
     """Speed of the sweet spot at contact [m/s]. Good adult hitters reach 30-31 m/s (Welch et al.
     1995; Escamilla et al. 2009); this arm's drives deliver the default (summary.json's
     ``plan_torques`` says by how much)."""
-    attack_angle_deg: float = 10.0
+    attack_angle_deg: float = 12.0
     """Angle of the sweet spot's velocity above the horizontal at contact [deg]; a choice inside
     the 5-15 deg of good hitters' upward swings."""
-    undercut_m: float = 0.0225
-    """Height of the ball's centre above the bat's axis at contact [m]; a choice in 1.5-3 cm,
-    enough to give the ball backspin without popping it up."""
+    undercut_m: float = 0.03
+    """Height of the ball's centre above the bat's axis at contact [m]; a choice at the top of
+    1.5-3 cm: at this bat speed the most backspin and lift without popping the ball up (the
+    README's imitation section compares 2.25, 2.5 and 3 cm)."""
     duration_s: float = 0.9
     """Swing duration from rest to rest [s]."""
     contact_time_s: float = 0.45
     """Time of bat-ball contact from the start [s], in (0, duration_s): the turn's time."""
     elbow_time_s: float = 0.4
     """The elbow extends during this time before contact [s] (it starts after the turn)."""
-    release_time_s: float = 0.25
-    """The wrist releases during this time before contact [s] (it starts last)."""
+    release_time_s: float = 0.3
+    """The wrist releases during this time before contact [s] (it starts last); a choice: 0.25
+    asks the wrist-yaw drive for 0.93 of its peak torque, 0.3 for 0.83."""
     elbow_start_rad: float = 1.2
     """Elbow flexion at the start [rad]: the lead arm bent, the hands near the body (a choice)."""
     elbow_contact_rad: float = 0.15

@@ -1,16 +1,10 @@
 """Can the drives deliver a planned swing? Inverse dynamics along the IK's joint path.
 
 The joint path ``q(t)`` of the inverse kinematics, with its velocities and accelerations by
-finite differences, is run through MuJoCo's inverse dynamics (``mj_inverse``) with constraints
-and contacts off (the arm and the bat alone, the ball and the tee left out):
-
-.. math::
-
-    \\tau(t) = M(q)\\,\\ddot q + c(q, \\dot q) - \\tau_{passive}(q, \\dot q)
-
-the joint torque the drives must deliver: inertia (armature included), Coriolis and centrifugal
-terms, gravity, and the transmission's viscous damping. Each joint's drive is then checked
-against the two limits of its envelope (:mod:`nac_robot.tball.drives`):
+finite differences, is run through the arm's inverse dynamics
+(:class:`~nac_robot.tball.inverse_dynamics.ArmInverseDynamics`: ``mj_inverse``, the arm and the
+bat alone): the joint torque the drives must deliver, gravity included. Each joint's drive is
+then checked against the two limits of its envelope (:mod:`nac_robot.tball.drives`):
 
 * the **peak torque** (current limit, ``actuatorfrcrange``), ``|tau| <= tau_peak``. Gravity
   counts here: ``assets/arm.xml`` routes the gravity compensation through the actuators
@@ -33,6 +27,7 @@ import numpy as np
 from nac_robot.errors import InvalidInputError
 from nac_robot.tball.constants import ARM_JOINTS
 from nac_robot.tball.drives import Drives
+from nac_robot.tball.inverse_dynamics import ArmInverseDynamics
 
 
 class PlanTorques(NamedTuple):
@@ -124,24 +119,9 @@ def plan_torques(model: mujoco.MjModel, t_s: np.ndarray, q_rad: np.ndarray) -> P
         raise InvalidInputError("plan_torques: time must be strictly increasing")
     qvel = np.gradient(q, t, axis=0, edge_order=2)
     qacc = np.gradient(qvel, t, axis=0, edge_order=2)
-    m = _arm_only(model)
-    data = mujoco.MjData(m)
-    joints = [m.joint(name) for name in ARM_JOINTS]
-    qadr = np.array([j.qposadr[0] for j in joints])
-    dadr = np.array([j.dofadr[0] for j in joints])
-    tau = np.empty_like(q)
-    grav = np.empty_like(q)
-    for k in range(t.shape[0]):
-        data.qpos[:] = m.qpos0
-        data.qpos[qadr] = q[k]
-        data.qvel[:] = 0.0
-        data.qvel[dadr] = qvel[k]
-        data.qacc[:] = 0.0
-        data.qacc[dadr] = qacc[k]
-        mujoco.mj_inverse(m, data)
-        tau[k] = data.qfrc_inverse[dadr]
-        grav[k] = data.qfrc_gravcomp[dadr]
-    drives = Drives.from_model(m)
+    inverse = ArmInverseDynamics(model)
+    tau, grav = inverse(q, qvel, qacc)
+    drives = Drives.from_model(inverse.model)
     peak = np.abs(tau) / drives.peak_torque_nm  # (T, 7)
     envelope = _envelope_ratio(tau - grav, qvel, drives)
     larger = np.maximum(peak, envelope)
@@ -155,14 +135,6 @@ def plan_torques(model: mujoco.MjModel, t_s: np.ndarray, q_rad: np.ndarray) -> P
         envelope_ratio=envelope.max(axis=0),
         peak_time_s=t[np.argmax(larger, axis=0)],
     )
-
-
-def _arm_only(model: mujoco.MjModel) -> mujoco.MjModel:
-    """A copy of ``model`` with constraints (contacts, joint limits) off: the arm and the bat
-    alone, as the drives see them."""
-    out = model.__copy__()
-    out.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
-    return out
 
 
 __all__ = ["PlanTorques", "plan_torques"]

@@ -9,8 +9,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Rectangle
 
 from nac_robot.primitives import PrimitiveFit
 from nac_robot.storage import atomic_replace, read_json
@@ -19,12 +20,15 @@ from nac_robot.tball.constants import (
     ARM_JOINTS,
     BALL_RADIUS_M,
     BALL_REST_POSITION_M,
+    BAT_BARREL_RADIUS_M,
     SHOULDER_POSITION_M,
+    SWEET_SPOT_FROM_BARREL_END_M,
 )
 
 if TYPE_CHECKING:
     from nac_robot.swing.demonstration import Demonstration
     from nac_robot.swing.ik import IKResult
+    from nac_robot.swing.kinetic_chain import ContactGeometry
     from nac_robot.tball import SwingBatch
 
 
@@ -94,6 +98,29 @@ COLORS = {
 }
 
 
+def _plot_barrel_contact(ax: Axes, contacts: dict[str, ContactGeometry | None]) -> None:
+    """The barrel's last 30 cm seen from the ball's side, to scale, with the ball where each swing
+    first meets it: its centre along the axis from the barrel end, and its height above the bat's
+    axis (the undercut that gives backspin)."""
+    r_bat, r_ball = BAT_BARREL_RADIUS_M * 100, BALL_RADIUS_M * 100
+    ax.add_patch(Rectangle((0.0, -r_bat), 30.0, 2 * r_bat, color="0.75", alpha=0.6))
+    ax.axvline(SWEET_SPOT_FROM_BARREL_END_M * 100, color="k", lw=0.8, ls=":")
+    ax.text(SWEET_SPOT_FROM_BARREL_END_M * 100, -r_bat - 0.6, "sweet spot", ha="center",
+            va="top", fontsize=8)  # fmt: skip
+    for name, c in contacts.items():
+        if c is None:
+            continue
+        x, z = c.from_barrel_end_m * 100, c.undercut_m * 100
+        ax.add_patch(Circle((x, z), r_ball, fill=False, color=COLORS[name], lw=1.5))
+        ax.plot(x, z, "o", color=COLORS[name], ms=4,
+                label=f"{name}: {x:.1f} cm, {z:.1f} cm above, {c.speed_mps:.1f} m/s")  # fmt: skip
+    ax.set(xlim=(30.0, -2.0), ylim=(-r_bat - 3.0, r_bat + r_ball + 4.0),
+           xlabel="from the barrel end [cm]", ylabel="height above the axis [cm]",
+           title="first contact on the barrel")  # fmt: skip
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7, loc="upper left")
+
+
 def plot_imitation(
     path: Path,
     *,
@@ -103,8 +130,10 @@ def plot_imitation(
     batch: SwingBatch,
     dmp_path: np.ndarray,
     executed: np.ndarray,
+    contacts: dict[str, ContactGeometry | None] | None = None,
 ) -> Path:
-    """Demonstration vs IK vs DMP vs executed: sweet spot (top view, height, speed), 7 joints."""
+    """Demonstration vs IK vs DMP vs executed: sweet spot (top view, height, speed), 7 joints,
+    and where the DMP's and the executed swing's bat first meet the ball on the barrel."""
     t_exec = batch.time_s
     paths = {
         "demonstration": (demo.t_s, demo.position_m),
@@ -159,7 +188,7 @@ def plot_imitation(
         ax.plot(t_exec, q_exec, color=COLORS["executed"], lw=1.3, label="executed")
         ax.set(title=name.split("/")[-1], xlabel="t [s]", ylabel="q [rad]")
     joint_axes[0].legend(fontsize=8)
-    joint_axes[-1].axis("off")
+    _plot_barrel_contact(joint_axes[-1], contacts or {})
     fig.suptitle("Imitation: demonstration -> mink IK -> DMP -> executed in the T-ball world")
     save_figure(fig, path, dpi=90)
     return path

@@ -4,6 +4,11 @@ A swing is a minimum-jerk joint path from a cocked ready pose through a point ne
 pose (the midpoint of the path, where the speed peaks) to the mirrored follow-through. The offsets
 ``aim`` compensate the servo lag and the centrifugal lift of a fast swing so that the bat meets
 the ball (found by a small search over the sweet spot's path in the simulator).
+
+They are probes of the world (its contact, tee, flight), aimed for the drives' PD law alone:
+simulate them with ``TBallSimulator(tracking=SCRIPTED_TRACKING)``. At 0.3 s a swing asks far more
+than the drives give (a fifth of its (step, joint) pairs saturate), so no feed-forward could make
+the arm follow it; under computed torque the same targets meet the ball elsewhere.
 """
 
 from __future__ import annotations
@@ -11,6 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from nac_robot.tball import constants as C
+
+SCRIPTED_TRACKING = "pd"
+"""How the drives track the scripted swings: the PD law they were aimed for (module docstring)."""
 
 READY = np.array(C.READY_POSE_RAD)
 READY[3] = 0.15  # elbow, so that the mirrored follow-through stays inside the elbow's range

@@ -3,9 +3,10 @@
 An episode has up to three phases. The MuJoCo phases run natively in ``mujoco.rollout`` on a
 precomputed control sequence (:mod:`~nac_robot.tball.targets`), never a Python loop per step:
 
-1. **Swing** (full model: arm + bat + ball + tee): the position servos track the targets on the
-   time grid ``t_s``, then hold the last target for ``post_swing_s`` more seconds
-   (:mod:`~nac_robot.tball.readouts`).
+1. **Swing** (full model: arm + bat + ball + tee): the drives track the targets on the time grid
+   ``t_s`` by computed torque, PD on the error plus the arm's inverse dynamics along the targets
+   (:mod:`~nac_robot.tball.inverse_dynamics`; ``tracking="pd"``: the PD law alone), then hold the
+   last target for ``post_swing_s`` more seconds (:mod:`~nac_robot.tball.readouts`).
 2. **Continuation** (full model, servos holding the last target): a ball still within the arm's
    reach (a dribble, a ball falling off the tee) goes on in chunks until it is out of reach
    (``flight="ode"``) or lands (:mod:`~nac_robot.tball.continuation`).
@@ -72,6 +73,7 @@ from nac_robot.tball.impact_stepping import (
     step_with_impacts,
     wood_bat_restitution,
 )
+from nac_robot.tball.inverse_dynamics import ArmInverseDynamics
 from nac_robot.tball.launch import SECOND_CONTACT_GAP_S
 from nac_robot.tball.outcome import SwingBatch, SwingOutcome
 from nac_robot.tball.readouts import (
@@ -99,6 +101,9 @@ _CTRL_SPEC = mujoco.mjtState.mjSTATE_CTRL
 FLIGHTS = ("ode", "mujoco", "full")
 """The ways :class:`TBallSimulator` can simulate the ball's flight (module docstring)."""
 
+TRACKING = ("computed_torque", "pd")
+"""How the drives track the targets (module docstring, :mod:`~nac_robot.tball.targets`)."""
+
 
 class _Lane(NamedTuple):
     """A rollout object stepping on the calling thread, and its own ``MjData`` of each model."""
@@ -107,6 +112,7 @@ class _Lane(NamedTuple):
     datas: list[mujoco.MjData]  # [full model]
     fine_datas: list[mujoco.MjData]  # [the full model's fine-step twin]
     flight_datas: list[mujoco.MjData]  # [ball-only flight model]
+    inverse: ArmInverseDynamics  # the feed-forward's own MjData
 
 
 class TBallSimulator:
@@ -128,6 +134,8 @@ class TBallSimulator:
             step (the bat-ball contact then under-resolved: for comparisons only).
         bat_vibration: the wood bat's vibration loss at each bat-ball separation
             (:func:`~nac_robot.tball.impact_stepping.wood_bat_restitution`); False: a rigid bat.
+        tracking: ``"computed_torque"`` (PD plus the inverse-dynamics feed-forward along the
+            targets) or ``"pd"`` (the PD law alone).
     """
 
     def __init__(
@@ -142,6 +150,7 @@ class TBallSimulator:
         max_batch: int = 64,
         impact_substeps: int = IMPACT_SUBSTEPS,
         bat_vibration: bool = True,
+        tracking: str = "computed_torque",
     ) -> None:
         if n_threads is not None and n_threads < 1:
             raise InvalidInputError(f"n_threads must be >= 1, got {n_threads}")
@@ -151,6 +160,9 @@ class TBallSimulator:
             raise InvalidInputError(f"time_limit_s must be > 0 [s], got {time_limit_s}")
         if flight not in FLIGHTS:
             raise InvalidInputError(f"flight must be one of {FLIGHTS}, got {flight!r}")
+        if tracking not in TRACKING:
+            raise InvalidInputError(f"tracking must be one of {TRACKING}, got {tracking!r}")
+        self.tracking = tracking
         if int(impact_substeps) != impact_substeps or impact_substeps < 1:
             raise InvalidInputError(
                 f"impact_substeps must be an integer >= 1, got {impact_substeps}"
@@ -194,6 +206,7 @@ class TBallSimulator:
                 datas=[mujoco.MjData(self.model)],
                 fine_datas=[mujoco.MjData(fine_model)],
                 flight_datas=[mujoco.MjData(self.flight_model)],
+                inverse=ArmInverseDynamics(self.model),
             )
             for _ in range(self.n_threads)
         ]
@@ -237,22 +250,44 @@ class TBallSimulator:
 
     # -- input checks ------------------------------------------------------------------------
     def validate(
-        self, t_s: np.ndarray, q_des_rad: np.ndarray, qd_des_radps: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Checked float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)`` of the targets
-        (:func:`~nac_robot.tball.targets.checked_targets`)."""
+        self,
+        t_s: np.ndarray,
+        q_des_rad: np.ndarray,
+        qd_des_radps: np.ndarray | None,
+        qdd_des_radps2: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Checked float64 copies ``t (T,)``, ``q``, ``qd``, ``qdd`` (each (B, T, 7)) of the
+        targets (:func:`~nac_robot.tball.targets.checked_targets`)."""
         limits = {"post_swing_s": self.post_swing_s, "time_limit_s": self.time_limit_s}
-        return checked_targets(t_s, q_des_rad, qd_des_radps, **limits)
+        return checked_targets(
+            t_s, q_des_rad, qd_des_radps, qdd_des_radps2=qdd_des_radps2, **limits
+        )
 
     # -- building blocks ---------------------------------------------------------------------
     def control_sequence(
-        self, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_steps: int
+        self,
+        t: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+        n_steps: int,
+        qdd: np.ndarray | None = None,
+        *,
+        lane: _Lane | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(ctrl (B, n_steps, nu), q_des_at_steps (B, n_steps, 7))`` for ``n_steps`` physics
         steps (:func:`~nac_robot.tball.targets.servo_controls`, spread over the model's
-        actuators by :meth:`~nac_robot.tball.drives.Drives.controls`)."""
+        actuators by :meth:`~nac_robot.tball.drives.Drives.controls`) from checked targets
+        (:meth:`validate`; ``qdd`` None: ``np.gradient(qd, t)``). Computed-torque tracking adds
+        the feed-forward of the arm's inverse dynamics along ``q, qd, qdd``, computed with
+        ``lane``'s own ``MjData`` (default: the first lane's; one lane per thread)."""
         t_steps = np.arange(n_steps) * self.dt
-        servo, q_k = servo_controls(t, q, qd, t_steps, self.drives.kv_over_kp_s)
+        ff = None
+        if self.tracking == "computed_torque":
+            if qdd is None:
+                qdd = np.gradient(qd, t, axis=1)
+            inverse = (lane or self._lanes[0]).inverse
+            ff = inverse(q, qd, qdd).feedforward_nm / self.drives.kp_nm_per_rad
+        servo, q_k = servo_controls(t, q, qd, t_steps, self.drives.kv_over_kp_s, ff_over_kp=ff)
         return self.drives.controls(servo), q_k
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray | None = None) -> np.ndarray:
@@ -330,6 +365,8 @@ class TBallSimulator:
         qd_des_radps: np.ndarray | None = None,
         record_every: int = 0,
         backend: str = "rollout",
+        *,
+        qdd_des_radps2: np.ndarray | None = None,
     ) -> SwingBatch:
         """Simulate a batch of swings: one :class:`SwingOutcome` per episode.
 
@@ -338,6 +375,8 @@ class TBallSimulator:
             q_des_rad: (B, T, 7) (or (T, 7)) desired joint angles [rad], within the joint limits;
                 the arm starts at rest at ``q_des_rad[:, 0]``.
             qd_des_radps: (B, T, 7) desired joint velocities [rad/s]; default ``np.gradient``.
+            qdd_des_radps2: (B, T, 7) desired joint accelerations [rad/s^2], for the
+                computed-torque feed-forward; default ``np.gradient`` of the velocities.
             record_every: if > 0, keep every ``record_every``-th state of the swing phase.
             backend: ``"rollout"`` (native, threaded) or ``"python"`` (plain mj_step loop).
         """
@@ -345,7 +384,7 @@ class TBallSimulator:
             raise InvalidInputError(f"backend must be 'rollout' or 'python', got {backend!r}")
         if record_every < 0:
             raise InvalidInputError(f"record_every must be >= 0, got {record_every}")
-        t, q, qd = self.validate(t_s, q_des_rad, qd_des_radps)
+        t, q, qd, qdd = self.validate(t_s, q_des_rad, qd_des_radps, qdd_des_radps2)
         n_swing = int(math.ceil((t[-1] + self.post_swing_s) / self.dt - 1e-9))
         # each max_batch episodes split in one part per lane (an episode's outcome does not
         # depend on its batch); more, smaller parts only add numpy calls per episode
@@ -364,6 +403,7 @@ class TBallSimulator:
                     t,
                     q[ab[0] : ab[1]],
                     qd[ab[0] : ab[1]],
+                    qdd[ab[0] : ab[1]],
                     n_swing=n_swing,
                     record_every=record_every,
                     backend=backend,
@@ -385,6 +425,7 @@ class TBallSimulator:
         t: np.ndarray,
         q: np.ndarray,
         qd: np.ndarray,
+        qdd: np.ndarray,
         *,
         n_swing: int,
         record_every: int,
@@ -392,7 +433,7 @@ class TBallSimulator:
         lane: _Lane,
     ) -> Part:
         """All phases of one part of a batch on one lane: outcomes, records, step counts."""
-        ctrl, q_at_steps = self.control_sequence(t, q, qd, n_swing)
+        ctrl, q_at_steps = self.control_sequence(t, q, qd, n_swing, qdd, lane=lane)
         init = self._initial_states(q[:, 0], None, lane.datas[0])
         rollout: PhaseRollout = functools.partial(self._step, backend=backend, lane=lane)
 

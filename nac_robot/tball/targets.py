@@ -1,10 +1,12 @@
 """The servo targets of a batch of swings: their checks, and the control at every physics step.
 
-Servo law. Each joint has a MuJoCo ``<position kp kv>`` actuator, force
-``kp (u - q) - kv qdot`` [N m], clamped (with gravity compensation) to the joint's torque limit.
-Feeding the control ``u = q_des + (kv / kp) qd_des`` makes it exactly the PD tracking law
-``kp (q_des - q) + kv (qd_des - qdot)``: desired velocities enter without a second actuator, and
-the implicit integrator still treats the ``kv`` damping implicitly (stable at high gains).
+Servo law. Each joint's drive is a MuJoCo position actuator, force ``kp (u - q) - kv qdot``
+[N m] within the drive's envelope (:mod:`~nac_robot.tball.drives`). Feeding the control
+``u = q_des + (kv / kp) qd_des + tau_ff / kp`` makes it exactly the computed-torque tracking law
+``kp (q_des - q) + kv (qd_des - qdot) + tau_ff`` (:mod:`~nac_robot.tball.inverse_dynamics`; with
+``tau_ff = 0`` the plain PD law): desired velocities and the feed-forward torque enter without a
+second actuator, and the implicit integrator still treats the ``kv`` damping implicitly (stable at
+high gains).
 """
 
 from __future__ import annotations
@@ -23,17 +25,20 @@ def checked_targets(
     *,
     post_swing_s: float,
     time_limit_s: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    qdd_des_radps2: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Check and convert a batch's targets; raise :class:`InvalidInputError` saying what is wrong.
 
     Args:
         t_s: Strictly increasing time grid [s], ``t_s[0] >= 0``. # (T,)
         q_des_rad: Desired joint angles [rad] within the joint limits. # (B, T, 7) or (T, 7)
         qd_des_radps: Desired joint velocities [rad/s], or None for ``np.gradient(q, t)``.
+        qdd_des_radps2: Desired joint accelerations [rad/s^2], or None for
+            ``np.gradient(qd, t)``.
         post_swing_s: How long the last target is held after the grid [s].
         time_limit_s: The episode's time limit [s]; the swing must end before it.
 
-    Returns float64 copies ``t (T,)``, ``q (B, T, 7)``, ``qd (B, T, 7)``.
+    Returns float64 copies ``t (T,)``, ``q``, ``qd``, ``qdd`` (each (B, T, 7)).
     """
     t = np.asarray(t_s, dtype=float)
     q = np.asarray(q_des_rad, dtype=float)
@@ -74,20 +79,25 @@ def checked_targets(
             f"joint target outside its limits: episode {b}, sample {k}, joint "
             f"{C.ARM_JOINTS[j]} = {q[b, k, j]:.4f} rad, allowed [{lo[j]}, {hi[j]}] rad"
         )
-    if qd_des_radps is None:
-        qd = np.gradient(q, t, axis=1)
-    else:
-        qd = np.asarray(qd_des_radps, dtype=float)
-        if qd.ndim == 2:
-            qd = qd[None]
-        if qd.shape != q.shape:
-            raise InvalidInputError(
-                f"desired velocities qd must have the shape of q {q.shape}, got "
-                f"{np.shape(qd_des_radps)}"
-            )
-        if not np.all(np.isfinite(qd)):
-            raise InvalidInputError("desired velocities qd contain NaN or inf")
-    return t, q, qd
+    qd = _derivative(qd_des_radps, q, t, "velocities qd")
+    qdd = _derivative(qdd_des_radps2, qd, t, "accelerations qdd")
+    return t, q, qd, qdd
+
+
+def _derivative(given: np.ndarray | None, of: np.ndarray, t: np.ndarray, name: str) -> np.ndarray:
+    """``given`` checked against the shape of ``of`` (B, T, 7), or ``np.gradient(of, t)``."""
+    if given is None:
+        return np.gradient(of, t, axis=1)
+    out = np.asarray(given, dtype=float)
+    if out.ndim == 2:
+        out = out[None]
+    if out.shape != of.shape:
+        raise InvalidInputError(
+            f"desired {name} must have the shape of q {of.shape}, got {np.shape(given)}"
+        )
+    if not np.all(np.isfinite(out)):
+        raise InvalidInputError(f"desired {name} contain NaN or inf")
+    return out
 
 
 def control_warnings(ctrl: np.ndarray) -> list[list[str]]:
@@ -102,22 +112,31 @@ def control_warnings(ctrl: np.ndarray) -> list[list[str]]:
 
 
 def servo_controls(
-    t: np.ndarray, q: np.ndarray, qd: np.ndarray, t_steps: np.ndarray, kv_over_kp: np.ndarray
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    t_steps: np.ndarray,
+    kv_over_kp: np.ndarray,
+    *,
+    ff_over_kp: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The servo controls (B, n, 7) at the physics steps ``t_steps`` (n,) [s], and the desired
     angles (B, n, 7) [rad] there, from targets ``q`` [rad], ``qd`` [rad/s] (B, T, 7) on the grid
-    ``t`` (T,) [s] and each servo's ``kv / kp`` (7,) [s].
+    ``t`` (T,) [s], each servo's ``kv / kp`` (7,) [s] and the feed-forward torques over ``kp``
+    ``ff_over_kp`` (B, T, 7) [rad] (None: none, the PD law).
 
-    Step k applies ``u = q_des(t_k) + (kv/kp) qd_des(t_k)``, the targets linearly interpolated
-    on the grid; before ``t[0]`` the first and after ``t[-1]`` the last target is held with zero
-    desired velocity.
+    Step k applies ``u = q_des(t_k) + (kv/kp) qd_des(t_k) + tau_ff(t_k)/kp``, the targets linearly
+    interpolated on the grid; before ``t[0]`` the first and after ``t[-1]`` the last target is
+    held with zero desired velocity and feed-forward.
     """
     i, w = interp_weights(t, t_steps)
     w = w[None, :, None]
     q_k = (1 - w) * q[:, i] + w * q[:, i + 1]
     inside = ((t_steps >= t[0]) & (t_steps <= t[-1]))[None, :, None]
-    qd_k = np.where(inside, (1 - w) * qd[:, i] + w * qd[:, i + 1], 0.0)
-    return q_k + kv_over_kp * qd_k, q_k
+    u = q_k + kv_over_kp * np.where(inside, (1 - w) * qd[:, i] + w * qd[:, i + 1], 0.0)
+    if ff_over_kp is not None:
+        u += np.where(inside, (1 - w) * ff_over_kp[:, i] + w * ff_over_kp[:, i + 1], 0.0)
+    return u, q_k
 
 
 def interp_weights(t_grid: np.ndarray, t_query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
