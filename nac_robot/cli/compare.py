@@ -35,7 +35,8 @@ class CompareArgs(CompareConfig):
     def config(self) -> CompareConfig:
         """The comparison's settings, the overrides parsed (and checked) from ``set``."""
         values: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(CompareConfig)}
-        return CompareConfig(**values | {"overrides": parse_overrides(self.set)})
+        values["overrides"] = parse_overrides(self.set)
+        return CompareConfig(**values)
 
 
 def parse(argv: Sequence[str], prog: str = "nac-robot compare") -> CompareConfig:
