@@ -16,6 +16,9 @@ _BATCH_CRITIC = {"learn_sigma": False, "reuse": "none", "max_critic_batches": 1,
 """Episodic NAC's batch critic: fixed exploration, each fresh batch regressed alone, then a step."""
 
 ROWS: dict[str, tuple[str, dict[str, Any]]] = {
+    # learn-swing's own episodic NAC, every setting its default (ENACSettings): per-step
+    # exploration with learned sigmas, the reweighted memory, a KL-sized step per batch
+    "enac": ("enac", {}),
     # learn-swing's per-step exploration with the batch critic
     "enac_step": (
         "enac",

@@ -98,6 +98,16 @@ COLORS = {
 }
 
 
+def _rms_to_contact(batch: SwingBatch) -> float:
+    """The worst joint's RMS tracking error [rad] of episode 0 up to its first bat-ball contact
+    (the whole swing for a miss)."""
+    o = batch.outcomes[0]
+    end = o.launch_time_s - o.contact_duration_s if o.hit else np.inf
+    end = end if np.isfinite(end) else np.inf  # a contact not resolved finely: the whole swing
+    lag = (batch.q_des_rad[0] - batch.q_arm_rad[0])[batch.time_s < end]
+    return float(np.sqrt(np.mean(lag**2, axis=0)).max()) if lag.size else 0.0
+
+
 def _plot_barrel_contact(ax: Axes, contacts: dict[str, ContactGeometry | None]) -> None:
     """The barrel's last 30 cm seen from the ball's side, to scale, with the ball where each swing
     first meets it: its centre along the axis from the barrel end, and its height above the bat's
@@ -113,7 +123,7 @@ def _plot_barrel_contact(ax: Axes, contacts: dict[str, ContactGeometry | None]) 
         x, z = c.from_barrel_end_m * 100, c.undercut_m * 100
         ax.add_patch(Circle((x, z), r_ball, fill=False, color=COLORS[name], lw=1.5))
         ax.plot(x, z, "o", color=COLORS[name], ms=4,
-                label=f"{name}: {x:.1f} cm, {z:.1f} cm above, {c.speed_mps:.1f} m/s")  # fmt: skip
+                label=f"{name}: {x:.1f} cm from the end, {z:.1f} cm above")  # fmt: skip
     ax.set(xlim=(30.0, -2.0), ylim=(-r_bat - 3.0, r_bat + r_ball + 4.0),
            xlabel="from the barrel end [cm]", ylabel="height above the axis [cm]",
            title="first contact on the barrel")  # fmt: skip
@@ -172,10 +182,13 @@ def plot_imitation(
         f"                   RMS {err['ik_position_error_mm']['rms']:.3f} mm",
         f"IK orientation error: max {err['ik_orientation_error_deg']['max']:.4f} deg",
         f"DMP fit RMSE (max joint): {fit.rmse_rad.max():.2e} rad",
-        f"tracking RMSE: {np.sqrt(np.mean(lag**2)):.3f} rad",
+        f"tracking RMSE to contact: {_rms_to_contact(batch):.4f} rad",
+        f"  (worst joint); all: {np.sqrt(np.mean(lag**2)):.3f} rad",
         f"hit: {o.hit}   distance: {o.distance_m:.2f} m",
         f"launch: {o.launch_speed_mps:.1f} m/s at {o.launch_angle_deg:.1f} deg",
         f"peak sweet-spot speed: {o.peak_sweet_spot_speed_mps:.1f} m/s",
+        f"at contact: {o.sweet_spot_speed_at_contact_mps:.1f} m/s,",
+        f"  {100 * o.impact_from_barrel_end_m:.1f} cm from the barrel end",
     ]
     ax_note.axis("off")
     text_style = {"va": "top", "family": "monospace", "fontsize": 9}
