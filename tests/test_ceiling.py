@@ -17,8 +17,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "experiments" / "ceiling.py"
 RESULT = ROOT / "experiments" / "results" / "ceiling.json"
-LEARNED_CARRY_M = 62.13
-"""The farthest of learn-swing's default runs on seeds 0-4 (the README's table: 54.75-62.13 m):
+LEARNED_CARRY_M = 67.66
+"""The farthest of learn-swing's default runs on seeds 0-4 (the README's table: 62.78-67.66 m):
 the ceiling is no ceiling if a learner's final swing beats it."""
 FIELDS = (
     "carry_m", "distance_m", "sweet_spot_speed_at_contact_mps", "peak_sweet_spot_speed_mps",

@@ -115,7 +115,9 @@ BAT_BARREL_RADIUS_M = 0.033
 TOP_SWEET_SPOT_SPEED_MPS = 37.55
 """The largest sweet-spot speed any swing of servo targets reaches [m/s]."""
 TOP_SWEET_SPOT_SPEED_AT_CONTACT_MPS = 31.82
-"""The largest sweet-spot speed at the first bat-ball contact of a swing that hits [m/s]."""
+"""The largest sweet-spot speed at the first bat-ball contact of a swing that hits [m/s], as
+``experiments/arm_limits.py`` searched it (a twelfth of its full budget): a lower bound, which
+the ceiling's longer search (``experiments/results/ceiling.json``) passes with 33.3 m/s."""
 
 # --- scene -------------------------------------------------------------------------------------
 GROUND_GEOM = "ground"
