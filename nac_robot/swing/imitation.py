@@ -61,8 +61,8 @@ class ImitationConfig:
     n_basis: int = 15
     """Gaussian basis functions per joint of the primitive: 7 x 15 = 105 weights for the learner.
     Fewer cannot follow the kinetic chain's accelerations: with 10 the primitive asks the wrist-yaw
-    drive for 1.5x its peak torque where the demonstration asks 0.83x (the README compares 10, 15
-    and 20)."""
+    drive for 1.5x its peak torque where the demonstration asks 0.82x (the README's imitation
+    section measures both)."""
     dmp_dt_s: float = 0.002
     """Integration step of the primitive [s] (500 Hz, the demonstration's rate)."""
     velocity_limits_radps: tuple[float, ...] = (12.0, 12.0, 15.0, 15.0, 20.0, 20.0, 20.0)

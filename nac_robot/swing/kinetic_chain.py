@@ -77,17 +77,18 @@ class SwingDemoConfig:
     choice for this arm (its drives are weaker than a batter's body), its field says so.
     """
 
-    contact_speed_mps: float = 20.0
+    contact_speed_mps: float = 20.5
     """Speed of the sweet spot at contact [m/s]. Good adult hitters reach 30-31 m/s (Welch et al.
     1995; Escamilla et al. 2009); this arm's drives deliver the default (summary.json's
-    ``plan_torques`` says by how much)."""
-    attack_angle_deg: float = 12.0
+    ``plan_torques`` says by how much), and near 21 m/s the backswing this shape needs reaches
+    the shoulder's yaw limit."""
+    attack_angle_deg: float = 14.0
     """Angle of the sweet spot's velocity above the horizontal at contact [deg]; a choice inside
     the 5-15 deg of good hitters' upward swings."""
     undercut_m: float = 0.03
     """Height of the ball's centre above the bat's axis at contact [m]; a choice at the top of
-    1.5-3 cm: at this bat speed the most backspin and lift without popping the ball up (the
-    README's imitation section compares 2.25, 2.5 and 3 cm)."""
+    1.5-3 cm: at this bat speed the most backspin and lift (the README's imitation section
+    compares 2.25, 2.5 and 3 cm)."""
     duration_s: float = 0.9
     """Swing duration from rest to rest [s]."""
     contact_time_s: float = 0.45
