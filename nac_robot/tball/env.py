@@ -5,7 +5,10 @@ subclass with named read-outs of the world) and :class:`HitTask` (episode start,
 reward, termination), joined by :func:`load` into a ``dm_control.rl.control.Environment``.
 
 * Action (7,): the servo position targets [rad] of the 7 joints, clipped to the joint limits,
-  for the drives' PD servos (:mod:`~nac_robot.tball.drives`; without desired velocities).
+  for the drives' servos (:mod:`~nac_robot.tball.drives`), held over the control step. A held
+  target has no desired velocity or acceleration, and gravity is compensated by the actuators,
+  so the simulator's computed-torque law (:mod:`~nac_robot.tball.inverse_dynamics`) of such a
+  target is this PD law: the same controller.
 * Observation: ``arm_qpos`` (7,) [rad], ``arm_qvel`` (7,) [rad/s], ``ball_position`` (3,) [m],
   ``ball_velocity`` (3,) [m/s], ``sweet_spot_position`` (3,) [m], ``sweet_spot_velocity`` (3,)
   [m/s], ``ball_landed`` (1,) (1.0 once the ball has touched the ground).
