@@ -10,14 +10,11 @@ functions (nothing in the package is changed to be profiled), each phase of an u
   world's step (swing phase and continuation), the fine steps around impacts, the ball-only
   model, and the aerodynamics ODE of the flights;
 * ``learner``: ``ask`` and ``tell`` of the learner (noise, critic, step);
-* ``records``: the per-update JSON records;
+* ``checkpoint`` and ``records``: the checkpoint and the per-update JSON records;
+* ``recording``: building and writing the update's rerun part (every episode, the mean policy,
+  the diagnostics), and merging the parts;
 * ``plots``: the learning curve;
-* ``other``: the rest of the wall time (the loop's bookkeeping, progress output, and the wait
-  for the writer thread when it is the slower);
-* on the writer thread, overlapped with the next update's simulation (``nac_robot.swing.loop``):
-  ``recording``, building and writing the update's rerun part (every episode, the mean policy,
-  the diagnostics; the final merge too), and ``checkpoint``. Their time is work done beside
-  the critical path, not wall time added to it.
+* ``other``: the rest of the wall time (the loop's bookkeeping, progress output).
 
 Prints a table (seconds over the run, per update, share of the wall time) and writes it to
 ``--out`` as JSON. Usage::
@@ -50,8 +47,7 @@ from nac_robot.tball import simulator
 
 _TOTALS: dict[str, float] = defaultdict(float)
 _LOCK = threading.Lock()
-TOP_LEVEL = ("targets", "simulate", "learner", "records", "plots")
-WRITER = ("recording", "checkpoint")
+TOP_LEVEL = ("targets", "simulate", "learner", "checkpoint", "records", "recording", "plots")
 IN_SIMULATE = ("rollout_full", "rollout_fine", "rollout_ball_only", "flight_ode")
 
 
@@ -94,7 +90,7 @@ def _instrument() -> None:
 
     simulator.TBallSimulator._rollout = rollout  # type: ignore[method-assign]
     _patch(simulator, "fly_from_launches", "flight_ode")
-    _patch(loop, "save_checkpoint", "checkpoint")
+    _patch(loop, "_checkpoint", "checkpoint")
     _patch(loop, "write_json", "records")
     _patch(loop, "plot_learning_curve", "plots")
     _patch(RecordingPartsSink, "open", "recording")
@@ -139,20 +135,10 @@ def main() -> int:
     print(f"  {'phase':28s} {'total [s]':>9s} {'per update':>10s} {'of wall':>8s}")
     for k, v in top.items():
         print(f"  {k:28s} {v:9.2f} {v / n:10.3f} {v / wall:8.1%}")
-    print("  on the writer thread, beside the critical path:")
-    writer = {k: totals.get(k, 0.0) for k in WRITER}
-    for k, v in writer.items():
-        print(f"    {k:26s} {v:9.2f} {v / n:10.3f} {v / wall:8.1%}")
     print("  of simulate, summed over the simulation lanes:")
     for k, v in inner.items():
         print(f"    {k:26s} {v:9.2f} {v / n:10.3f}")
-    result = {
-        "updates": n,
-        "wall_s": wall,
-        "phases_s": top,
-        "writer_thread_s": writer,
-        "simulate_lanes_s": inner,
-    }
+    result = {"updates": n, "wall_s": wall, "phases_s": top, "simulate_lanes_s": inner}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"  written to {args.out}")

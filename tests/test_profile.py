@@ -24,17 +24,14 @@ def test_profile_accounts_for_every_phase_of_the_wall_time(tmp_path):
     )  # fmt: skip
     r = json.loads(out.read_text())
     phases = r["phases_s"]
-    assert set(phases) == {"targets", "simulate", "learner", "records", "plots", "other"}
+    assert set(phases) == {"targets", "simulate", "learner", "checkpoint", "records",
+                           "recording", "plots", "other"}  # fmt: skip
     assert all(v >= 0.0 for v in phases.values())
-    # the timed phases of the loop's thread never add up to more than the wall time (they do
-    # not nest)
+    # the timed phases never add up to more than the wall time (they do not nest)
     assert sum(phases.values()) == pytest.approx(r["wall_s"], rel=1e-6)
     assert phases["other"] < 0.5 * r["wall_s"]
-    for k in ("simulate", "learner", "targets"):
+    for k in ("simulate", "learner", "recording", "targets"):
         assert phases[k] > 0.0, k
-    # the writer thread's work, beside them
-    assert set(r["writer_thread_s"]) == {"recording", "checkpoint"}
-    assert all(v > 0.0 for v in r["writer_thread_s"].values())
     assert r["simulate_lanes_s"]["rollout_full"] > 0.0
     assert r["simulate_lanes_s"]["rollout_fine"] > 0.0  # the hits' impacts
 

@@ -8,13 +8,6 @@ The recording (:class:`RecordingSink`) gets, per update, every exploration episo
 policy (simulated in the same batch, without exploration) and the learner's figures
 (:func:`update_diagnostics`); after the last update, the final policy.
 
-Off the critical path: an update's recording part and then its checkpoint are written by one
-writer thread while the next update simulates. The checkpoint of update ``u`` is on disk only
-once its part is complete, and the loop waits for update ``u``'s writes before it hands over
-update ``u + 1``'s: a kill at any point leaves complete parts up to the checkpointed update
-(later ones are discarded on resume), and the resumed run redoes at most the update whose
-checkpoint was not yet written.
-
 Layout of the output folder (default ``runs/learn-swing/``)::
 
     config.json, checkpoint.npz   the configuration and its fingerprint; learner state + history
@@ -35,12 +28,11 @@ import math
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import NamedTuple, Protocol
+from typing import Protocol
 
 import numpy as np
 from tqdm import tqdm
@@ -175,15 +167,7 @@ def run_learning(
     n_updates = config.n_updates
     t0 = time.perf_counter()
     wall_before = state.wall_seconds
-    pending: list[Future[None]] = []
-
-    def settle() -> None:
-        """Wait for the writes of the update handed over last (and raise what they raised)."""
-        while pending:
-            pending.pop().result()
-
     with (
-        ThreadPoolExecutor(1, thread_name_prefix="learn-swing-writer") as writer,
         _stop_on_interrupt() as interrupted,
         tqdm(
             total=n_updates,
@@ -195,30 +179,18 @@ def run_learning(
         ) as bar,
     ):
         bar.set_postfix(_postfix(state))
-        try:
-            while learner.update < n_updates:
-                if stop_after_updates is not None and learner.update >= stop_after_updates:
-                    settle()
-                    return Stopped(learner.update)
-                state, write_part = _update(config, task, learner, state, recording)
-                state = replace(state, wall_seconds=wall_before + (time.perf_counter() - t0))
-                snapshot = _checkpoint_data(fingerprint, learner, state)
-                settle()  # the previous update's part and checkpoint are on disk
-                pending.append(
-                    writer.submit(_persist, write_part, out / "checkpoint.npz", snapshot)
-                )
-                bar.update(1)
-                bar.set_postfix(_postfix(state))
-                if interrupted.is_set() and learner.update < n_updates:
-                    settle()
-                    if recording is not None:
-                        recording.merge()  # what is done so far, viewable
-                    return Interrupted(learner.update)
-            settle()
-        except BaseException:
-            for future in pending:  # the writes handed over finish; their errors come second
-                future.exception()
-            raise
+        while learner.update < n_updates:
+            if stop_after_updates is not None and learner.update >= stop_after_updates:
+                return Stopped(learner.update)
+            state = _update(config, task, learner, state, recording)
+            state = replace(state, wall_seconds=wall_before + (time.perf_counter() - t0))
+            _checkpoint(out / "checkpoint.npz", fingerprint, learner, state)
+            bar.update(1)
+            bar.set_postfix(_postfix(state))
+            if interrupted.is_set() and learner.update < n_updates:
+                if recording is not None:
+                    recording.merge()  # what is done so far, viewable
+                return Interrupted(learner.update)
     return _finish(
         config,
         task,
@@ -289,9 +261,8 @@ def _update(
     learner: Learner,
     state: RunState,
     recording: RecordingSink | None,
-) -> tuple[RunState, Callable[[], None] | None]:
-    """One update: ask, simulate, tell, and write its records; returns the state after it and
-    the writing of its recording part (None: no recording), for the writer thread."""
+) -> RunState:
+    """One update: ask, simulate, tell, and write its records; returns the state after it."""
     out = config.out_dir
     theta_before = learner.theta  # the full policy (the task's parameters, any learned sigmas)
     proposal = learner.ask()
@@ -330,24 +301,20 @@ def _update(
     record = UpdateRecord.of(
         info, episodes, mean_policy, first + m, step_angle_deg=step_angle, sigmas=sigmas
     )
-    write_part = None
     if recording is not None:
-        sink, diagnostics = recording, update_diagnostics(record)
-
-        def write_part() -> None:
-            part = sink.open(u, list(diagnostics))
-            try:
-                for i, e in enumerate(episodes):
-                    part.episode(e.episode, u, e.rollout, _frames(result, i))
-                part.mean_policy(u, first, mean_policy, _frames(result, m))
-                part.diagnostics(u, first + m, diagnostics)
-            finally:
-                part.close()
-
+        diagnostics = update_diagnostics(record)
+        part = recording.open(u, list(diagnostics))
+        try:
+            for i, e in enumerate(episodes):
+                part.episode(e.episode, u, e.rollout, _frames(result, i))
+            part.mean_policy(u, first, mean_policy, _frames(result, m))
+            part.diagnostics(u, first + m, diagnostics)
+        finally:
+            part.close()
     best = state.best
     for episode, rollout in [*((e.episode, e.rollout) for e in episodes), (None, mean_policy)]:
         best = _better(best, rollout, episode, u)
-    after = replace(
+    return replace(
         state,
         history=(*state.history, record),
         episodes=first + m,
@@ -355,7 +322,6 @@ def _update(
         best=best,
         last_step=last_step,
     )
-    return after, write_part
 
 
 def _step_angle(
@@ -401,33 +367,16 @@ def _better(
     )
 
 
-class _Snapshot(NamedTuple):
-    """What a checkpoint holds, copied when it is taken: the learner's arrays and the rest."""
-
-    fingerprint: str
-    arrays: dict[str, np.ndarray]
-    meta: dict[str, object]
-
-
-def _checkpoint_data(fingerprint: str, learner: Learner, state: RunState) -> _Snapshot:
-    """The learner's state and the run's state now, copied (the writer saves them later)."""
+def _checkpoint(path: Path, fingerprint: str, learner: Learner, state: RunState) -> None:
+    """Save the learner's state and the run's state, atomically."""
     learner_state = learner.state_dict()
-    arrays = {
-        f"learner.{k}": np.array(v, copy=True)
-        for k, v in learner_state.items()
-        if isinstance(v, np.ndarray)
-    }
+    arrays = {f"learner.{k}": v for k, v in learner_state.items() if isinstance(v, np.ndarray)}
     meta_learner = {k: v for k, v in learner_state.items() if not isinstance(v, np.ndarray)}
-    meta = {"learner": jsonable(meta_learner), "run": jsonable(state.to_json())}
-    return _Snapshot(fingerprint, arrays, meta)
-
-
-def _persist(write_part: Callable[[], None] | None, path: Path, snapshot: _Snapshot) -> None:
-    """On the writer thread: an update's recording part, then its checkpoint (atomically)."""
-    if write_part is not None:
-        write_part()
     save_checkpoint(
-        path, fingerprint=snapshot.fingerprint, arrays=snapshot.arrays, meta=snapshot.meta
+        path,
+        fingerprint=fingerprint,
+        arrays=arrays,
+        meta={"learner": jsonable(meta_learner), "run": jsonable(state.to_json())},
     )
 
 
