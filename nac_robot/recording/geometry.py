@@ -33,7 +33,7 @@ class GeomVisual:
     body_id: int
     pos: np.ndarray  # (3,) in the body frame [m]
     quat_wxyz: np.ndarray  # (4,)
-    archetype: rr.AsComponents
+    archetype: rr.AsComponents | None  # None where collect_geoms was asked for entities only
 
 
 class DrawnGeoms(NamedTuple):
@@ -69,17 +69,36 @@ def mesh_vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return normals / np.where(length > 0.0, length, 1.0)
 
 
+_GT = mujoco.mjtGeom
+DRAWN_GEOM_TYPES = frozenset(
+    int(t)
+    for t in (
+        _GT.mjGEOM_PLANE,
+        _GT.mjGEOM_SPHERE,
+        _GT.mjGEOM_ELLIPSOID,
+        _GT.mjGEOM_BOX,
+        _GT.mjGEOM_CAPSULE,
+        _GT.mjGEOM_CYLINDER,
+        _GT.mjGEOM_MESH,
+    )
+)
+"""The MuJoCo geom types :func:`geom_archetype` draws."""
+
+
 def collect_geoms(
     m: mujoco.MjModel,
     body_filter: Collection[str] | Callable[[str], bool] | None,
     groups: set[int],
     plane_half_size_m: float,
+    *,
+    archetypes: bool = True,
 ) -> DrawnGeoms:
     """The geoms to draw and the entity of each body (see the module docstring).
 
     ``body_filter`` names the bodies to draw, or is ``name -> bool`` (None: every body);
     ``groups`` are the geom groups drawn; an infinite plane is drawn ``plane_half_size_m`` [m] wide
-    on each side.
+    on each side. ``archetypes=False`` gives the same geoms and entities without building their
+    shapes (``archetype`` None): for a recording that logs poses only.
     """
     if body_filter is None:
         keep_body: Callable[[str], bool] = lambda _name: True  # noqa: E731
@@ -96,7 +115,7 @@ def collect_geoms(
 
     skipped: list[str] = []
     # Drawn geoms first (group, alpha, a type rerun can draw), then names for their bodies.
-    drawn: list[tuple[int, rr.AsComponents]] = []
+    drawn: list[tuple[int, rr.AsComponents | None]] = []
     for g in range(m.ngeom):
         body = int(m.geom_bodyid[g])
         if not keep_body(m.body(body).name) or int(m.geom_group[g]) not in groups:
@@ -106,8 +125,9 @@ def collect_geoms(
             rgba = material_rgba(m, int(m.geom_matid[g]))
         if rgba[3] <= 0.0:
             continue
-        archetype = geom_archetype(m, g, rgba_u8(rgba), plane_half_size_m)
-        if archetype is None:
+        drawable = int(m.geom_type[g]) in DRAWN_GEOM_TYPES
+        archetype = geom_archetype(m, g, rgba_u8(rgba), plane_half_size_m) if archetypes else None
+        if not drawable:
             skipped.append(m.geom(g).name or f"geom_{g}")
             continue
         drawn.append((g, archetype))
@@ -149,6 +169,8 @@ def geom_archetype(
     m: mujoco.MjModel, g: int, color: np.ndarray, plane_half_size_m: float
 ) -> rr.AsComponents | None:
     """The rerun archetype drawing MuJoCo geom ``g`` in its own frame (MuJoCo: half sizes)."""
+    if int(m.geom_type[g]) not in DRAWN_GEOM_TYPES:
+        return None  # hfield, sdf, flex, ...: not drawn
     size = np.array(m.geom_size[g], dtype=np.float64)
     gt = mujoco.mjtGeom
     # Solid: rerun's default draws capsules as wireframes.

@@ -170,7 +170,13 @@ class EpisodeRecorder:
         self._data = mujoco.MjData(model)
         self._closed = False
 
-        drawn = collect_geoms(model, body_filter, set(opts.geom_groups), opts.plane_half_size_m)
+        drawn = collect_geoms(
+            model,
+            body_filter,
+            set(opts.geom_groups),
+            opts.plane_half_size_m,
+            archetypes=write_static,  # a part without the static geometry needs its entities only
+        )
         self.body_entities: dict[int, str] = drawn.body_entities  # body id -> entity path
         self.skipped_geoms: list[str] = drawn.skipped  # geoms of a type rerun cannot draw
         self.geom_entities: dict[int, str] = {g.geom_id: g.entity for g in drawn.visuals}
@@ -220,6 +226,7 @@ class EpisodeRecorder:
         rec = self._rec
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for g in geoms:
+            assert g.archetype is not None  # collected with archetypes: write_static
             rec.log(g.entity, _transform(g.pos, g.quat_wxyz), static=True)
             rec.log(g.entity, g.archetype, static=True)
         # Bodies welded to the world: one static pose, from the reference configuration.
