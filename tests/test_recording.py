@@ -34,6 +34,7 @@ from nac_robot.recording import (
     serve_instructions,
     verify_recording,
 )
+from nac_robot.recording.geometry import collect_geoms
 from nac_robot.recording.server import serve_web_command
 from nac_robot.tball import constants as C
 from nac_robot.tball.world import build_model
@@ -532,3 +533,15 @@ def test_web_viewer_serves_the_recording_on_loopback_only(tmp_path, model):
         except ProcessLookupError:  # the whole group has already exited
             pass
         proc.wait(timeout=10)
+
+
+def test_entities_without_archetypes_are_the_same_geoms(model):
+    """A part that logs poses only collects the same geoms and entities without their shapes."""
+    full = collect_geoms(model, None, {0, 1, 2}, 30.0)
+    light = collect_geoms(model, None, {0, 1, 2}, 30.0, archetypes=False)
+    assert light.body_entities == full.body_entities and light.skipped == full.skipped
+    assert [(g.entity, g.geom_id, g.body_id) for g in light.visuals] == [
+        (g.entity, g.geom_id, g.body_id) for g in full.visuals
+    ]
+    assert all(g.archetype is not None for g in full.visuals) and full.visuals
+    assert all(g.archetype is None for g in light.visuals)
