@@ -142,8 +142,8 @@ def _to_contact(sim, t, q, qd):
 def test_perturbed_imitations_are_tracked_to_contact(model) -> None:
     """Random exploration episodes about the imitation, per-step noise of 10 rad/s^2 on the
     accelerations and parameter noise of 0.05 rad on the weights: every one is within 0.02 rad RMS
-    of its own plan on every joint up to contact (measured: 0.004-0.011). Their plans ask up to
-    1.4x a drive's peak torque for a few milliseconds; the saturation stays brief."""
+    of its own plan on every joint up to contact (measured: 0.003-0.010). Their plans ask up to
+    1.4x a drive's peak torque for a few milliseconds at the start; the saturation stays brief."""
     dmp = DMP.load(SWINGS / "imitation.npz")
     with TBallSimulator(model, n_threads=2) as sim:
         task = TBallSwingTask(dmp, weights=SwingRewardWeights(), simulator=sim)
@@ -159,8 +159,8 @@ def test_perturbed_imitations_are_tracked_to_contact(model) -> None:
 def test_the_learners_exploration_asks_more_than_the_drives_give(model) -> None:
     """The exception, reported: learn-swing's exploration (per-step noise of 50 rad/s^2, here
     about the imitation) plans torques beyond the drives' limits in every episode (measured
-    2.3-5.4x), so the drives clip the noise and the arm trails such a plan by more than 0.02 rad
-    (0.03-0.08)."""
+    2.5-6.8x), so the drives clip the noise and the arm trails such a plan by more than 0.02 rad
+    (0.03-0.10)."""
     with TBallSimulator(model, n_threads=2) as sim:
         targets = next(iter(exploration_targets(sim, [1.0], per_batch=4)))
         results = _to_contact(sim, *targets)
