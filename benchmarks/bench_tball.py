@@ -37,6 +37,7 @@ from typing import Any
 import mujoco
 import numpy as np
 from bench_physics import landing_errors_m, physics_figures, print_physics  # beside this script
+from learn_swing_share import learn_swing_share  # beside this script
 
 from nac_robot.tball import TBallSimulator, default_n_threads
 from nac_robot.tball import constants as C
@@ -262,7 +263,13 @@ def main() -> int:
     parser.add_argument("--episodes", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=3, help="best of N timings")
     parser.add_argument("--out", type=Path, default=Path("runs/bench/tball.json"))
+    parser.add_argument(
+        "--learn-swing-updates", type=int, default=10,
+        help="updates of the default learn-swing job timed against the limit (0: skip)",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.learn_swing_updates < 0:
+        parser.error(f"--learn-swing-updates must be >= 0, got {args.learn_swing_updates}")
     load_before = os.getloadavg()
     result = _measure(args)
     result |= {
@@ -319,6 +326,18 @@ def main() -> int:
         f"{imp['contact_duration_ms_median']:.2f} ms"
     )
     print_physics(phys)
+    if args.learn_swing_updates:
+        job = learn_swing_share(
+            args.learn_swing_updates, r["full_model"]["wall"], result["cores_available"]
+        )
+        result["learn_swing"] = job
+        on, off = job["recording_on"], job["recording_off"]
+        print(
+            f"  learn-swing, default job, {job['updates']} updates: {on['share_of_limit']:.1%} of "
+            f"the {job['cores']}-core limit with the recording on, {off['share_of_limit']:.1%} "
+            f"off (full-model steps / wall / (cores x raw rate)); recording costs "
+            f"{job['recording_cost']:.2f}x ({on['wall_s']:.1f} s against {off['wall_s']:.1f} s)"
+        )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"  written to {args.out}")

@@ -37,6 +37,8 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
             "1",
             "--out",
             str(out),
+            "--learn-swing-updates",
+            "2",
         ],
         capture_output=True,
         text=True,
@@ -54,3 +56,8 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
     assert figures["ode_over_mujoco"]["2thread_wall"] > 0
     assert figures["ode_landing_error_vs_fine_reference_m"]["max"] < 0.01
     assert all(len(v) >= 1 for v in figures["load_average_at_timings"].values())
+    job = figures["learn_swing"]
+    assert job["updates"] == 2 and job["recording_cost"] > 0
+    for run in (job["recording_on"], job["recording_off"]):
+        # 2 updates of 11 episodes, each at least the swing phase's steps, and a share in (0, 1]
+        assert run["full_model_steps"] >= 22 * 3000 and 0.0 < run["share_of_limit"] <= 1.0
