@@ -125,11 +125,10 @@ def collect_geoms(
             rgba = material_rgba(m, int(m.geom_matid[g]))
         if rgba[3] <= 0.0:
             continue
-        drawable = int(m.geom_type[g]) in DRAWN_GEOM_TYPES
-        archetype = geom_archetype(m, g, rgba_u8(rgba), plane_half_size_m) if archetypes else None
-        if not drawable:
+        if int(m.geom_type[g]) not in DRAWN_GEOM_TYPES:
             skipped.append(m.geom(g).name or f"geom_{g}")
             continue
+        archetype = geom_archetype(m, g, rgba_u8(rgba), plane_half_size_m) if archetypes else None
         drawn.append((g, archetype))
 
     bodies = sorted({int(m.geom_bodyid[g]) for g, _ in drawn} - {0})
