@@ -17,6 +17,7 @@ from nac_robot.swing.reward import SwingRewardWeights
 from nac_robot.swing.task import TBallSwingTask
 from nac_robot.tball import constants as C
 from nac_robot.tball.inverse_dynamics import ArmInverseDynamics
+from nac_robot.tball.outcome import tracking_rms_rad
 from nac_robot.tball.simulator import TBallSimulator
 from nac_robot.tball.world import build_model
 from tests._exploration_swings import SWINGS, exploration_targets
@@ -114,10 +115,12 @@ def test_the_imitated_swing_is_tracked_to_contact_and_hits(model, imitated) -> N
     o = batch.outcomes[0]
     assert o.valid and o.hit and o.fair and not o.tee_strike, o
     assert o.distance_m >= 40.0, o.distance_m
-    first = o.launch_time_s - o.contact_duration_s
-    before = batch.time_s < first
-    rms = np.sqrt(np.mean(lag[0][before] ** 2, axis=0))
+    rms, after = tracking_rms_rad(batch, 0)
     assert rms.max() < 0.02, rms
+    # the split is at the first contact's start: the launch less the contact's duration
+    before = batch.time_s < o.launch_time_s - o.contact_duration_s
+    np.testing.assert_allclose(rms, np.sqrt(np.mean(lag[0][before] ** 2, axis=0)), rtol=1e-12)
+    np.testing.assert_allclose(after, np.sqrt(np.mean(lag[0][~before] ** 2, axis=0)), rtol=1e-12)
     k = int(np.count_nonzero(before)) - 1
     executed = sweet_spot_path(model, batch.qpos[0][k : k + 1])
     planned = sweet_spot_path(model, batch.q_des_rad[0][k : k + 1])
@@ -128,13 +131,11 @@ def _to_contact(sim, t, q, qd):
     """Per episode: the worst joint's RMS tracking error up to the first contact (the whole swing
     for a miss) and the largest ratio of the plan's torques there to the drives' limits."""
     batch = sim.simulate(t, q, qd, record_every=4)
-    lag = batch.q_des_rad - batch.q_arm_rad
     out = []
     for b, o in enumerate(batch.outcomes):
-        first = o.launch_time_s - o.contact_duration_s if o.hit else t[-1]
-        before = batch.time_s < first
-        rms = np.sqrt(np.mean(lag[b][before] ** 2, axis=0)).max()
-        ratio = plan_torques(sim.model, t[t < first], q[b][t < first]).ratio.max()
+        rms = tracking_rms_rad(batch, b)[0].max()
+        plan = t < min(o.first_contact_s, t[-1])
+        ratio = plan_torques(sim.model, t[plan], q[b][plan]).ratio.max()
         out.append((float(rms), float(ratio)))
     return out
 

@@ -49,6 +49,7 @@ from nac_robot.tball.constants import (
     READY_POSE_RAD,
     SWEET_SPOT_SITE,
 )
+from nac_robot.tball.outcome import tracking_rms_rad
 from nac_robot.tball.world import build_model
 
 
@@ -122,11 +123,6 @@ class ImitationSummary(NamedTuple):
     def to_dict(self) -> dict[str, JSON]:
         """JSON-ready (NaN -> None)."""
         return jsonable(self._asdict())  # type: ignore[no-any-return]
-
-
-def _rms(lag: np.ndarray) -> np.ndarray:
-    """RMS per joint of (N, 7) errors (zeros if N = 0). # (7,)"""
-    return np.sqrt(np.mean(lag**2, axis=0)) if lag.shape[0] else np.zeros(lag.shape[1])
 
 
 def _per_joint(values: np.ndarray) -> dict[str, float]:
@@ -224,9 +220,12 @@ def _stages(cfg: ImitationConfig, demo: Demonstration, out: Path, stages: _Stage
         executed, executed_rot = sweet_spot_frames(model, batch.qpos[0])  # (N, 3), (N, 3, 3)
     with stages("outputs"):
         dmp_path, dmp_rot = sweet_spot_frames(model, fit.q_rad)
+        # the executed path up to the first record at or after contact: its velocity there is
+        # the bat's before the ball's impulse, not a difference across it
+        n = int(np.count_nonzero(batch.time_s < batch.outcomes[0].first_contact_s)) + 1
         contacts = {
             "DMP": contact_geometry(fit.t_s, dmp_path, dmp_rot),
-            "executed": contact_geometry(batch.time_s, executed, executed_rot),
+            "executed": contact_geometry(batch.time_s[:n], executed[:n], executed_rot[:n]),
         }
         figure_path = plot_imitation(
             out / "imitation.png",
@@ -332,10 +331,9 @@ def _summary(
     outcome = batch.outcomes[0]
     lag = batch.q_des_rad[0] - batch.q_arm_rad[0]  # (N, 7) desired - executed [rad]
     # the ball's impulse knocks the bat back at contact: the tracking up to it, and after
-    first = outcome.launch_time_s - outcome.contact_duration_s if outcome.hit else math.inf
-    before = batch.time_s < (first if math.isfinite(first) else math.inf)
-    lag_before, lag_after = lag[before], lag[~before]
-    k_contact = max(int(np.count_nonzero(before)) - 1, 0)  # the last record before contact
+    first = outcome.first_contact_s
+    rms_before, rms_after = tracking_rms_rad(batch, 0)
+    k_contact = max(int(np.count_nonzero(batch.time_s < first)) - 1, 0)  # the last record before
     planned_at = sweet_spot_path(run.model, batch.q_des_rad[0][k_contact : k_contact + 1])[0]
     to_ball = run.executed - BALL_REST_POSITION_M
     i_close = int(np.argmin(np.linalg.norm(to_ball, axis=1)))
@@ -361,9 +359,9 @@ def _summary(
             "per_joint": _per_joint(lag_rms),
             "all": float(np.sqrt(np.mean(lag**2))),
             "max_abs_per_joint": _per_joint(np.abs(lag).max(axis=0)),
-            "to_contact_per_joint": _per_joint(_rms(lag_before)),
-            "to_contact_max": float(_rms(lag_before).max()),
-            "after_contact_per_joint": _per_joint(_rms(lag_after)),
+            "to_contact_per_joint": _per_joint(rms_before),
+            "to_contact_max": float(rms_before.max()),
+            "after_contact_per_joint": _per_joint(rms_after),
             "first_contact_s": first if math.isfinite(first) else None,
             "sweet_spot_error_at_contact_m": float(
                 np.linalg.norm(run.executed[k_contact] - planned_at)

@@ -24,6 +24,7 @@ from nac_robot.tball.constants import (
     SHOULDER_POSITION_M,
     SWEET_SPOT_FROM_BARREL_END_M,
 )
+from nac_robot.tball.outcome import tracking_rms_rad
 
 if TYPE_CHECKING:
     from nac_robot.swing.demonstration import Demonstration
@@ -96,16 +97,6 @@ COLORS = {
     "DMP": (0.20, 0.65, 0.25),
     "executed": (0.85, 0.15, 0.15),
 }
-
-
-def _rms_to_contact(batch: SwingBatch) -> float:
-    """The worst joint's RMS tracking error [rad] of episode 0 up to its first bat-ball contact
-    (the whole swing for a miss)."""
-    o = batch.outcomes[0]
-    end = o.launch_time_s - o.contact_duration_s if o.hit else np.inf
-    end = end if np.isfinite(end) else np.inf  # a contact not resolved finely: the whole swing
-    lag = (batch.q_des_rad[0] - batch.q_arm_rad[0])[batch.time_s < end]
-    return float(np.sqrt(np.mean(lag**2, axis=0)).max()) if lag.size else 0.0
 
 
 def _plot_barrel_contact(ax: Axes, contacts: dict[str, ContactGeometry | None]) -> None:
@@ -182,7 +173,7 @@ def plot_imitation(
         f"                   RMS {err['ik_position_error_mm']['rms']:.3f} mm",
         f"IK orientation error: max {err['ik_orientation_error_deg']['max']:.4f} deg",
         f"DMP fit RMSE (max joint): {fit.rmse_rad.max():.2e} rad",
-        f"tracking RMSE to contact: {_rms_to_contact(batch):.4f} rad",
+        f"tracking RMSE to contact: {tracking_rms_rad(batch, 0)[0].max():.4f} rad",
         f"  (worst joint); all: {np.sqrt(np.mean(lag**2)):.3f} rad",
         f"hit: {o.hit}   distance: {o.distance_m:.2f} m",
         f"launch: {o.launch_speed_mps:.1f} m/s at {o.launch_angle_deg:.1f} deg",

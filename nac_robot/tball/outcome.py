@@ -91,6 +91,13 @@ class SwingOutcome(NamedTuple):
     warnings: tuple[str, ...]
     """Simulator warnings (MuJoCo's, and this module's checks), empty if none."""
 
+    @property
+    def first_contact_s(self) -> float:
+        """When the first bat-ball contact began [s]: the launch less that contact's duration (its
+        start when it is the ball's only touch); inf for a miss or a contact not resolved finely."""
+        start = self.launch_time_s - self.contact_duration_s if self.hit else np.inf
+        return float(start) if np.isfinite(start) else np.inf
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: NaN -> None, tuples -> lists (:func:`~nac_robot.storage.jsonable`)."""
         return jsonable(self._asdict())  # type: ignore[no-any-return]
@@ -131,6 +138,19 @@ class SwingBatch:
     def distances_m(self) -> np.ndarray:
         """``distance_m`` of every episode, (B,)."""
         return np.array([o.distance_m for o in self.outcomes])
+
+
+def tracking_rms_rad(batch: SwingBatch, episode: int) -> tuple[np.ndarray, np.ndarray]:
+    """RMS per joint (7,) [rad] of the recorded tracking error ``q_des_rad - q_arm_rad`` of one
+    episode before its first bat-ball contact (:attr:`SwingOutcome.first_contact_s`; the whole
+    swing phase for a miss) and from it on (zeros where no record falls)."""
+    lag = batch.q_des_rad[episode] - batch.q_arm_rad[episode]  # (N, 7)
+    before = batch.time_s < batch.outcomes[episode].first_contact_s
+
+    def rms(rows: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.mean(rows**2, axis=0)) if rows.shape[0] else np.zeros(lag.shape[1])
+
+    return rms(lag[before]), rms(lag[~before])
 
 
 def append_flight(
