@@ -109,14 +109,27 @@ class Plot:
 
 @dataclass(frozen=True)
 class Tab:
-    """A tab beside the joint angles under the stacked plots: one plot, or a grid of them with
-    ``columns`` columns (None: rerun's choice)."""
+    """A tab beside the joint angles under the stacked plots: one plot, a grid of them with
+    ``columns`` columns (None: rerun's choice), or tabs of its own (``tabs``, e.g. a learner's
+    figures by kind, so that each tab holds a few plots a person can read)."""
 
     name: str
-    plots: tuple[Plot, ...]
+    plots: tuple[Plot, ...] = ()
     columns: int | None = None
+    tabs: tuple[Tab, ...] = ()
+    """Tabs inside this one (then ``plots`` is empty)."""
+
+    def __post_init__(self) -> None:
+        if bool(self.plots) == bool(self.tabs):
+            raise InvalidInputError(f"tab {self.name!r} needs either plots or tabs, not both")
+
+    def every_plot(self) -> tuple[Plot, ...]:
+        """Its plots and those of the tabs inside it."""
+        return (*self.plots, *(p for t in self.tabs for p in t.every_plot()))
 
     def container(self) -> rrb.Container | rrb.View:
+        if self.tabs:
+            return rrb.Tabs(*(t.container() for t in self.tabs), name=self.name)
         if len(self.plots) == 1:
             return self.plots[0].view()
         return rrb.Grid(*(p.view() for p in self.plots), name=self.name, grid_columns=self.columns)
@@ -137,7 +150,7 @@ class Layout:
 
     def series(self) -> list[Series]:
         """Every series of every plot (their styles are logged static, once)."""
-        plots = [*self.plots, *(p for t in self.tabs for p in t.plots)]
+        plots = [*self.plots, *(p for t in self.tabs for p in t.every_plot())]
         return [s for p in plots for s in p.series]
 
 
@@ -145,8 +158,9 @@ def blueprint(
     layout: Layout, eye: rrb.EyeControls3D | None, joints_window_s: float | None
 ) -> rrb.Blueprint:
     """The blueprint of ``layout``: the 3D view of ``world`` (three fifths of the width) from
-    ``eye`` (None: rerun frames the scene), the plots beside it, and under them the tabs and one
-    with the joint angles (``joints/*``), which on ``sim_time`` shows ``joints_window_s`` [s]
+    ``eye`` (None: rerun frames the scene), the plots beside it, and under them (as high as 2.2
+    of them, room for two rows of plots at 900 px) the tabs and one with the joint angles
+    (``joints/*``), which on ``sim_time`` shows ``joints_window_s`` [s]
     before the time cursor (None: everything); the other panels collapsed."""
     windows = None
     if joints_window_s is not None:
@@ -156,7 +170,7 @@ def blueprint(
     joints = rrb.TimeSeriesView(origin="joints", name="joint angles [rad]", time_ranges=windows)
     tabs = rrb.Tabs(*(t.container() for t in layout.tabs), joints)
     column: Sequence[rrb.Container | rrb.View] = [*(p.view() for p in layout.plots), tabs]
-    shares = [1.0] * len(layout.plots) + [1.6 if layout.tabs else 1.0]
+    shares = [1.0] * len(layout.plots) + [2.2 if layout.tabs else 1.0]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(
