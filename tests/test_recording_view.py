@@ -29,7 +29,10 @@ from nac_robot.recording import (
 )
 from nac_robot.recording.flight import cut_at_landing, departure, flight_frames
 from nac_robot.recording.geometry import material_rgba
-from nac_robot.swing.recording import VIEW_CAMERA
+from nac_robot.recording.layout import Tab, blueprint
+from nac_robot.swing.loop import update_diagnostics
+from nac_robot.swing.recording import LEARNER, VIEW_CAMERA, learn_swing_layout
+from nac_robot.swing.records import CriticRecord, UpdateRecord
 from nac_robot.tball import constants as C
 from nac_robot.tball.world import build_model
 
@@ -167,6 +170,69 @@ def test_the_blueprint_opens_from_the_camera_with_named_plots(tmp_path, scene) -
     with pytest.raises(InvalidInputError, match="no camera"):
         EpisodeRecorder(tmp_path / "bad.rrd", scene, options=RecorderOptions(layout=Layout(
             view_camera="nope")))  # fmt: skip
+
+
+def _leaf_tabs(tabs: tuple[Tab, ...]) -> list[Tab]:
+    return [leaf for t in tabs for leaf in (_leaf_tabs(t.tabs) if t.tabs else [t])]
+
+
+def _every_figure(condition: float | None = 100.0) -> UpdateRecord:
+    """An update record with every figure a learner can report (a second update: angles too)."""
+    critic = CriticRecord(stepped=True, actor_steps=2, critic_batches=1, ess=9.0,
+                          ess_after_step=8.0, memory_size=20, critic_angle_deg=20.0,
+                          effective_dof=5.0, ridge=0.1)  # fmt: skip
+    return UpdateRecord(update=1, episodes=20, mean_return=1.0, max_return=2.0,
+                        mean_distance_m=10.0, max_distance_m=20.0, hit_fraction=0.5,
+                        mean_policy_return=1.5, mean_policy_distance_m=15.0, J=1.2,
+                        gradient_norm=3.0, step_norm=0.2, kl_step=0.05,
+                        condition_number=condition, regularised=False, step_angle_deg=30.0,
+                        critic=critic, sigma=(50.0, 40.0), duration_sigma=0.1)  # fmt: skip
+
+
+def test_the_learner_figures_are_in_tabs_of_a_few_plots_each() -> None:
+    names = list(update_diagnostics(_every_figure()))
+    layout = learn_swing_layout([*names, "new_figure"], reference=True)
+    (learner,) = (t for t in layout.tabs if t.name == "learner")
+    leaves = _leaf_tabs(learner.tabs)
+    assert len(leaves) >= 4 and all(1 <= len(t.plots) <= 4 for t in leaves), leaves
+    # every figure is drawn: the return's in the return plot, the others in the learner's tabs
+    drawn = {s.entity for s in layout.series()}
+    assert {f"{LEARNER}/{n}" for n in names} | {f"{LEARNER}/new_figure"} <= drawn
+    in_tabs = {s.entity for p in learner.every_plot() for s in p.series}
+    assert f"{LEARNER}/J" not in in_tabs and f"{LEARNER}/new_figure" in in_tabs
+    assert leaves[-1].name == "more"  # a figure no tab names gets a plot of its own
+    # several series share a plot only where they share a unit: the angles, the memory's counts
+    angles = next(p for p in learner.every_plot() if p.title.endswith("[deg]"))
+    assert {s.entity for s in angles.series} == {
+        f"{LEARNER}/step_angle_deg", f"{LEARNER}/critic/critic_angle_deg"}  # fmt: skip
+    blueprint(layout, None, None)  # rerun takes the nested tabs
+
+
+def test_the_first_update_lays_out_the_figures_that_come_later() -> None:
+    """The recording's layout is its first update's: the angles (which need a previous estimate)
+    and the ESS after a step are drawn from it on, and a learner without them gets no tab."""
+    first = update_diagnostics(_every_figure(condition=None))
+    for later in ("step_angle_deg", "critic/critic_angle_deg", "critic/ess_after_step"):
+        first.pop(later)
+    layout = learn_swing_layout(list(first), reference=False)
+    drawn = {s.entity for s in layout.series()}
+    assert f"{LEARNER}/step_angle_deg" in drawn and f"{LEARNER}/critic/ess_after_step" in drawn
+    assert f"{LEARNER}/log10_condition_number" not in drawn  # never finite: no empty plot
+    (learner,) = (t for t in layout.tabs if t.name == "learner")
+    assert "regression" not in [t.name for t in learner.tabs]
+    black_box = learn_swing_layout(["hit_fraction", "J", "step_norm"], reference=False)
+    assert [t.name for t in black_box.tabs[0].tabs] == ["step", "exploration"]
+    assert f"{LEARNER}/step_angle_deg" not in {s.entity for s in black_box.series()}
+    assert [t.name for t in learn_swing_layout(["J"], False).tabs] == ["costs and penalties"]
+
+
+def test_a_tab_holds_plots_or_tabs() -> None:
+    plot = Plot("x [m]", (Series("x", "x"),))
+    with pytest.raises(InvalidInputError, match="either plots or tabs"):
+        Tab("empty")
+    with pytest.raises(InvalidInputError, match="either plots or tabs"):
+        Tab("both", (plot,), tabs=(Tab("inner", (plot,)),))
+    assert Tab("outer", tabs=(Tab("inner", (plot, plot)),)).every_plot() == (plot, plot)
 
 
 def test_capsules_are_drawn_solid(tmp_path, scene) -> None:

@@ -4,6 +4,7 @@ it draws it, the values it plots per episode, and the loop's recording sink (a p
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -39,24 +40,108 @@ IMITATION_DISTANCE = "curves/update/imitation_distance_m"
 LEARNER = "curves/learner"
 
 _BLUE, _GREEN, _GREY, _RED = (70, 100, 200), (30, 130, 60), (120, 120, 120), (200, 60, 50)
-_TITLES = {
-    "kl_step": "step length [nats]",
-    "step_norm": "step length |dtheta|",
-    "gradient_norm": "gradient norm |w|",
-    "log10_condition_number": "regression condition [log10]",
-    "hit_fraction": "hits in the batch",
-    "exploration_sigma": "exploration sigma",
-    "duration_sigma": "exploration sigma of the duration",
-}
+_ORANGE = (220, 130, 30)
 _RETURN_SERIES = {"J": ("J (estimate)", _RED), "mean_policy_return": ("mean policy", _GREEN)}
+_MAX_PLOTS_PER_TAB = 4
+
+
+def _plot(title: str, *series: tuple[str, str, tuple[int, int, int] | None]) -> Plot:
+    """A plot of learner figures (``(name, label, rgb)`` each); a legend only for several."""
+    legend = Corner2D.LeftTop if len(series) > 1 else None
+    return Plot(title, tuple(Series(f"{LEARNER}/{n}", lb, c) for n, lb, c in series), legend=legend)
+
+
+LEARNER_TABS: tuple[Tab, ...] = (
+    Tab(
+        "step",
+        (
+            _plot("step length [nats]", ("kl_step", "KL", None)),
+            _plot("step length |dtheta|", ("step_norm", "|dtheta|", None)),
+            _plot("gradient norm |w|", ("gradient_norm", "|w|", None)),
+            _plot(
+                "Fisher angle [deg]",
+                ("step_angle_deg", "actor's step", _BLUE),
+                ("critic/critic_angle_deg", "critic's estimate", _ORANGE),
+            ),
+        ),
+        columns=2,
+    ),
+    Tab(
+        "critic",
+        (
+            _plot(
+                "critic's memory [rollouts]",
+                ("critic/memory_size", "memory", _GREY),
+                ("critic/ess", "ESS", _BLUE),
+                ("critic/ess_after_step", "ESS after the step", _ORANGE),
+            ),
+            _plot("effective dof of the data", ("critic/effective_dof", "effective dof", None)),
+            _plot(
+                "critic batches, actor steps",
+                ("critic/critic_batches", "batches since the step", _BLUE),
+                ("critic/actor_steps", "actor steps", _GREEN),
+            ),
+            _plot("Fisher ridge lambda", ("critic/ridge", "lambda", None)),
+        ),
+        columns=2,
+    ),
+    Tab(
+        "regression",
+        (_plot("regression condition [log10]", ("log10_condition_number", "log10 cond", None)),),
+    ),
+    Tab(
+        "exploration",
+        (
+            _plot("sigma (mean of the joints)", ("exploration_sigma", "sigma", None)),
+            _plot("sigma of the duration", ("duration_sigma", "sigma", None)),
+            _plot("hits in the batch", ("hit_fraction", "hit fraction", None)),
+        ),
+        columns=2,
+    ),
+)
+"""The learner's figures (:func:`~nac_robot.swing.loop.update_diagnostics`) by kind, a tab of at
+most four plots each, the figures of one unit in one plot; a learn-swing recording shows those of
+its learner (:func:`learner_tabs`)."""
+
+_FOLLOWS = {
+    "step_angle_deg": "kl_step",
+    "critic/critic_angle_deg": "critic/ess",
+    "critic/ess_after_step": "critic/ess",
+}
+"""Figures the first update may lack (an angle needs a previous estimate, the ESS after the step a
+step), each shown wherever the figure it follows is: the layout is the first update's."""
+
+
+def learner_tabs(diagnostics: Sequence[str]) -> tuple[Tab, ...]:
+    """The tabs of :data:`LEARNER_TABS` with the series of ``diagnostics`` (the names of
+    :func:`~nac_robot.swing.loop.update_diagnostics`; with those :data:`_FOLLOWS` says they bring),
+    plots and tabs without one left out; a figure none of them names (e.g. a learner's new one)
+    in a plot of its own, in tabs ``more``, ``more 2``, ... of at most four plots."""
+    names = set(diagnostics)
+    names |= {later for later, first in _FOLLOWS.items() if first in names}
+    tabs, known = [], set(_RETURN_SERIES)
+    for tab in LEARNER_TABS:
+        plots = []
+        for plot in tab.plots:
+            known |= {s.entity.removeprefix(f"{LEARNER}/") for s in plot.series}
+            series = tuple(s for s in plot.series if s.entity.removeprefix(f"{LEARNER}/") in names)
+            if series:
+                plots.append(replace(plot, series=series))
+        if plots:
+            tabs.append(replace(tab, plots=tuple(plots)))
+    other = [_plot(d.replace("_", " "), (d, d, None)) for d in diagnostics if d not in known]
+    for i in range(0, len(other), _MAX_PLOTS_PER_TAB):
+        name = "more" if i == 0 else f"more {i // _MAX_PLOTS_PER_TAB + 1}"
+        tabs.append(Tab(name, tuple(other[i : i + _MAX_PLOTS_PER_TAB]), columns=2))
+    return tuple(tabs)
 
 
 def learn_swing_layout(diagnostics: Sequence[str], reference: bool) -> Layout:
     """What a learn-swing recording opens with: beside the 3D view the distance per episode, the
     mean policy's distance per update (the imitation's as a reference line) and the return (per
-    episode, the learner's estimate J, the mean policy's); under them a tab with a plot per other
-    learner figure and one with the return's costs and penalties; the ``update`` timeline, where
-    the 3D view shows each update's mean policy."""
+    episode, the learner's estimate J, the mean policy's); under them a tab ``learner`` with the
+    learner's other figures in tabs by kind (:func:`learner_tabs`) and one with the return's costs
+    and penalties; the ``update`` timeline, where the 3D view shows each update's mean policy."""
     mean = [Series(MEAN_POLICY_DISTANCE, "mean policy", _GREEN)]
     if reference:
         mean.append(Series(IMITATION_DISTANCE, "imitation", _GREY))
@@ -70,17 +155,13 @@ def learn_swing_layout(diagnostics: Sequence[str], reference: bool) -> Layout:
         Plot("mean policy's distance per update [m]", tuple(mean)),
         Plot("return [m]", tuple(returns)),
     )
-    learner = tuple(
-        Plot(_TITLES.get(d, d.replace("_", " ")), (Series(f"{LEARNER}/{d}", d),), legend=None)
-        for d in diagnostics
-        if d not in _RETURN_SERIES
-    )
     costs = Plot(
         "costs and penalties per episode [m]", subtree=EPISODE_TERMS, legend=Corner2D.LeftBottom
     )
     tabs = [Tab("costs and penalties", (costs,))]
+    learner = learner_tabs(diagnostics)
     if learner:
-        tabs.insert(0, Tab("learner", learner, columns=2))
+        tabs.insert(0, Tab("learner", tabs=learner))
     return Layout(plots=plots, tabs=tuple(tabs), timeline=TIMELINE_UPDATE, view_camera=VIEW_CAMERA)
 
 
