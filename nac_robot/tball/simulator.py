@@ -319,8 +319,7 @@ class TBallSimulator:
         """One rollout chunk on one lane's ``datas`` and ``runner`` (default: the first lane's):
         states, sensordata and per-episode MuJoCo warnings."""
         for d in datas:
-            for w in d.warning:
-                w.number = 0
+            d.warning.number[:] = 0  # a view of MjData's counters (140 us per element loop)
         if backend == "python":
             state, sens = python_rollout(model, datas[0], init, control)
         else:
@@ -331,7 +330,7 @@ class TBallSimulator:
                 model, datas, init, control, control_spec=_CTRL_SPEC, initial_warmstart=warm
             )
         warns: list[tuple[str, ...]] = [()] * init.shape[0]
-        if any(w.number for d in datas for w in d.warning):
+        if any(d.warning.number.any() for d in datas):
             warns = attribute_warnings(model, init, control)
         return state, sens, warns
 
