@@ -326,3 +326,30 @@ def test_batches_of_starts_and_goals_broadcast_against_one_parameter_vector():
         np.testing.assert_array_equal(batch.q[b], one.q[0])
     with pytest.raises(InvalidInputError, match="batch sizes must be equal or 1"):
         dmp.rollout(np.zeros((2, 8)), start=starts)
+
+
+def test_the_stepper_integrates_as_the_rollout_bit_for_bit() -> None:
+    """Step by step, each noise chosen after seeing the state, the path is the batch rollout's
+    (alone or as one row of a batch), and so is each step's applied acceleration."""
+    rng = np.random.default_rng(5)
+    dmp = DMP(n_dofs=3, n_basis=6, duration_s=0.5, dt_s=0.002, start=[0.1, -0.2, 0.3],
+              goal=[1.0, 0.5, -0.4], weights=rng.normal(size=(3, 6)))  # fmt: skip
+    theta = dmp.get_params() + 0.1 * rng.standard_normal(dmp.n_params)
+    noise = 30.0 * rng.standard_normal((dmp.n_steps(), 3))
+    batch = dmp.rollout(np.stack([theta] * 4), np.stack([noise] * 4))
+    stepper = dmp.stepper(theta)
+    q, qd, qdd = [stepper.q[0]], [stepper.qd[0]], []
+    while not stepper.done:
+        qdd.append(stepper.step(noise[stepper.k]))
+        q.append(stepper.q[0])
+        qd.append(stepper.qd[0])
+    qdd.append(stepper.mean_acceleration())
+    for name, got in (("q", q), ("qd", qd), ("qdd", qdd)):
+        np.testing.assert_array_equal(np.array(got), getattr(batch, name)[2], err_msg=name)
+    np.testing.assert_array_equal(stepper.t_s, batch.t_s)
+    with pytest.raises(InvalidInputError, match="has ended"):
+        stepper.step(np.zeros(3))
+    with pytest.raises(InvalidInputError, match="3 finite"):
+        dmp.stepper(theta).step(np.zeros(2))
+    with pytest.raises(InvalidInputError, match="one primitive"):
+        dmp.stepper(np.stack([theta, theta]))

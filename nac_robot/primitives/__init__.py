@@ -6,7 +6,7 @@ from nac_robot.primitives.basis import (
     derivatives,
     phase_closed_form,
 )
-from nac_robot.primitives.dmp import DMP, DMPRollout
+from nac_robot.primitives.dmp import DMP, DMPRollout, DMPStepper
 from nac_robot.primitives.fitting import FitSettings, PrimitiveFit, fit_dmp, fit_primitive
 from nac_robot.primitives.timing import LOG_TIME_SCALE_BOUNDS, timed_primitive
 
@@ -15,6 +15,7 @@ __all__ = [
     "DMP",
     "LOG_TIME_SCALE_BOUNDS",
     "DMPRollout",
+    "DMPStepper",
     "FitSettings",
     "PrimitiveFit",
     "basis_centres_widths",

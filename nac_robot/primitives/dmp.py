@@ -372,17 +372,8 @@ class DMP:
         batch = w.shape[0]
         if noise is not None and noise.shape[0] != batch:
             noise = np.broadcast_to(noise, (batch, n, self.n_dofs))
-        assert self.alpha_x is not None
-        t_s = np.arange(n + 1) * self.dt_s
-        phase = np.exp(-self.alpha_x * t_s / tau)
+        t_s, phase, drive = self._drive(w, g, y0, tau, n)
         kp, kd = self._gains(tau)
-        # Everything that does not depend on the state, time-major (K, B, D): the spring's goal
-        # pull, the forcing term, the start-cancelling goal term and the exploration noise.
-        drive = kp * (
-            g[None]
-            + np.einsum("bdn,kn->kbd", w, self.basis(phase))
-            - (g - y0)[None] * phase[:, None, None]
-        )
         if noise is not None:
             drive[:n] += noise.transpose(1, 0, 2)
         q = np.empty((n + 1, batch, self.n_dofs))
@@ -398,6 +389,38 @@ class DMP:
             y = y + self.dt_s * v
         q, qd, qdd = (np.ascontiguousarray(a.transpose(1, 0, 2)) for a in (q, qd, qdd))
         return DMPRollout(t_s=t_s, q=q, qd=qd, qdd=qdd, phase=phase)
+
+    def _drive(
+        self, w: np.ndarray, g: np.ndarray, y0: np.ndarray, tau: float, n: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Time grid ``(K,)`` [s], phase ``(K,)`` and everything of the acceleration that does not
+        depend on the state, time-major ``(K, B, D)`` [rad/s^2]: the spring's goal pull, the
+        forcing term and the start-cancelling goal term, for K = n + 1 samples."""
+        assert self.alpha_x is not None
+        t_s = np.arange(n + 1) * self.dt_s
+        phase = np.exp(-self.alpha_x * t_s / tau)
+        kp, _ = self._gains(tau)
+        drive = kp * (
+            g[None]
+            + np.einsum("bdn,kn->kbd", w, self.basis(phase))
+            - (g - y0)[None] * phase[:, None, None]
+        )
+        return t_s, phase, drive
+
+    def stepper(self, params: np.ndarray | None = None) -> DMPStepper:
+        """One primitive (``params`` (n_params,), None: this DMP's own) integrated one step at a
+        time, each step's acceleration noise chosen then (:class:`DMPStepper`)."""
+        tau = self.duration_s
+        n = self.n_steps(tau)
+        if params is not None and np.ndim(params) != 1:
+            raise InvalidInputError(
+                f"a stepper integrates one primitive: params must have shape ({self.n_params},), "
+                f"got {np.shape(params)}"
+            )
+        w, g, y0 = self._resolve(params, None, None)
+        t_s, phase, drive = self._drive(w, g, y0, tau, n)
+        kp, kd = self._gains(tau)
+        return DMPStepper(t_s, phase, drive[:, 0], kp=kp, kd=kd, dt_s=self.dt_s, start=y0[0].copy())
 
     def acceleration_jacobian(self, duration_s: float | None = None) -> np.ndarray:
         """:math:`\\partial\\mu_k/\\partial\\theta` at a fixed state, (N, D, n_params).
@@ -446,3 +469,61 @@ class DMP:
     def digest(self) -> str:
         """SHA-256 of the primitive's configuration and arrays (not of its file)."""
         return arguments_digest(self.arguments())
+
+
+class DMPStepper:
+    """A primitive integrated one step at a time, as :meth:`DMP.rollout` integrates it: after
+    ``k`` calls of :meth:`step` with noises ``e_0 .. e_{k-1}`` (D,) [rad/s^2] the state
+    ``q, qd`` is row ``k`` of ``rollout(params, [e_0 .. e_{N-1}])`` bit for bit, whatever the
+    later noises (the integration is causal). For step-based learners and environments, where
+    each step's exploration is chosen after seeing the state.
+    """
+
+    def __init__(
+        self,
+        t_s: np.ndarray,
+        phase: np.ndarray,
+        drive: np.ndarray,
+        *,
+        kp: float,
+        kd: float,
+        dt_s: float,
+        start: np.ndarray,
+    ) -> None:
+        self.t_s, self.phase = t_s, phase  # (K,) [s], (K,)
+        self._drive = drive  # (K, D) [rad/s^2]
+        self._kp, self._kd, self.dt_s = kp, kd, dt_s
+        self.n_steps = int(t_s.size - 1)
+        self.k = 0
+        self.q = start[None].copy()  # (1, D) [rad]
+        self.qd = np.zeros_like(self.q)  # (1, D) [rad/s]
+
+    @property
+    def done(self) -> bool:
+        """Whether every one of the N steps has been taken."""
+        return self.k >= self.n_steps
+
+    def mean_acceleration(self) -> np.ndarray:
+        """The noise-free acceleration at the current state (D,) [rad/s^2] (the last sample's
+        once done, ``rollout().qdd[:, -1]``)."""
+        return (self._drive[self.k] - self._kp * self.q - self._kd * self.qd)[0]
+
+    def step(self, noise: np.ndarray | None = None) -> np.ndarray:
+        """Apply the mean acceleration plus ``noise`` (D,) [rad/s^2] over ``[t_k, t_k+1)`` and
+        return that acceleration (D,) (``rollout().qdd[:, k]``)."""
+        if self.done:
+            raise InvalidInputError(f"the primitive has ended: all {self.n_steps} steps taken")
+        drive = self._drive[self.k]
+        if noise is not None:
+            e = np.asarray(noise, dtype=float)
+            if e.shape != drive.shape or not np.all(np.isfinite(e)):
+                raise InvalidInputError(
+                    f"noise must be {drive.shape[0]} finite accelerations [rad/s^2], got "
+                    f"shape {e.shape}"
+                )
+            drive = drive + e
+        a = drive - self._kp * self.q - self._kd * self.qd
+        self.qd = self.qd + self.dt_s * a
+        self.q = self.q + self.dt_s * self.qd
+        self.k += 1
+        return a[0]
