@@ -478,25 +478,44 @@ def wood_bat_restitution() -> Callable[[float], float]:
     return factor
 
 
-def step_model(
-    model: mujoco.MjModel, init: np.ndarray, control: np.ndarray, *, bat_vibration: bool = True
-) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]], list[list[Impact]]]:
-    """:func:`step_with_impacts` of ``model`` from full-physics states ``init`` (E, nstate) under
-    controls ``control`` (E, n, nu), on the calling thread through ``mujoco.rollout``, with the
-    wood bat's vibration loss (``bat_vibration``): the simulator's stepping, for a probe or a
-    test that sets up its own states (MuJoCo's warnings are not attributed here)."""
-    stepping = impact_stepping(
-        model, restitution_factor=wood_bat_restitution() if bat_vibration else None
-    )
+class ModelStepper:
+    """:func:`step_with_impacts` of one ``model`` on the calling thread through
+    ``mujoco.rollout``, with the wood bat's vibration loss (``bat_vibration``): the simulator's
+    stepping for a probe, a test or an environment that sets up its own states and steps them
+    chunk by chunk (MuJoCo's warnings are not attributed here). Its own ``MjData`` of the model
+    and of the fine-step twin: one stepper per thread."""
 
-    def run(
+    def __init__(self, model: mujoco.MjModel, *, bat_vibration: bool = True) -> None:
+        self.model = model
+        self.stepping = impact_stepping(
+            model, restitution_factor=wood_bat_restitution() if bat_vibration else None
+        )
+        self._datas = [mujoco.MjData(model)]
+        self._fine = [mujoco.MjData(self.stepping.fine_model)]
+
+    @staticmethod
+    def _run(
         m: mujoco.MjModel, datas: list[mujoco.MjData], x0: np.ndarray, u: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]]]:
         warm = np.zeros((x0.shape[0], m.nv))
         st, sd = mj_rollout.rollout(m, datas[0], x0, u, initial_warmstart=warm)
         return st, sd, [()] * x0.shape[0]
 
-    fine = [mujoco.MjData(stepping.fine_model)]
-    return step_with_impacts(
-        run, model, [mujoco.MjData(model)], fine, stepping=stepping, init=init, control=control
-    )
+    def __call__(
+        self, init: np.ndarray, control: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]], list[list[Impact]]]:
+        """States, sensor data, warnings and impacts of episodes from full-physics states
+        ``init`` (E, nstate) under controls ``control`` (E, n, nu)."""
+        return step_with_impacts(
+            self._run, self.model, self._datas, self._fine, stepping=self.stepping, init=init,
+            control=control,
+        )  # fmt: skip
+
+
+def step_model(
+    model: mujoco.MjModel, init: np.ndarray, control: np.ndarray, *, bat_vibration: bool = True
+) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]], list[list[Impact]]]:
+    """:func:`step_with_impacts` of ``model`` from full-physics states ``init`` (E, nstate) under
+    controls ``control`` (E, n, nu), on the calling thread through ``mujoco.rollout``
+    (:class:`ModelStepper`)."""
+    return ModelStepper(model, bat_vibration=bat_vibration)(init, control)
