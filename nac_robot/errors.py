@@ -30,3 +30,7 @@ class SimulationError(NacRobotError):
 
 class PlanError(NacRobotError, ValueError):
     """A planned movement the arm's drives cannot deliver (torque beyond their envelope)."""
+
+
+class RenderError(NacRobotError):
+    """No frame can be rendered (no OpenGL context, a frame larger than the model allows)."""
