@@ -37,6 +37,7 @@ from typing import Any
 import mujoco
 import numpy as np
 from bench_physics import landing_errors_m, physics_figures, print_physics  # beside this script
+from gym_vector import gym_vector_speedup  # beside this script
 from learn_swing_share import learn_swing_share  # beside this script
 
 from nac_robot.tball import TBallSimulator, default_n_threads
@@ -267,7 +268,13 @@ def main() -> int:
         "--learn-swing-updates", type=int, default=10,
         help="updates of the default learn-swing job timed against the limit (0: skip)",
     )  # fmt: skip
+    parser.add_argument(
+        "--gym-batch", type=int, default=64,
+        help="swings of the Gymnasium vector env timed against looping the single env (0: skip)",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.gym_batch < 0:
+        parser.error(f"--gym-batch must be >= 0, got {args.gym_batch}")
     if args.learn_swing_updates < 0:
         parser.error(f"--learn-swing-updates must be >= 0, got {args.learn_swing_updates}")
     load_before = os.getloadavg()
@@ -337,6 +344,13 @@ def main() -> int:
             f"the {job['cores']}-core limit with the recording on, {off['share_of_limit']:.1%} "
             f"off (full-model steps / wall / (cores x raw rate)); recording costs "
             f"{job['recording_cost']:.2f}x ({on['wall_s']:.1f} s against {off['wall_s']:.1f} s)"
+        )
+    if args.gym_batch:
+        result["gym_vector"] = g = gym_vector_speedup(args.gym_batch)
+        print(
+            f"  Gymnasium TBallPrimitive-v0, {g['batch']} swings: vector env "
+            f"{g['vector_s']:.2f} s, the single env looped {g['single_loop_s']:.2f} s: "
+            f"{g['speedup']:.2f}x (target 3x); returns identical: {g['returns_identical']}"
         )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

@@ -39,6 +39,8 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
             str(out),
             "--learn-swing-updates",
             "2",
+            "--gym-batch",
+            "3",
         ],
         capture_output=True,
         text=True,
@@ -61,3 +63,5 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
     for run in (job["recording_on"], job["recording_off"]):
         # 2 updates of 11 episodes, each at least the swing phase's steps, and a share in (0, 1]
         assert run["full_model_steps"] >= 22 * 3000 and 0.0 < run["share_of_limit"] <= 1.0
+    gym = figures["gym_vector"]
+    assert gym["batch"] == 3 and gym["returns_identical"] is True and gym["speedup"] > 0
