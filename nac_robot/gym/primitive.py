@@ -140,6 +140,21 @@ class PrimitiveActions:
             self.scale[-1] = float(log_time_scale_per_unit)
         self.space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float64)
 
+    @classmethod
+    def with_frames(
+        cls,
+        primitive: str | Path | DMP | None,
+        render_mode: str | None,
+        width: int,
+        height: int,
+        **settings: Any,
+    ) -> tuple[PrimitiveActions, SwingFrames | None]:
+        """The actions of ``settings`` (swings recorded when rendered) and, with a render mode,
+        the frames of their swings."""
+        problem = cls(primitive, record=render_mode is not None, **settings)
+        frames = SwingFrames(problem.task.model, width, height) if render_mode else None
+        return problem, frames
+
     def params(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """theta ``(B, n)`` of actions ``(B, n)``, and per row whether it was clipped."""
         a = np.asarray(actions, dtype=float)
@@ -161,6 +176,13 @@ class PrimitiveActions:
         """Simulate a batch of swings: their result, theta and clipping flags."""
         theta, clipped = self.params(actions)
         return self.task.run(theta, None, record=self.record), theta, clipped
+
+
+def check_render_mode(render_mode: str | None) -> str | None:
+    """``render_mode`` if the environments offer it (None or ``"rgb_array"``)."""
+    if render_mode not in (None, "rgb_array"):
+        raise InvalidInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    return render_mode
 
 
 def _context() -> np.ndarray:
@@ -227,21 +249,14 @@ class TBallPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         width: int = 640,
         height: int = 480,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise InvalidInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.render_mode = render_mode
-        self.problem = PrimitiveActions(
-            primitive,
-            learn_duration=learn_duration,
-            action_scale_rad=action_scale_rad,
-            log_time_scale_per_unit=log_time_scale_per_unit,
-            reward=reward,
-            n_threads=n_threads,
-            record=render_mode is not None,
-        )
+        self.render_mode = check_render_mode(render_mode)
+        self.problem, self._frames = PrimitiveActions.with_frames(
+            primitive, render_mode, width, height, learn_duration=learn_duration,
+            action_scale_rad=action_scale_rad, log_time_scale_per_unit=log_time_scale_per_unit,
+            reward=reward, n_threads=n_threads,
+        )  # fmt: skip
         self.action_space = self.problem.space
         self.observation_space = CONTEXT_SPACE
-        self._frames = SwingFrames(self.problem.task.model, width, height) if render_mode else None
         self._last: tuple[BatchResult, int] | None = None
 
     def reset(
@@ -302,24 +317,17 @@ class TBallPrimitiveVectorEnv(VectorEnv):
     ) -> None:
         if int(num_envs) != num_envs or num_envs < 1:
             raise InvalidInputError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise InvalidInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.num_envs = int(num_envs)
-        self.render_mode = render_mode
-        self.problem = PrimitiveActions(
-            primitive,
-            learn_duration=learn_duration,
-            action_scale_rad=action_scale_rad,
-            log_time_scale_per_unit=log_time_scale_per_unit,
-            reward=reward,
-            n_threads=n_threads,
-            record=render_mode is not None,
-        )
+        self.render_mode = check_render_mode(render_mode)
+        self.problem, self._frames = PrimitiveActions.with_frames(
+            primitive, render_mode, width, height, learn_duration=learn_duration,
+            action_scale_rad=action_scale_rad, log_time_scale_per_unit=log_time_scale_per_unit,
+            reward=reward, n_threads=n_threads,
+        )  # fmt: skip
         self.single_action_space = self.problem.space
         self.single_observation_space = CONTEXT_SPACE
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self._frames = SwingFrames(self.problem.task.model, width, height) if render_mode else None
         self._last: BatchResult | None = None
 
     def _observations(self) -> np.ndarray:

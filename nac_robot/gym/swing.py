@@ -52,7 +52,7 @@ import numpy as np
 from gymnasium import spaces
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.gym.primitive import load_primitive, outcome_info
+from nac_robot.gym.primitive import check_render_mode, load_primitive, outcome_info
 from nac_robot.gym.render import Frames
 from nac_robot.primitives import DMP, DMPStepper
 from nac_robot.swing.reward import SwingRewardWeights, acceleration_effort
@@ -118,13 +118,11 @@ class TBallSwingEnv(gym.Env[np.ndarray, np.ndarray]):
         width: int = 640,
         height: int = 480,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise InvalidInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not (math.isfinite(action_scale_radps2) and action_scale_radps2 > 0):
             raise InvalidInputError(
                 f"action_scale_radps2 must be a finite number > 0, got {action_scale_radps2!r}"
             )
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode)
         self.dmp = load_primitive(primitive)
         if self.dmp.n_dofs != C.N_ARM_JOINTS:
             raise InvalidInputError(
