@@ -1,10 +1,11 @@
 """The comparison's jobs: one (learner, seed) a learn-swing run of that learner on the swing.
 
-Every learner starts from the imitated primitive and learns its 70 DMP weights (7 joints x 10
-basis functions; goal and duration fixed) on the same swing with the same reward
-(:class:`nac_robot.swing.task.TBallSwingTask`) for the same number of exploration episodes.
+Every learner starts from the imitated primitive and learns its DMP weights (7 joints x its
+basis functions, 105 for the imitation's 15; goal and duration fixed) on the same swing with the
+same reward (:class:`nac_robot.swing.task.TBallSwingTask`) for the same number of exploration
+episodes.
 learn-swing's default also learns the swing's duration; the comparison leaves it out so that every
-learner faces the same 70-dimensional problem, and every job states ``learn_duration: false``.
+learner faces the same problem, and every job states ``learn_duration: false``.
 The rows and their settings: :data:`~nac_robot.comparison.hyperparameters.ROWS`.
 
 Each job is a learn-swing run (:func:`nac_robot.swing.loop.run_learning`, without recording) in

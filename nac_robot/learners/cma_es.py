@@ -17,9 +17,9 @@ as it goes. The implementation is the ``cma`` package (N. Hansen's pycma); this 
   that same generator (recorded, not needed for a replay: the proposal stores the parameters).
 * :meth:`CMAES.state_dict` is data only: the initial mean and every generation told so far (its
   solutions and fitness values, plain float arrays in a checkpoint's ``npz``; one population per
-  update, 16 x 71 floats for the swing). Loading builds a fresh strategy from the constructor's
-  arguments and replays those generations, each ``ask`` from the same generator and each
-  ``tell`` of the stored arrays, which leaves pycma in the run's state bit for bit, under the
+  update, 15 x 106 floats for the comparison's swing). Loading builds a fresh strategy from the
+  constructor's arguments and replays those generations, each ``ask`` from the same generator and
+  each ``tell`` of the stored arrays, which leaves pycma in the run's state bit for bit, under the
   pycma version that wrote the state and a learner built with the same arguments (version, seed,
   population, ``sigma0`` and ``theta0`` are checked). Nothing is unpickled, so a run folder
   cannot make the learner run code.
@@ -59,7 +59,7 @@ class _UpdateRandn:
 
 
 def default_popsize(n_params: int) -> int:
-    """pycma's default population size ``4 + floor(3 ln n)`` (16 for the swing's 70 weights)."""
+    """pycma's default population size ``4 + floor(3 ln n)`` (17 for the swing's 105 weights)."""
     return 4 + int(3 * np.log(n_params))
 
 
