@@ -15,7 +15,7 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.vector import AutoresetMode  # noqa: E402
 
-from nac_robot.errors import InvalidInputError, RenderError  # noqa: E402
+from nac_robot.errors import InvalidInputError  # noqa: E402
 from nac_robot.gym import PRIMITIVE_ID, SWING_ID  # noqa: E402
 from nac_robot.gym.primitive import (  # noqa: E402
     ACTION_SCALE_RAD,
@@ -257,7 +257,6 @@ def test_rendering_without_a_gl_context_is_a_clear_error() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     )
     assert "MUJOCO_GL=disable" in out.stdout and "MUJOCO_GL=egl" in out.stdout, out.stdout
-    assert RenderError.__name__ == "RenderError"
 
 
 def test_rgb_frames_show_the_swing_headless() -> None:
