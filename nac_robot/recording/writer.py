@@ -94,6 +94,17 @@ class Slot(NamedTuple):
         return cols
 
 
+def _start_indexes(slots: Sequence[Slot]) -> list[rr.TimeColumn]:
+    """Index columns of one row at the start of each of ``slots``, which all have the same
+    timelines (``episode`` and ``update`` each set in all of them or in none)."""
+    cols = [rr.TimeColumn(TIMELINE_SIM_TIME, duration=[s.start_s for s in slots])]
+    for name, values in ((TIMELINE_EPISODE, [s.episode for s in slots]),
+                         (TIMELINE_UPDATE, [s.update for s in slots])):  # fmt: skip
+        if values[0] is not None:
+            cols.append(rr.TimeColumn(name, sequence=np.array(values, dtype=np.int64)))
+    return cols
+
+
 def decimate_indices(n_frames: int, max_frames: int | None, keep: Iterable[int] = ()) -> np.ndarray:
     """Sorted unique indices ``(K,)`` int64 of the frames to log out of ``n_frames`` (>= 1): at
     most ``max_frames`` (>= 2; None: all) evenly spaced ones, the first and last always, plus every
@@ -367,15 +378,27 @@ class EpisodeRecorder:
         A name without '/' goes under ``metrics/`` (``"return"`` -> ``metrics/return``); a name
         with '/' is used as the entity path.
         """
+        self.log_scalar_rows([(at, values)])
+
+    def log_scalar_rows(self, rows: Sequence[tuple[Slot, Mapping[str, float]]]) -> None:
+        """Log the values of many slots at once (each as :meth:`log_scalars` logs one): one
+        ``send_columns`` call, so one chunk, per entity and set of timelines, its rows the slots
+        that name it. A part of the recording that holds a whole batch of rollouts writes its
+        scalars in a few chunks instead of one per value."""
         self._check_open()
-        checked = {name: float(v) for name, v in values.items()}
-        for name, value in checked.items():
-            if not math.isfinite(value):
-                raise InvalidInputError(f"{name!r} is {value}, not finite (at {at})")
-        indexes = at.indexes(np.zeros(1))
-        for name, value in checked.items():
-            entity = name if "/" in name else f"metrics/{name}"
-            scalars = rr.Scalars.columns(scalars=[value])
+        # (entity, which timelines) -> the slots' places on them and the values
+        groups: dict[tuple[str, bool, bool], list[tuple[Slot, float]]] = {}
+        for at, values in rows:
+            for name, v in values.items():
+                value = float(v)
+                if not math.isfinite(value):
+                    raise InvalidInputError(f"{name!r} is {value}, not finite (at {at})")
+                entity = name if "/" in name else f"metrics/{name}"
+                key = (entity, at.episode is None, at.update is None)
+                groups.setdefault(key, []).append((at, value))
+        for (entity, _, _), pairs in groups.items():
+            indexes = _start_indexes([s for s, _ in pairs])
+            scalars = rr.Scalars.columns(scalars=[v for _, v in pairs])
             self._rec.send_columns(entity, indexes=indexes, columns=scalars)
         if self.flush_each:
             self.flush()
