@@ -73,8 +73,10 @@ class ArmInverseDynamics:
         self.model = arm_only(model)
         self._data = mujoco.MjData(self.model)
         joints = [self.model.joint(name) for name in ARM_JOINTS]
-        self._qadr = np.array([j.qposadr[0] for j in joints])
-        self._dadr = np.array([j.dofadr[0] for j in joints])
+        # the arm's entries as slices (one kinematic chain: consecutive addresses), so that the
+        # loop over samples, one mj_inverse each, copies through views rather than indices
+        self._qpos = _consecutive(np.array([j.qposadr[0] for j in joints]), "qpos")
+        self._dof = _consecutive(np.array([j.dofadr[0] for j in joints]), "dof")
 
     def __call__(
         self, q_rad: np.ndarray, qd_radps: np.ndarray, qdd_radps2: np.ndarray
@@ -90,21 +92,33 @@ class ArmInverseDynamics:
             )
         if not (np.isfinite(q).all() and np.isfinite(qd).all() and np.isfinite(qdd).all()):
             raise InvalidInputError("inverse dynamics: the joint path contains NaN or inf")
-        m, d, qa, da = self.model, self._data, self._qadr, self._dadr
-        flat = [a.reshape(-1, a.shape[-1]) for a in (q, qd, qdd)]
-        tau = np.empty_like(flat[0])
-        grav = np.empty_like(flat[0])
+        m, d = self.model, self._data
+        fq, fv, fa = (np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in (q, qd, qdd))
+        tau = np.empty_like(fq)
+        grav = np.empty_like(fq)
         d.qpos[:] = m.qpos0
         d.qvel[:] = 0.0
         d.qacc[:] = 0.0
-        for k in range(tau.shape[0]):
-            d.qpos[qa] = flat[0][k]
-            d.qvel[da] = flat[1][k]
-            d.qacc[da] = flat[2][k]
+        qpos, qvel, qacc = d.qpos[self._qpos], d.qvel[self._dof], d.qacc[self._dof]
+        inverse, gravcomp = d.qfrc_inverse[self._dof], d.qfrc_gravcomp[self._dof]
+        for k in range(fq.shape[0]):
+            qpos[:] = fq[k]
+            qvel[:] = fv[k]
+            qacc[:] = fa[k]
             mujoco.mj_inverse(m, d)
-            tau[k] = d.qfrc_inverse[da]
-            grav[k] = d.qfrc_gravcomp[da]
+            tau[k] = inverse
+            grav[k] = gravcomp
         return PathTorques(tau.reshape(q.shape), grav.reshape(q.shape))
+
+
+def _consecutive(adr: np.ndarray, what: str) -> slice:
+    """The addresses ``adr`` of the arm's joints as a slice; an :class:`InvalidInputError` if they
+    are not consecutive (not the one chain of ``assets/arm.xml``)."""
+    if not np.array_equal(adr, np.arange(adr[0], adr[0] + adr.size)):
+        raise InvalidInputError(
+            f"the arm's joints {ARM_JOINTS} need consecutive {what} addresses, got {adr}"
+        )
+    return slice(int(adr[0]), int(adr[0]) + adr.size)
 
 
 __all__ = ["ArmInverseDynamics", "PathTorques", "arm_only"]
