@@ -101,6 +101,33 @@ def test_ess_reported_is_that_of_the_exact_mixture_weights():
     assert 1.0 < info.critic.ess < 24.0
 
 
+def test_ess_with_a_full_memory_is_that_of_the_batches_it_still_holds():
+    """A memory of three batches of 6, twelve batches told, stepping at each: after every tell the
+    ESS is that of the balance-heuristic weights of the last three batches alone (the learner
+    keeps each batch's likelihoods under each policy instead of recomputing them; the oldest are
+    forgotten with their batch), and a learner resumed from the state midway reports the same."""
+    learner = _quadratic_learner(5, max_critic_batches=1, memory=18)
+    ex = learner.exploration
+    assert ex is not None
+    drawn: list[tuple[np.ndarray, RolloutStats]] = []
+    for update in range(12):
+        if update == 6:
+            resumed = _quadratic_learner(5, max_critic_batches=1, memory=18)
+            resumed.load_state_dict(learner.state_dict())
+            learner = resumed
+        theta = learner.theta
+        p = learner.ask()
+        drawn.append((theta, ex.perturb(theta, p.noise_seeds).stats))
+        info = learner.tell(p, quadratic_returns(p.params))
+        held = drawn[-3:]
+        stats = RolloutStats.concatenate([st for _, st in held])
+        num = ex.log_prob(theta, stats)
+        den = np.stack([ex.log_prob(th, stats) for th, _ in held], 1)
+        log_w = -np.log(np.mean(np.exp(den - num[:, None]), axis=1))  # log pi / mixture
+        assert info.critic is not None and info.critic.memory_size == stats.c.size
+        assert info.critic.ess == pytest.approx(effective_sample_size(log_w), rel=1e-9)
+
+
 def test_the_critic_waits_until_determined_and_converged():
     """Without reuse, 7 unknowns and batches of 6: no step before the regression is determined
     (ESS >= 7, i.e. two batches), and a step after max_critic_batches at the latest."""

@@ -177,6 +177,9 @@ class EpisodicNAC(MeanLearner):
         self._batch_of = np.empty(0, dtype=np.int64)
         self._batch_theta = np.empty((0, self.n_params))
         self._batch_step = np.empty(0, dtype=np.int64)  # actor steps made before it was drawn
+        # log pi(batch k's rollouts; theta of batch b), by (b, k): fixed once both exist
+        self._log_src: dict[tuple[int, int], np.ndarray] = {}
+        self._log_src_matrix: tuple[tuple[int, ...], np.ndarray] | None = None  # (batches, M x B)
 
     def tell(self, proposal: Proposal, returns: np.ndarray) -> UpdateInfo:
         """Add the batch to the critic; step the actor once the estimate is determined and has
@@ -257,14 +260,40 @@ class EpisodicNAC(MeanLearner):
         if batches.size == 1 and np.array_equal(self._batch_theta[batches[0]], theta):
             lw = np.zeros_like(log_target)
         else:
-            log_src = np.stack(
-                [ex.log_prob(self._batch_theta[b], self._stats) for b in batches], axis=1
-            )
-            lw = mixture_log_weights(log_target, log_src, counts)
+            lw = mixture_log_weights(log_target, self._source_log_probs(batches, counts), counts)
         if self.settings.forget < 1.0:
             age = self._steps - self._batch_step[self._batch_of]
             lw = lw + age * math.log(self.settings.forget)
         return lw
+
+    def _source_log_probs(self, batches: np.ndarray, counts: np.ndarray) -> np.ndarray:
+        """``(M, B)`` the memory's log-likelihoods under the theta of each batch it holds
+        (``batches``, ascending, with ``counts`` rollouts each; the memory keeps them in that
+        order). A pair (theta of batch b, rollouts of batch k) never changes, so each is computed
+        once, on batch k's rows alone, whatever else the memory held then: a resumed learner
+        rebuilds the same numbers, and an update costs the pairs of its new batch, not a pass of
+        every batch's theta over the whole memory per evaluated step (the actor's halvings)."""
+        assert self._stats is not None
+        key = tuple(batches.tolist())  # the memory holds whole batches: they fix its rows
+        if self._log_src_matrix is not None and self._log_src_matrix[0] == key:
+            return self._log_src_matrix[1]
+        ex = self.exploration
+        assert np.all(np.diff(self._batch_of) >= 0)  # appended in order, dropped oldest first
+        edges = np.concatenate([[0], np.cumsum(counts)])
+        out = np.empty((int(edges[-1]), batches.size))
+        kept: dict[tuple[int, int], np.ndarray] = {}
+        for j, b in enumerate(batches.tolist()):
+            for i, k in enumerate(batches.tolist()):
+                block = self._log_src.get((b, k))
+                if block is None:
+                    rows = self._stats.take(slice(int(edges[i]), int(edges[i + 1])))
+                    block = ex.log_prob(self._batch_theta[b], rows)
+                kept[b, k] = block
+                out[edges[i] : edges[i + 1], j] = block
+        self._log_src = kept  # pairs of batches no longer in the memory are dropped
+        out.flags.writeable = False
+        self._log_src_matrix = (key, out)
+        return out
 
     def _critic(self, theta: np.ndarray) -> tuple[RegressionEstimate, float]:
         """The weighted Fisher-ridge regression of Eq. 12 at ``theta``, and its ESS."""
@@ -345,3 +374,4 @@ class EpisodicNAC(MeanLearner):
         shapes = {"mean_w": (m, n_w), "a": (m, n_w), "sq": (m, n_g), "c": (m,), "s": (m,)}
         columns = (np.asarray(state[f"mem_{f}"], dtype=float).reshape(shapes[f]) for f in shapes)
         self._stats = RolloutStats(*columns) if m else None
+        self._log_src, self._log_src_matrix = {}, None  # computed again as they are needed

@@ -92,7 +92,7 @@ class RolloutStats(NamedTuple):
     c: np.ndarray  # (M,) time-scale factor of the mean acceleration (1 when not applicable)
     s: np.ndarray  # (M,) the log time scale the rollout ran with (0 when not timed)
 
-    def take(self, index: np.ndarray) -> RolloutStats:
+    def take(self, index: np.ndarray | slice) -> RolloutStats:
         """The statistics of the rollouts ``index`` (any numpy index)."""
         return RolloutStats(*(np.asarray(x)[index] for x in self))
 
