@@ -26,7 +26,6 @@ from nac_robot.recording import (
     EpisodeRecorder,
     RecorderOptions,
     RecordingParts,
-    Slot,
     chunk_stats,
     decimate_indices,
     merge_recordings,
@@ -219,37 +218,38 @@ def test_read_back_equals_logged_values_and_closed_form_kinematics(tmp_path, mod
     np.testing.assert_allclose(ball.translation_m[ball.episode == 2], q[:, 3:6], atol=1e-6)
 
 
-def test_scalar_rows_equal_scalars_logged_one_slot_at_a_time_in_one_chunk_each(tmp_path, model):
-    """A batch's scalars logged at once (as a learn-swing part writes them) read back as the same
-    rows as logging them slot by slot, and take one chunk per entity instead of one per value."""
-    values = [
-        (Slot(0.5 * e, e, 7), {"return": -0.5 * e, "curves/episode/distance_m": 1.25 * e})
-        for e in range(6)
-    ]
-    values.append((Slot(3.0, 6, 7), {"curves/update/mean_m": 9.5}))  # a name of one slot only
+def test_rows_gathered_until_the_flush_read_back_the_same_in_one_chunk_per_entity(tmp_path, model):
+    """Without flush_each (a learn-swing part), the rollouts' poses, joint angles and scalars are
+    the same rows as written call by call, in one chunk per entity and set of timelines."""
     paths = {}
-    for how in ("each", "rows"):
-        paths[how] = tmp_path / f"{how}.rrd"
-        with EpisodeRecorder(paths[how], model, options=RecorderOptions(flush_each=False)) as rec:
-            if how == "each":
-                for at, v in values:
-                    rec.log_scalars(at, v)
-            else:
-                rec.log_scalar_rows(values)
-    each, rows = read_recording(paths["each"]), read_recording(paths["rows"])
-    assert set(rows.scalars) == set(each.scalars) == {
-        "metrics/return", "curves/episode/distance_m", "curves/update/mean_m"
-    }  # fmt: skip
+    for flush_each in (True, False):
+        paths[flush_each] = tmp_path / f"flush_{flush_each}.rrd"
+        options = RecorderOptions(flush_each=flush_each)
+        with EpisodeRecorder(paths[flush_each], model, options=options) as rec:
+            for e in range(5):
+                t, q = episode_path(model, e)
+                slot = rec.log_episode(e, t, q, max_frames=20, update=e // 2)
+                rec.log_scalars(slot, {"return": -0.5 * e, "curves/episode/distance_m": 1.25 * e})
+            t, q = episode_path(model, 9)
+            mean = rec.log_episode(None, t, q, max_frames=20, update=3)  # no episode timeline
+            rec.log_scalars(mean._replace(episode=5), {"curves/update/mean_m": 9.5})
+    each, gathered = read_recording(paths[True]), read_recording(paths[False])
+    assert set(gathered.scalars) == set(each.scalars)
+    assert {"metrics/return", "curves/episode/distance_m", "curves/update/mean_m"} <= set(
+        each.scalars
+    )
     for name, series in each.scalars.items():
-        for a, b in zip(series, rows.scalars[name], strict=True):
+        for a, b in zip(series, gathered.scalars[name], strict=True):
             np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(rows.scalars["metrics/return"].values, -0.5 * np.arange(6))
-    np.testing.assert_array_equal(rows.scalars["metrics/return"].update, np.full(6, 7))
-    n_each, n_rows = chunk_stats(paths["each"]).effective, chunk_stats(paths["rows"]).effective
-    assert n_each - n_rows == 13 - 3, (n_each, n_rows)  # 13 values in 13 chunks, then in 3
-    with EpisodeRecorder(tmp_path / "bad.rrd", model) as rec:
-        with pytest.raises(InvalidInputError, match="not finite"):
-            rec.log_scalar_rows([(Slot(0.0, 0, 0), {"return": float("inf")})])
+    assert set(gathered.poses) == set(each.poses) and each.poses
+    for name, poses in each.poses.items():
+        for a, b in zip(poses, gathered.poses[name], strict=True):
+            np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(gathered.scalars["metrics/return"].values, -0.5 * np.arange(5))
+    np.testing.assert_array_equal(gathered.scalars["metrics/return"].update, [0, 0, 1, 1, 2])
+    n_each, n_gathered = chunk_stats(paths[True]).effective, chunk_stats(paths[False]).effective
+    # per entity 5 episodes + the mean policy's rollout in 2 chunks (two sets of timelines)
+    assert n_gathered < n_each / 2, (n_each, n_gathered)
 
 
 def test_bad_inputs_get_clear_errors(tmp_path, model):

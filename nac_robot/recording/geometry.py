@@ -121,8 +121,10 @@ def collect_geoms(
         if not keep_body(m.body(body).name) or int(m.geom_group[g]) not in groups:
             continue
         rgba = np.array(m.geom_rgba[g], dtype=np.float64)
-        if m.geom_matid[g] >= 0 and np.allclose(rgba, _MUJOCO_DEFAULT_RGBA):
-            rgba = material_rgba(m, int(m.geom_matid[g]))
+        mat = int(m.geom_matid[g])
+        if mat >= 0 and np.allclose(rgba, _MUJOCO_DEFAULT_RGBA):
+            # the texture's mean colour (a pass over its texels) only matters to a drawn shape
+            rgba = material_rgba(m, mat) if archetypes else np.array(m.mat_rgba[mat], float)
         if rgba[3] <= 0.0:
             continue
         if int(m.geom_type[g]) not in DRAWN_GEOM_TYPES:

@@ -74,7 +74,10 @@ class RecorderOptions:
     plane_half_size_m: float = 5.0
     """Half side [m] used to draw an infinite MuJoCo plane."""
     flush_each: bool = True
-    """Flush to disk after every ``log_*`` call (so a killed writer's file keeps every rollout)."""
+    """Write and flush to disk after every ``log_*`` call (so a killed writer's file keeps every
+    rollout). False: the poses, joint angles and scalars of every call go into one chunk per
+    entity, written when the recorder flushes or closes (a batch of rollouts in a few chunks
+    instead of one per rollout and entity; a writer killed before then keeps none of them)."""
 
 
 class Slot(NamedTuple):
@@ -94,15 +97,37 @@ class Slot(NamedTuple):
         return cols
 
 
-def _start_indexes(slots: Sequence[Slot]) -> list[rr.TimeColumn]:
-    """Index columns of one row at the start of each of ``slots``, which all have the same
-    timelines (``episode`` and ``update`` each set in all of them or in none)."""
-    cols = [rr.TimeColumn(TIMELINE_SIM_TIME, duration=[s.start_s for s in slots])]
-    for name, values in ((TIMELINE_EPISODE, [s.episode for s in slots]),
-                         (TIMELINE_UPDATE, [s.update for s in slots])):  # fmt: skip
-        if values[0] is not None:
-            cols.append(rr.TimeColumn(name, sequence=np.array(values, dtype=np.int64)))
-    return cols
+class _Rows:
+    """Rows of ``Transform3D`` poses or ``Scalars`` for one entity on one set of timelines,
+    gathered until the recorder writes them as one chunk (:meth:`EpisodeRecorder.flush`)."""
+
+    def __init__(self) -> None:
+        self.sim_time_s: list[np.ndarray] = []
+        self.episode: list[np.ndarray] = []
+        self.update: list[np.ndarray] = []
+        self.values: list[tuple[np.ndarray, ...]] = []  # (translation, xyzw) or (scalars,)
+
+    def add(self, slot: Slot, time_s: np.ndarray, *values: np.ndarray) -> None:
+        k = time_s.size
+        self.sim_time_s.append(slot.start_s + time_s)
+        if slot.episode is not None:
+            self.episode.append(np.full(k, slot.episode, dtype=np.int64))
+        if slot.update is not None:
+            self.update.append(np.full(k, slot.update, dtype=np.int64))
+        self.values.append(values)
+
+    def indexes(self) -> list[rr.TimeColumn]:
+        cols = [rr.TimeColumn(TIMELINE_SIM_TIME, duration=np.concatenate(self.sim_time_s))]
+        for name, seq in ((TIMELINE_EPISODE, self.episode), (TIMELINE_UPDATE, self.update)):
+            if seq:
+                cols.append(rr.TimeColumn(name, sequence=np.concatenate(seq)))
+        return cols
+
+    def columns(self) -> rr.ComponentColumnList:
+        parts = [np.concatenate(v) for v in zip(*self.values, strict=True)]
+        if len(parts) == 2:
+            return rr.Transform3D.columns(translation=parts[0], quaternion=parts[1])
+        return rr.Scalars.columns(scalars=parts[0])
 
 
 def decimate_indices(n_frames: int, max_frames: int | None, keep: Iterable[int] = ()) -> np.ndarray:
@@ -180,6 +205,8 @@ class EpisodeRecorder:
         self._clock_s = float(sim_time_start_s)
         self._data = mujoco.MjData(model)
         self._closed = False
+        # (entity, has an episode, has an update) -> rows not yet written (flush_each False)
+        self._rows: dict[tuple[str, bool, bool], _Rows] = {}
 
         drawn = collect_geoms(
             model,
@@ -300,7 +327,8 @@ class EpisodeRecorder:
         The rollout starts at :attr:`clock_s` on ``sim_time``, which then moves on by its duration
         and :attr:`RecorderOptions.gap_s`. Frames are decimated (:func:`decimate_indices`, or with
         a flight :func:`~nac_robot.recording.flight.flight_frames`), each kept one goes through
-        ``mj_kinematics``, and each entity gets one ``send_columns`` call.
+        ``mj_kinematics``, and each entity gets one ``send_columns`` call (without
+        :attr:`RecorderOptions.flush_each`, one for all the rollouts before the next flush).
 
         Args:
             episode: the ``episode`` timeline value (None: not an exploration episode).
@@ -327,12 +355,9 @@ class EpisodeRecorder:
                 time_s, qpos = fl.cut_at_landing(time_s, qpos, adr, landing, start)
             idx = fl.flight_frames(time_s, qpos, adr, max_frames, start)
         t = time_s[idx]
-        indexes = slot.indexes(t)
-        self._log_bodies(qpos[idx], indexes)
+        self._log_bodies(qpos[idx], slot, t)
         for name, adr in self.joints:
-            angles = rr.Scalars.columns(scalars=qpos[idx, adr])
-            entity = f"joints/{entity_path(name, name)}"
-            self._rec.send_columns(entity, indexes=indexes, columns=angles)
+            self._add_rows(f"joints/{entity_path(name, name)}", slot, t, qpos[idx, adr])
         if flight is not None:
             kept_start = None if start is None else int(np.searchsorted(idx, start))
             self._log_flight(flight, slot, t, qpos[idx], kept_start)
@@ -341,8 +366,9 @@ class EpisodeRecorder:
             self.flush()
         return slot
 
-    def _log_bodies(self, frames: np.ndarray, indexes: list[rr.TimeColumn]) -> None:
-        """The world pose of every moving body at each of ``frames`` (K, nq)."""
+    def _log_bodies(self, frames: np.ndarray, slot: Slot, t: np.ndarray) -> None:
+        """The world pose of every moving body at each of ``frames`` (K, nq), at times ``t``
+        (K,) [s] into ``slot``."""
         m, d = self.model, self._data
         k = frames.shape[0]
         xpos = np.empty((k, len(self.moving_bodies), 3))  # (K, B, 3) world frame [m]
@@ -353,8 +379,19 @@ class EpisodeRecorder:
             xpos[row] = d.xpos[self.moving_bodies]
             xquat[row] = d.xquat[self.moving_bodies]
         for col, b in enumerate(self.moving_bodies):
-            pose = rr.Transform3D.columns(translation=xpos[:, col], quaternion=xyzw(xquat[:, col]))
-            self._rec.send_columns(self.body_entities[b], indexes=indexes, columns=pose)
+            self._add_rows(self.body_entities[b], slot, t, xpos[:, col], xyzw(xquat[:, col]))
+
+    def _add_rows(self, entity: str, slot: Slot, t: np.ndarray, *values: np.ndarray) -> None:
+        """Rows at times ``t`` (K,) [s] into ``slot`` of poses (``translation (K, 3), xyzw (K,
+        4)``) or scalars (``(K,)``), written with the entity's other rows at the next flush."""
+        key = (entity, slot.episode is not None, slot.update is not None)
+        self._rows.setdefault(key, _Rows()).add(slot, t, *values)
+
+    def _write_rows(self) -> None:
+        """One ``send_columns`` call per entity and set of timelines for the rows gathered."""
+        rows, self._rows = self._rows, {}
+        for (entity, _, _), r in rows.items():
+            self._rec.send_columns(entity, indexes=r.indexes(), columns=r.columns())
 
     def _log_flight(
         self, flight: fl.Flight, slot: Slot, t: np.ndarray, frames: np.ndarray, start: int | None
@@ -378,28 +415,14 @@ class EpisodeRecorder:
         A name without '/' goes under ``metrics/`` (``"return"`` -> ``metrics/return``); a name
         with '/' is used as the entity path.
         """
-        self.log_scalar_rows([(at, values)])
-
-    def log_scalar_rows(self, rows: Sequence[tuple[Slot, Mapping[str, float]]]) -> None:
-        """Log the values of many slots at once (each as :meth:`log_scalars` logs one): one
-        ``send_columns`` call, so one chunk, per entity and set of timelines, its rows the slots
-        that name it. A part of the recording that holds a whole batch of rollouts writes its
-        scalars in a few chunks instead of one per value."""
         self._check_open()
-        # (entity, which timelines) -> the slots' places on them and the values
-        groups: dict[tuple[str, bool, bool], list[tuple[Slot, float]]] = {}
-        for at, values in rows:
-            for name, v in values.items():
-                value = float(v)
-                if not math.isfinite(value):
-                    raise InvalidInputError(f"{name!r} is {value}, not finite (at {at})")
-                entity = name if "/" in name else f"metrics/{name}"
-                key = (entity, at.episode is None, at.update is None)
-                groups.setdefault(key, []).append((at, value))
-        for (entity, _, _), pairs in groups.items():
-            indexes = _start_indexes([s for s, _ in pairs])
-            scalars = rr.Scalars.columns(scalars=[v for _, v in pairs])
-            self._rec.send_columns(entity, indexes=indexes, columns=scalars)
+        checked = {name: float(v) for name, v in values.items()}
+        for name, value in checked.items():
+            if not math.isfinite(value):
+                raise InvalidInputError(f"{name!r} is {value}, not finite (at {at})")
+        for name, value in checked.items():
+            entity = name if "/" in name else f"metrics/{name}"
+            self._add_rows(entity, at, np.zeros(1), np.array([value]))
         if self.flush_each:
             self.flush()
 
@@ -432,14 +455,15 @@ class EpisodeRecorder:
             self.flush()
 
     def flush(self) -> None:
-        """Block until everything logged so far is written to the file."""
+        """Write the rows gathered and block until everything logged so far is in the file."""
+        self._write_rows()
         self._rec.flush()
 
     def close(self) -> None:
         """Flush, write the RRD footer and close the file. Idempotent."""
         if self._closed:
             return
-        self._rec.flush()
+        self.flush()
         self._rec.disconnect()
         self._closed = True
 

@@ -189,18 +189,16 @@ def rollout_values(rollout: Rollout) -> dict[str, float]:
 
 
 class _SwingPart:
-    """One update's part of a learn-swing recording (the loop's ``UpdatePart``). Its scalars are
-    written when it closes, one chunk per plotted quantity
-    (:meth:`~nac_robot.recording.EpisodeRecorder.log_scalar_rows`), and the part is flushed then,
-    not after every rollout: the loop closes a part before it checkpoints the update, and on
-    resume rewrites the part of an update it had not checkpointed, so a kill never leaves a
-    checkpointed update with a part cut short."""
+    """One update's part of a learn-swing recording (the loop's ``UpdatePart``). It is written
+    when it closes, one chunk per entity and timeline for all its rollouts (a recorder without
+    :attr:`~nac_robot.recording.RecorderOptions.flush_each`): the loop closes a part before it
+    checkpoints the update, and on resume rewrites the part of an update it had not checkpointed,
+    so a kill never leaves a checkpointed update with a part cut short."""
 
     def __init__(
         self, rec: EpisodeRecorder, max_frames: int | None, reference_m: float | None
     ) -> None:
         self.rec, self.max_frames, self.reference_m = rec, max_frames, reference_m
-        self._scalars: list[tuple[Slot, Mapping[str, float]]] = []
 
     def _draw(
         self, frames: Frames | None, rollout: Rollout, episode: int | None, update: int | None
@@ -214,7 +212,7 @@ class _SwingPart:
 
     def episode(self, episode: int, update: int, rollout: Rollout, frames: Frames | None) -> None:
         slot = self._draw(frames, rollout, episode, None)  # its swing on the episode timeline
-        self._scalars.append((slot._replace(update=update), rollout_values(rollout)))
+        self.rec.log_scalars(slot._replace(update=update), rollout_values(rollout))
 
     def mean_policy(
         self, update: int, episodes_before: int, rollout: Rollout, frames: Frames | None
@@ -223,19 +221,14 @@ class _SwingPart:
         values = {MEAN_POLICY_DISTANCE: distance_or_zero(rollout.outcome.distance_m)}
         if self.reference_m is not None:
             values[IMITATION_DISTANCE] = float(self.reference_m)
-        self._scalars.append((slot._replace(episode=episodes_before), values))
+        self.rec.log_scalars(slot._replace(episode=episodes_before), values)
 
     def diagnostics(self, update: int, episodes_after: int, values: Mapping[str, float]) -> None:
         slot = self.rec.slot(episodes_after, update)
-        self._scalars.append((slot, {f"{LEARNER}/{k}": v for k, v in values.items()}))
+        self.rec.log_scalars(slot, {f"{LEARNER}/{k}": v for k, v in values.items()})
 
     def close(self) -> None:
-        try:
-            if self._scalars:
-                self.rec.log_scalar_rows(self._scalars)
-        finally:
-            self._scalars = []
-            self.rec.close()
+        self.rec.close()
 
 
 class RecordingPartsSink:
