@@ -16,6 +16,14 @@ the numpy work around the phases cost. Also: the landing error of the ODE flight
 reference from the same launch states, and the world's physical figures
 (``benchmarks/bench_physics.py``). Writes ``runs/bench/tball.json``.
 
+Also: the raw full-model rate of every core stepping at once (``mj_step`` in C on each core, the
+same swings): a shared virtual machine's cores slow each other down, so ``threads x one core`` is
+a limit no program reaches there, and the 2-thread rollout is also given against what the cores
+do together; where a full-model step's time goes by MuJoCo's own timers (``mjData.timer``); the
+default learn-swing job, whole, against both limits with its recording on and off
+(``benchmarks/learn_swing_share.py``); and the Gymnasium vector env against looping the single
+env (``benchmarks/gym_vector.py``).
+
 Every figure is given twice: by wall-clock time and by the process's CPU time, and with the load
 average seen at each timing. On a machine whose cores are busy with other work the wall-clock
 rates (and the 2-thread speed-up) are what this process got, not what the code can do; the
@@ -29,6 +37,7 @@ import argparse
 import json
 import os
 import platform
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -98,6 +107,82 @@ def raw_full_run(
     return run
 
 
+def raw_full_run_together(
+    sim: TBallSimulator, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_swing: int, *, cores: int
+) -> Callable[[], None]:
+    """:func:`raw_full_run` on ``cores`` threads at once, each stepping its share of the
+    episodes with its own ``MjData`` (``mj_step`` releases the GIL): the raw rate the cores reach
+    together, which on a shared virtual machine is less than ``cores`` times one core's."""
+    parts = [
+        raw_full_run(sim, t, q[k::cores], qd[k::cores], n_swing)
+        for k in range(cores)
+        if q[k::cores].shape[0]
+    ]
+
+    def run() -> None:
+        threads = [threading.Thread(target=part) for part in parts]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+
+    return run
+
+
+def raw_rate_probe(
+    sim: TBallSimulator, cores: int, episodes: int = 16
+) -> Callable[[], tuple[float, float]]:
+    """A function that measures the raw full-model ``mj_step`` rate [steps/s] of one core alone
+    and of ``cores`` cores at once, on ``episodes`` of the bench's swings (best of two each)."""
+    t, q, qd = make_batch(episodes, seed=1)
+    n_swing = sim.simulate(t, q, qd).n_swing_steps
+    one = raw_full_run(sim, t, q, qd, n_swing)
+    together = raw_full_run_together(sim, t, q, qd, n_swing, cores=cores)
+
+    def probe() -> tuple[float, float]:
+        best = [np.inf, np.inf]
+        for _ in range(2):
+            for i, fn in enumerate((one, together)):
+                t0 = time.perf_counter()
+                fn()
+                best[i] = min(best[i], time.perf_counter() - t0)
+        steps = episodes * n_swing
+        return steps / best[0], steps / best[1]
+
+    return probe
+
+
+def step_timers(
+    sim: TBallSimulator, t: np.ndarray, q: np.ndarray, qd: np.ndarray, n_swing: int
+) -> dict[str, Any]:
+    """Where a full-model step's time goes, by MuJoCo's own timers (``mjData.timer``), over the
+    batch's swings stepped as :func:`raw_full_run` steps them: microseconds per step of each
+    stage that ran, and the contacts, constraint rows and solver iterations per step."""
+    full, d = sim.model, mujoco.MjData(sim.model)
+    ctrl, _ = sim.control_sequence(t, q, qd, n_swing)
+    init = sim.initial_states(q[:, 0])
+    for i in range(int(mujoco.mjtTimer.mjNTIMER)):
+        d.timer[i].duration, d.timer[i].number = 0.0, 0
+    counts = np.zeros(3)
+    steps = 0
+    for b in range(q.shape[0]):
+        mujoco.mj_setState(full, d, init[b], STATE)
+        d.qacc_warmstart[:] = 0
+        for k in range(n_swing):
+            if k % 40 == 0:
+                d.ctrl[:] = ctrl[b, k]
+            mujoco.mj_step(full, d)
+            counts += (d.ncon, d.nefc, d.solver_niter[0])
+            steps += 1
+    stages = {
+        mujoco.mjtTimer(i).name.removeprefix("mjTIMER_").lower(): 1e6 * d.timer[i].duration / steps
+        for i in range(int(mujoco.mjtTimer.mjNTIMER))
+        if d.timer[i].number
+    }
+    c, e, it = counts / steps
+    return {"us_per_step": stages, "contacts": c, "constraint_rows": e, "solver_iterations": it}
+
+
 def timed_interleaved(
     fns: dict[str, tuple[Callable[[], Any], int]], rounds: int
 ) -> dict[str, tuple[tuple[float, float], Any, list[float]]]:
@@ -149,6 +234,31 @@ def _rates_table(result: dict) -> None:
         )
 
 
+_TIMER_DEPTH = {
+    **dict.fromkeys(("position", "velocity", "actuation", "constraint"), 1),
+    **dict.fromkeys(("pos_kinematics", "pos_inertia", "pos_collision", "pos_make"), 2),
+    **dict.fromkeys(("pos_project", "col_broad", "col_narrow"), 3),
+}
+"""How deep each of MuJoCo's timers sits under ``step``: forward (position, velocity, actuation,
+acceleration, constraint) and advance; position's kinematics, inertia, collision (broad and
+narrow phase), making the constraints and projecting them."""
+
+
+def _timers_table(timers: dict[str, Any]) -> None:
+    """Where a full-model step's time goes (:func:`step_timers`)."""
+    us = timers["us_per_step"]
+    step = us["step"]
+    print(
+        f"  a full-model step by MuJoCo's timers: {step:.2f} us ({timers['contacts']:.1f} "
+        f"contacts, {timers['constraint_rows']:.1f} constraint rows, "
+        f"{timers['solver_iterations']:.2f} solver iterations per step)"
+    )
+    for name, v in us.items():
+        if name != "step":
+            label = "  " * _TIMER_DEPTH.get(name, 0) + name
+            print(f"    {label:26s} {v:6.2f} us {v / step:6.1%}")
+
+
 def _measure(args: argparse.Namespace) -> dict:
     """Every timing of the run, interleaved, and the figures derived from them."""
     t, q, qd = make_batch(args.episodes)
@@ -185,11 +295,17 @@ def _measure(args: argparse.Namespace) -> dict:
     sims["coarse", 2] = coarse
     fns["coarse_2thread"] = (lambda: coarse.simulate(t, q, qd), args.repeats)
     fns["raw_full"] = (raw_full_run(sim, t, q, qd, work["ode"]["swing"]), args.repeats)
+    cores = default_n_threads()
+    fns["raw_full_together"] = (
+        raw_full_run_together(sim, t, q, qd, work["ode"]["swing"], cores=cores),
+        args.repeats,
+    )
     fns["raw_flight"] = (raw_step_run(flight, fd, n_raw_flight), args.repeats)
     runs = timed_interleaved(fns, args.repeats)
+    timers = step_timers(sim, t, q, qd, work["ode"]["swing"])
     for s in sims.values():
         s.close()
-    return _figures(args, runs, work, n_raw_flight)
+    return _figures(args, runs, work, n_raw_flight) | {"full_model_step": timers}
 
 
 def _figures(args: argparse.Namespace, runs: dict, work: dict, n_raw_flight: int) -> dict:
@@ -202,6 +318,9 @@ def _figures(args: argparse.Namespace, runs: dict, work: dict, n_raw_flight: int
         "cpu": n_ep * work["ode"]["swing"] / c_full,
     }
     r_flight = {"wall": n_raw_flight / w_flight, "cpu": n_raw_flight / c_flight}
+    # the cores stepping at once (wall): the ODE path's 2-thread limit as the cores reach it
+    r_together = n_ep * work["ode"]["swing"] / runs["raw_full_together"][0][0]
+    ode_steps = work["ode"]["swing"] + work["ode"]["continuation"]
     paths = [k for k in runs if not k.startswith(("raw_", "coarse_"))]
     eps = {c: {k: n_ep / runs[k][0][i] for k in paths} for i, c in enumerate(("wall", "cpu"))}
     limit: dict[str, dict[str, float]] = {"wall": {}, "cpu": {}}
@@ -226,6 +345,9 @@ def _figures(args: argparse.Namespace, runs: dict, work: dict, n_raw_flight: int
         },
         "steps_per_episode": work,
         "raw_mj_step_rate_steps_per_s": {"full_model": r_full, "flight_model": r_flight},
+        "raw_full_model_cores_together_steps_per_s": r_together,
+        "cores_together_over_one_core": r_together / r_full["wall"],
+        "ode_2thread_of_cores_together": eps["wall"]["ode_2thread"] * ode_steps / r_together,
         "episodes_per_s": eps,
         "limit_episodes_per_s": limit,
         "fraction_of_limit": {
@@ -265,8 +387,9 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=3, help="best of N timings")
     parser.add_argument("--out", type=Path, default=Path("runs/bench/tball.json"))
     parser.add_argument(
-        "--learn-swing-updates", type=int, default=10,
-        help="updates of the default learn-swing job timed against the limit (0: skip)",
+        "--learn-swing-updates", type=int, default=None,
+        help="updates of the default learn-swing job timed against the limit (default: the "
+        "whole job; 0: skip)",
     )  # fmt: skip
     parser.add_argument(
         "--gym-batch", type=int, default=64,
@@ -275,7 +398,7 @@ def main() -> int:
     args = parser.parse_args()
     if args.gym_batch < 0:
         parser.error(f"--gym-batch must be >= 0, got {args.gym_batch}")
-    if args.learn_swing_updates < 0:
+    if args.learn_swing_updates is not None and args.learn_swing_updates < 0:
         parser.error(f"--learn-swing-updates must be >= 0, got {args.learn_swing_updates}")
     load_before = os.getloadavg()
     result = _measure(args)
@@ -306,6 +429,14 @@ def main() -> int:
         f" wall / {r['flight_model']['cpu']:,.0f} CPU"
     )
     _rates_table(result)
+    print(
+        f"  raw mj_step rate, full model, {result['cores_available']} cores at once: "
+        f"{result['raw_full_model_cores_together_steps_per_s']:,.0f} steps/s "
+        f"({result['cores_together_over_one_core']:.2f}x one core); the ode flight's "
+        f"{result['cores_available']}-thread rollout reaches "
+        f"{result['ode_2thread_of_cores_together']:.1%} of it"
+    )
+    _timers_table(result["full_model_step"])
     ratio, err = result["ode_over_mujoco"], result["ode_landing_error_vs_fine_reference_m"]
     print(
         f"  new (ode) / old (mujoco) flight: {ratio['2thread_wall']:.2f}x episodes/s (2 threads,"
@@ -333,17 +464,20 @@ def main() -> int:
         f"{imp['contact_duration_ms_median']:.2f} ms"
     )
     print_physics(phys)
-    if args.learn_swing_updates:
-        job = learn_swing_share(
-            args.learn_swing_updates, r["full_model"]["wall"], result["cores_available"]
-        )
+    if args.learn_swing_updates != 0:
+        cores = result["cores_available"]
+        with TBallSimulator(n_threads=1, tracking=SCRIPTED_TRACKING) as probe_sim:
+            probe = raw_rate_probe(probe_sim, cores)
+            job = learn_swing_share(args.learn_swing_updates, probe, cores)
         result["learn_swing"] = job
         on, off = job["recording_on"], job["recording_off"]
         print(
             f"  learn-swing, default job, {job['updates']} updates: {on['share_of_limit']:.1%} of "
-            f"the {job['cores']}-core limit with the recording on, {off['share_of_limit']:.1%} "
-            f"off (full-model steps / wall / (cores x raw rate)); recording costs "
-            f"{job['recording_cost']:.2f}x ({on['wall_s']:.1f} s against {off['wall_s']:.1f} s)"
+            f"the {cores}-core limit ({cores} x one core's raw rate) with the recording on, "
+            f"{off['share_of_limit']:.1%} off; {on['share_of_cores_together']:.1%} / "
+            f"{off['share_of_cores_together']:.1%} of the raw rate the cores reach together; "
+            f"recording costs {job['recording_cost']:.2f}x ({on['wall_s']:.1f} s against "
+            f"{off['wall_s']:.1f} s); same final distance: {job['same_final_distance']}"
         )
     if args.gym_batch:
         result["gym_vector"] = g = gym_vector_speedup(args.gym_batch)

@@ -58,10 +58,18 @@ def test_bench_runs_on_a_tiny_batch(tmp_path: Path) -> None:
     assert figures["ode_over_mujoco"]["2thread_wall"] > 0
     assert figures["ode_landing_error_vs_fine_reference_m"]["max"] < 0.01
     assert all(len(v) >= 1 for v in figures["load_average_at_timings"].values())
+    assert figures["raw_full_model_cores_together_steps_per_s"] > 0
+    assert 0.0 < figures["ode_2thread_of_cores_together"] <= 1.5
+    step = figures["full_model_step"]  # MuJoCo's timers: the stages add up to at most the step
+    us = step["us_per_step"]
+    assert us["step"] > 0 and us["position"] + us["velocity"] + us["constraint"] <= us["step"]
+    assert step["contacts"] > 0  # the ball sits on the tee
     job = figures["learn_swing"]
     assert job["updates"] == 2 and job["recording_cost"] > 0
+    assert job["same_final_distance"] is True  # the recording changes nothing the job computes
     for run in (job["recording_on"], job["recording_off"]):
         # 2 updates of 11 episodes, each at least the swing phase's steps, and a share in (0, 1]
         assert run["full_model_steps"] >= 22 * 3000 and 0.0 < run["share_of_limit"] <= 1.0
+        assert 0.0 < run["share_of_cores_together"] <= 1.0
     gym = figures["gym_vector"]
     assert gym["batch"] == 3 and gym["returns_identical"] is True and gym["speedup"] > 0
