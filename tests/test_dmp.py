@@ -13,6 +13,8 @@ from nac_robot.primitives import (
     derivatives,
     fit_dmp,
     phase_closed_form,
+    rollout_together,
+    timed_primitive,
 )
 
 
@@ -183,6 +185,31 @@ def test_batch_integration_equals_one_by_one():
     # one parameter vector broadcast over a batch of noise
     many = dmp.rollout(params[0], noise)
     np.testing.assert_array_equal(many.q[3], dmp.rollout(params[0], noise[3]).q[0])
+
+
+def test_primitives_rolled_out_together_equal_their_own_rollouts_bit_for_bit():
+    """One primitive at five time scales (the learned duration: the same step count, each its
+    own step and gains) and one of another length, with and without noise: the shared loop gives
+    each primitive's own rollout exactly."""
+    rng = np.random.default_rng(4)
+    dmp = DMP(
+        n_dofs=3, n_basis=6, duration_s=0.8, dt_s=0.004, goal=[1.0, -1.0, 0.0], learn_goal=True
+    )
+    thetas = np.hstack([rng.normal(size=(5, dmp.n_params)), rng.uniform(-0.5, 0.4, (5, 1))])
+    dmps = [timed_primitive(dmp, th) for th in thetas]
+    dmps.append(dmp.replace(duration_s=0.6).with_params(thetas[0, :-1]))  # 150 steps, not 200
+    noises = [rng.normal(scale=2.0, size=(d.n_steps(), 3)) for d in dmps]
+    noises[2] = None
+    together = rollout_together(dmps, noises)
+    assert {r.t_s.size for r in together} == {201, 151}
+    for d, n, r in zip(dmps, noises, together, strict=True):
+        one = d.rollout(None, n)
+        for a, b in zip(one, r, strict=True):
+            np.testing.assert_array_equal(a, b)
+    with pytest.raises(InvalidInputError, match="one rollout per primitive"):
+        rollout_together(dmps[:1], [np.zeros((2, dmp.n_steps(), 3))])
+    with pytest.raises(InvalidInputError, match="2 primitives but 1 noise"):
+        rollout_together(dmps[:2], [None])
 
 
 def test_rollout_is_the_semi_implicit_euler_of_the_mean_acceleration():

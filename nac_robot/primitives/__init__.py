@@ -6,7 +6,7 @@ from nac_robot.primitives.basis import (
     derivatives,
     phase_closed_form,
 )
-from nac_robot.primitives.dmp import DMP, DMPRollout, DMPStepper
+from nac_robot.primitives.dmp import DMP, DMPRollout, DMPStepper, rollout_together
 from nac_robot.primitives.fitting import FitSettings, PrimitiveFit, fit_dmp, fit_primitive
 from nac_robot.primitives.timing import LOG_TIME_SCALE_BOUNDS, timed_primitive
 
@@ -23,5 +23,6 @@ __all__ = [
     "fit_dmp",
     "fit_primitive",
     "phase_closed_form",
+    "rollout_together",
     "timed_primitive",
 ]

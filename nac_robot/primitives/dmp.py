@@ -60,7 +60,7 @@ References:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -94,6 +94,69 @@ class DMPRollout(NamedTuple):
     qd: np.ndarray  # (B, K, D) velocity [rad/s]
     qdd: np.ndarray  # (B, K, D) acceleration [rad/s^2]
     phase: np.ndarray  # (K,) canonical phase x, dimensionless, x[0] = 1
+
+
+def _integrate(
+    drive: np.ndarray,
+    y0: np.ndarray,
+    kp: float | np.ndarray,
+    kd: float | np.ndarray,
+    dt_s: float | np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Semi-implicit Euler of ``qdd = drive - kp q - kd qd`` from rest at ``y0`` (B, D), the drive
+    time-major ``(K, B, D)``: ``q, qd, qdd`` (B, K, D). The gains and the step are scalars, or
+    ``(B, 1)`` columns for rows of different primitives; each row's numbers are the same either
+    way (element-wise operations)."""
+    q = np.empty(drive.shape)
+    qd = np.empty_like(q)
+    qdd = np.empty_like(q)
+    y = y0.copy()
+    v = np.zeros_like(y)
+    for k in range(drive.shape[0]):
+        q[k] = y
+        qd[k] = v
+        a = qdd[k] = drive[k] - kp * y - kd * v
+        v = v + dt_s * a
+        y = y + dt_s * v
+    q, qd, qdd = (np.ascontiguousarray(x.transpose(1, 0, 2)) for x in (q, qd, qdd))
+    return q, qd, qdd
+
+
+def rollout_together(
+    dmps: Sequence[DMP], accel_noise: Sequence[np.ndarray | None] | None = None
+) -> list[DMPRollout]:
+    """Each of ``dmps`` with its own parameters (:meth:`DMP.rollout` with no arguments but its
+    noise ``accel_noise[i]`` (N_i, D) or None), integrated in shared loops: primitives with the
+    same number of steps and DOFs (e.g. one primitive at several time scales,
+    :func:`~nac_robot.primitives.timing.timed_primitive`) step as rows of one batch, each with
+    its own step and gains. Bit for bit the rollouts one by one, in a loop of about a B-th of
+    their Python work."""
+    noises = [None] * len(dmps) if accel_noise is None else list(accel_noise)
+    if len(noises) != len(dmps):
+        raise InvalidInputError(f"{len(dmps)} primitives but {len(noises)} noise arrays")
+    prepared = [d._prepared(None, n) for d, n in zip(dmps, noises, strict=True)]
+    out: list[DMPRollout] = [None] * len(dmps)  # type: ignore[list-item]
+    groups: dict[tuple[int, ...], list[int]] = {}  # drive's shape (K, 1, D) -> primitives
+    for i, (_, _, drive, y0, _, _) in enumerate(prepared):
+        if y0.shape[0] != 1:
+            raise InvalidInputError(
+                f"rollout_together integrates one rollout per primitive: accel_noise[{i}] must "
+                f"have shape (N, D), got {np.asarray(noises[i]).shape}"
+            )
+        groups.setdefault(drive.shape, []).append(i)
+    for rows in groups.values():
+        drive = np.concatenate([prepared[i][2] for i in rows], axis=1)  # (K, B, D)
+        y0 = np.concatenate([prepared[i][3] for i in rows])
+        kp, kd, dt = (
+            np.array([[prepared[i][4]] for i in rows]),
+            np.array([[prepared[i][5]] for i in rows]),
+            np.array([[dmps[i].dt_s] for i in rows]),
+        )
+        q, qd, qdd = _integrate(drive, y0, kp, kd, dt)
+        for b, i in enumerate(rows):
+            t_s, phase = prepared[i][0], prepared[i][1]
+            out[i] = DMPRollout(t_s, q[b : b + 1], qd[b : b + 1], qdd[b : b + 1], phase)
+    return out
 
 
 def _as_dof_vector(value: object, n_dofs: int, name: str) -> np.ndarray:
@@ -351,6 +414,25 @@ class DMP:
 
         Rows of a batch are integrated independently: the batch equals one-by-one integration.
         """
+        t_s, phase, drive, y0, kp, kd = self._prepared(
+            params, accel_noise, start=start, goal=goal, duration_s=duration_s, horizon_s=horizon_s
+        )
+        q, qd, qdd = _integrate(drive, y0, kp, kd, self.dt_s)
+        return DMPRollout(t_s=t_s, q=q, qd=qd, qdd=qdd, phase=phase)
+
+    def _prepared(
+        self,
+        params: np.ndarray | None,
+        accel_noise: np.ndarray | None,
+        *,
+        start: np.ndarray | None = None,
+        goal: np.ndarray | None = None,
+        duration_s: float | None = None,
+        horizon_s: float | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """What :meth:`rollout` integrates (its arguments checked): time grid ``(K,)`` [s], phase
+        ``(K,)``, the state-free acceleration with the noise added, time-major ``(K, B, D)``
+        [rad/s^2], the start ``(B, D)`` [rad] and the gains (stiffness [1/s^2], damping [1/s])."""
         tau = self.duration_s if duration_s is None else float(duration_s)
         if not (np.isfinite(tau) and tau > 0):
             raise ConfigError(f"duration_s must be positive, got {duration_s}")
@@ -376,19 +458,7 @@ class DMP:
         kp, kd = self._gains(tau)
         if noise is not None:
             drive[:n] += noise.transpose(1, 0, 2)
-        q = np.empty((n + 1, batch, self.n_dofs))
-        qd = np.empty_like(q)
-        qdd = np.empty_like(q)
-        y = y0.copy()
-        v = np.zeros_like(y)
-        for k in range(n + 1):
-            q[k] = y
-            qd[k] = v
-            a = qdd[k] = drive[k] - kp * y - kd * v
-            v = v + self.dt_s * a
-            y = y + self.dt_s * v
-        q, qd, qdd = (np.ascontiguousarray(a.transpose(1, 0, 2)) for a in (q, qd, qdd))
-        return DMPRollout(t_s=t_s, q=q, qd=qd, qdd=qdd, phase=phase)
+        return t_s, phase, drive, y0, kp, kd
 
     def _drive(
         self, w: np.ndarray, g: np.ndarray, y0: np.ndarray, tau: float, n: int

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.primitives import DMP, timed_primitive
+from nac_robot.primitives import DMP, rollout_together, timed_primitive
 from nac_robot.storage.json_io import jsonable
 from nac_robot.swing.records import Outcome
 from nac_robot.swing.reward import (
@@ -195,11 +195,10 @@ class TBallSwingTask:
         self, params: np.ndarray, accel_noise: np.ndarray | None, grid_end_s: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         params = np.atleast_2d(params)
+        dmps = [self.primitive(theta) for theta in params]
+        noises = [None if accel_noise is None else accel_noise[b] for b in range(len(dmps))]
         rows = []
-        for b in range(params.shape[0]):
-            dmp_b = self.primitive(params[b])
-            noise_b = None if accel_noise is None else accel_noise[b : b + 1]
-            r = dmp_b.rollout(None, noise_b)
+        for dmp_b, noise_b, r in zip(dmps, noises, rollout_together(dmps, noises), strict=True):
             planned = r.qdd[:, :-1] if noise_b is None else r.qdd[:, :-1] - noise_b
             rows.append((r, acceleration_effort(planned, dmp_b.dt_s)[0]))
         dt = self.dmp.dt_s
