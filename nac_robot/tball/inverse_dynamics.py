@@ -55,9 +55,11 @@ class PathTorques(NamedTuple):
 
 def arm_only(model: mujoco.MjModel) -> mujoco.MjModel:
     """A copy of ``model`` with constraints (contacts, joint limits) off: the arm and the bat
-    alone, as the drives see them."""
+    alone, as the drives see them; its sensors off too (they take no part in the dynamics, and
+    the bat-ball distance sensor is a collision query: 8 % of an ``mj_inverse``)."""
     out = model.__copy__()
     out.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    out.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     return out
 
 
