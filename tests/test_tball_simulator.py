@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from nac_robot.errors import InvalidInputError
-from nac_robot.tball import SwingOutcome, TBallSimulator, world
+from nac_robot.tball import SwingOutcome, TBallSimulator, closest_approach, world
 from nac_robot.tball import constants as C
 from nac_robot.tball.scripted import ABOVE_AIM, HIT_AIM, SCRIPTED_TRACKING, min_jerk_swing
 from nac_robot.tball.stepping import python_rollout, shared_state_indices
@@ -223,3 +223,26 @@ def test_flight_hand_over_copies_the_ball_and_the_tee_by_joint_name(sim):
         va, vb = 1 + full.nq + a.dofadr[0], 1 + flight.nq + b.dofadr[0]
         np.testing.assert_array_equal(fstate[qb : qb + n], state[qa : qa + n])
         np.testing.assert_array_equal(fstate[vb : vb + m], state[va : va + m])
+
+
+def test_closest_approach_of_a_miss_is_mujocos_ball_to_bat_distance(sim, batch_inputs):
+    """A swing over the ball: the closest gap between the ball and the bat's barrel and taper
+    that the task's reward shapes a miss with is, frame for frame, what MuJoCo's own collision
+    distance between those geoms gives (``mj_geomDistance``); a hit is 0."""
+    t, q, qd = batch_inputs
+    batch = sim.simulate(t, q, qd, record_every=4)
+    assert batch.outcomes[0].hit and not batch.outcomes[2].hit
+    gaps = closest_approach(sim.model, batch)
+    assert gaps[0] == 0.0
+    m, d = sim.model, mujoco.MjData(sim.model)
+    ball = m.geom(C.BALL_GEOM).id
+    caps = [m.geom(C.BAT_PREFIX + g).id for g in ("taper", "barrel")]
+    fromto = np.zeros(6)
+    nearest = np.inf
+    for qpos in batch.qpos[2]:
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        for g in caps:
+            nearest = min(nearest, mujoco.mj_geomDistance(m, d, ball, g, 1.0, fromto))
+    assert 0.0 < nearest < 0.5
+    assert gaps[2] == pytest.approx(nearest, abs=1e-9)

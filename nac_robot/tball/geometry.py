@@ -21,7 +21,12 @@ def closest_approach(
     data = mujoco.MjData(model)
     ball_adr = int(model.jnt_qposadr[model.joint(C.BALL_JOINT).id])
     r_ball = float(model.geom(C.BALL_GEOM).size[0])
-    caps = [model.geom(C.BAT_PREFIX + g).id for g in ("taper", "barrel")]
+    # (id, half length [m], radius [m]) of the capsules; the loop below runs per recorded state,
+    # so it works on Python floats and views (bit for bit numpy's clip and norm)
+    caps = [
+        (i, float(model.geom_size[i, 1]), float(model.geom_size[i, 0]))
+        for i in (model.geom(C.BAT_PREFIX + g).id for g in ("taper", "barrel"))
+    ]
     out: list[float | None] = []
     for b, o in enumerate(batch.outcomes):
         if not o.valid:
@@ -35,12 +40,11 @@ def closest_approach(
             data.qpos[:] = qpos
             mujoco.mj_kinematics(model, data)
             ball = qpos[ball_adr : ball_adr + 3]
-            for g in caps:
+            for g, half, radius in caps:
                 centre = data.geom_xpos[g]
-                axis = data.geom_xmat[g].reshape(3, 3)[:, 2]  # a capsule's axis is local z
-                half, radius = model.geom_size[g, 1], model.geom_size[g, 0]
-                along = float(np.clip((ball - centre) @ axis, -half, half))
-                gap = float(np.linalg.norm(ball - (centre + along * axis))) - radius - r_ball
-                best = min(best, gap)
+                axis = data.geom_xmat[g, 2::3]  # a capsule's axis is its local z: xmat's column
+                along = min(max(float((ball - centre) @ axis), -half), half)
+                d = ball - (centre + along * axis)
+                best = min(best, math.sqrt(float(d.dot(d))) - radius - r_ball)  # = np.linalg.norm
         out.append(max(0.0, best))
     return out
