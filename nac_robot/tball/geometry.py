@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import mujoco
-import numpy as np
 
 from nac_robot.tball import constants as C
 from nac_robot.tball.outcome import SwingBatch
