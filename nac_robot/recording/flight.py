@@ -131,9 +131,15 @@ def flight_frames(
     return np.unique(np.concatenate(keep))
 
 
-def trail_columns(
+Strip = np.ndarray | None
+"""One row of a trail: the line (P, 3) [m] it shows, or None for an empty row."""
+Marker = tuple[np.ndarray, str | None] | None
+"""One row of a landing marker: its disc's centre (3,) [m] and label, or None for no marker."""
+
+
+def trail_rows(
     path_m: np.ndarray, start: int | None, max_rows: int = TRAIL_MAX_ROWS
-) -> tuple[np.ndarray, rr.ComponentColumnList]:
+) -> tuple[np.ndarray, list[Strip]]:
     """The trail's rows for kept frames with the body at ``path_m`` (K, 3) [m].
 
     Row 0 (the rollout's start) is empty, and so is every row before the frame ``start`` the
@@ -141,37 +147,54 @@ def trail_columns(
     the row's frame. At most ``max_rows`` rows after the start are kept (evenly spaced, the last
     always), and each line runs through at most ``max_rows`` of the frames (plus the row's own),
     so a full-rate rollout stores ``max_rows**2`` points, not the square of its frames. Returns the
-    kept frames' indices into ``path_m`` (one per row) and the rows.
+    kept frames' indices into ``path_m`` (one per row) and the rows (:func:`trail_columns`).
     """
     k = path_m.shape[0]
     if start is None:
-        return np.zeros(1, dtype=np.int64), rr.LineStrips3D.columns(strips=[]).partition([0])
+        return np.zeros(1, dtype=np.int64), [None]
     first = max(start - 1, 0)
     rows = np.unique(np.round(np.linspace(start, k - 1, min(max_rows, k - start))).astype(int))
     points = np.unique(np.round(np.linspace(first, k - 1, min(max_rows, k - first))).astype(int))
-    strips = [path_m[np.append(points[points < r], r)] for r in rows]
+    strips: list[Strip] = [None, *(path_m[np.append(points[points < r], r)] for r in rows)]
+    return np.concatenate([[0], rows]).astype(np.int64), strips
+
+
+def trail_columns(rows: list[Strip]) -> rr.ComponentColumnList:
+    """The columns of trail rows (:func:`trail_rows`, of one rollout or of many in turn)."""
+    strips = [r for r in rows if r is not None]
     n = len(strips)
-    colors, radii = [TRAIL_RGB] * n, [TRAIL_RADIUS_M] * n
-    columns = rr.LineStrips3D.columns(strips=strips, colors=colors, radii=radii)
-    columns = columns.partition([0] + [1] * n)
-    return np.concatenate([[0], rows]).astype(np.int64), columns
+    columns = rr.LineStrips3D.columns(
+        strips=strips, colors=[TRAIL_RGB] * n, radii=[TRAIL_RADIUS_M] * n
+    )
+    return columns.partition([0 if r is None else 1 for r in rows])
 
 
-def marker_columns(landing_m: np.ndarray, label: str | None) -> rr.ComponentColumnList:
-    """The landing marker's two rows: none (the rollout's start), then a flat disc with ``label``
-    on the ground under ``landing_m`` (raised by half its thickness so as not to z-fight it)."""
+def marker_rows(landing_m: np.ndarray | None, label: str | None) -> list[Marker]:
+    """A landing marker's rows: none at the rollout's start, then (``landing_m`` not None) a flat
+    disc with ``label`` on the ground under ``landing_m`` [m] (raised by half its thickness so as
+    not to z-fight it)."""
+    if landing_m is None:
+        return [None]
     centre = np.array([landing_m[0], landing_m[1], MARKER_THICKNESS_M / 2.0])
-    fields: dict[str, object] = {} if label is None else {"labels": [label], "show_labels": [True]}
+    return [None, (centre, label)]
+
+
+def marker_columns(rows: list[Marker]) -> rr.ComponentColumnList:
+    """The columns of landing-marker rows (:func:`marker_rows`, of one rollout or of many in
+    turn); a marker without a label shows none."""
+    discs = [r for r in rows if r is not None]
+    n = len(discs)
+    fields: dict[str, object] = {}
+    if any(label is not None for _, label in discs):
+        fields = {
+            "labels": [label or "" for _, label in discs],
+            "show_labels": [label is not None for _, label in discs],
+        }
     return rr.Cylinders3D.columns(
-        lengths=[MARKER_THICKNESS_M],
-        radii=[MARKER_RADIUS_M],
-        centers=[centre],
-        colors=[MARKER_RGB],
-        fill_mode=[rr.components.FillMode.Solid],
+        lengths=[MARKER_THICKNESS_M] * n,
+        radii=[MARKER_RADIUS_M] * n,
+        centers=[c for c, _ in discs],
+        colors=[MARKER_RGB] * n,
+        fill_mode=[rr.components.FillMode.Solid] * n,
         **fields,  # type: ignore[arg-type]
-    ).partition([0, 1])
-
-
-def empty_marker_column() -> rr.ComponentColumnList:
-    """One row without a marker (a rollout that did not land clears the previous one's)."""
-    return rr.Cylinders3D.columns(centers=[]).partition([0])
+    ).partition([0 if r is None else 1 for r in rows])

@@ -97,24 +97,44 @@ class Slot(NamedTuple):
         return cols
 
 
-class _Rows:
-    """Rows of ``Transform3D`` poses or ``Scalars`` for one entity on one set of timelines,
-    gathered until the recorder writes them as one chunk (:meth:`EpisodeRecorder.flush`)."""
+def _poses(payloads: list[tuple[np.ndarray, ...]]) -> rr.ComponentColumnList:
+    translation, quaternion = (np.concatenate(x) for x in zip(*payloads, strict=True))
+    return rr.Transform3D.columns(translation=translation, quaternion=quaternion)
 
-    def __init__(self) -> None:
+
+def _scalars(payloads: list[tuple[np.ndarray, ...]]) -> rr.ComponentColumnList:
+    return rr.Scalars.columns(scalars=np.concatenate([p[0] for p in payloads]))
+
+
+def _trails(payloads: list[tuple[list[fl.Strip]]]) -> rr.ComponentColumnList:
+    return fl.trail_columns([row for p in payloads for row in p[0]])
+
+
+def _markers(payloads: list[tuple[list[fl.Marker]]]) -> rr.ComponentColumnList:
+    return fl.marker_columns([row for p in payloads for row in p[0]])
+
+
+class _Rows:
+    """Rows of one entity on one set of timelines, gathered until the recorder writes them as
+    one chunk (:meth:`EpisodeRecorder.flush`): each :meth:`add` brings rows at some times into a
+    slot and their payload, which ``build`` turns into the columns of all of them (poses,
+    scalars, trails or landing markers)."""
+
+    def __init__(self, build: Callable[[list], rr.ComponentColumnList]) -> None:
+        self.build = build
         self.sim_time_s: list[np.ndarray] = []
         self.episode: list[np.ndarray] = []
         self.update: list[np.ndarray] = []
-        self.values: list[tuple[np.ndarray, ...]] = []  # (translation, xyzw) or (scalars,)
+        self.payloads: list[tuple] = []
 
-    def add(self, slot: Slot, time_s: np.ndarray, *values: np.ndarray) -> None:
+    def add(self, slot: Slot, time_s: np.ndarray, payload: tuple) -> None:
         k = time_s.size
         self.sim_time_s.append(slot.start_s + time_s)
         if slot.episode is not None:
             self.episode.append(np.full(k, slot.episode, dtype=np.int64))
         if slot.update is not None:
             self.update.append(np.full(k, slot.update, dtype=np.int64))
-        self.values.append(values)
+        self.payloads.append(payload)
 
     def indexes(self) -> list[rr.TimeColumn]:
         cols = [rr.TimeColumn(TIMELINE_SIM_TIME, duration=np.concatenate(self.sim_time_s))]
@@ -124,10 +144,7 @@ class _Rows:
         return cols
 
     def columns(self) -> rr.ComponentColumnList:
-        parts = [np.concatenate(v) for v in zip(*self.values, strict=True)]
-        if len(parts) == 2:
-            return rr.Transform3D.columns(translation=parts[0], quaternion=parts[1])
-        return rr.Scalars.columns(scalars=parts[0])
+        return self.build(self.payloads)
 
 
 def decimate_indices(n_frames: int, max_frames: int | None, keep: Iterable[int] = ()) -> np.ndarray:
@@ -357,7 +374,9 @@ class EpisodeRecorder:
         t = time_s[idx]
         self._log_bodies(qpos[idx], slot, t)
         for name, adr in self.joints:
-            self._add_rows(f"joints/{entity_path(name, name)}", slot, t, qpos[idx, adr])
+            self._add_rows(
+                f"joints/{entity_path(name, name)}", slot, t, (qpos[idx, adr],), _scalars
+            )
         if flight is not None:
             kept_start = None if start is None else int(np.searchsorted(idx, start))
             self._log_flight(flight, slot, t, qpos[idx], kept_start)
@@ -379,13 +398,21 @@ class EpisodeRecorder:
             xpos[row] = d.xpos[self.moving_bodies]
             xquat[row] = d.xquat[self.moving_bodies]
         for col, b in enumerate(self.moving_bodies):
-            self._add_rows(self.body_entities[b], slot, t, xpos[:, col], xyzw(xquat[:, col]))
+            pose = (xpos[:, col], xyzw(xquat[:, col]))
+            self._add_rows(self.body_entities[b], slot, t, pose, _poses)
 
-    def _add_rows(self, entity: str, slot: Slot, t: np.ndarray, *values: np.ndarray) -> None:
-        """Rows at times ``t`` (K,) [s] into ``slot`` of poses (``translation (K, 3), xyzw (K,
-        4)``) or scalars (``(K,)``), written with the entity's other rows at the next flush."""
+    def _add_rows(
+        self,
+        entity: str,
+        slot: Slot,
+        t: np.ndarray,
+        payload: tuple,
+        build: Callable[[list], rr.ComponentColumnList],
+    ) -> None:
+        """Rows at times ``t`` (K,) [s] into ``slot`` of ``entity``, written with the entity's
+        other rows at the next flush, as ``build`` makes columns of their payloads."""
         key = (entity, slot.episode is not None, slot.update is not None)
-        self._rows.setdefault(key, _Rows()).add(slot, t, *values)
+        self._rows.setdefault(key, _Rows(build)).add(slot, t, payload)
 
     def _write_rows(self) -> None:
         """One ``send_columns`` call per entity and set of timelines for the rows gathered."""
@@ -400,14 +427,15 @@ class EpisodeRecorder:
         b = int(self.model.body(flight.body).id)
         entity = self.body_entities.get(b, f"world/{flight.body}")
         adr = fl.free_body_adr(self.model, flight.body)
-        rows, trail = fl.trail_columns(frames[:, adr : adr + 3], start)
-        self._rec.send_columns(f"{entity}_trail", indexes=slot.indexes(t[rows]), columns=trail)
+        rows, trail = fl.trail_rows(frames[:, adr : adr + 3], start)
+        self._add_rows(f"{entity}_trail", slot, t[rows], (trail,), _trails)
+        landing = None
         if flight.landing_m is not None and start is not None:
             landing = np.asarray(flight.landing_m, dtype=np.float64)
-            at, marker = np.array([t[0], t[-1]]), fl.marker_columns(landing, flight.label)
-        else:
-            at, marker = t[:1], fl.empty_marker_column()
-        self._rec.send_columns(f"{entity}_landing", indexes=slot.indexes(at), columns=marker)
+        at = np.array([t[0], t[-1]]) if landing is not None else t[:1]
+        self._add_rows(
+            f"{entity}_landing", slot, at, (fl.marker_rows(landing, flight.label),), _markers
+        )
 
     def log_scalars(self, at: Slot, values: Mapping[str, float]) -> None:
         """Log one value per name at a slot's start, e.g. ``{"return": -1.2, "distance_m": 3.4}``.
@@ -422,7 +450,7 @@ class EpisodeRecorder:
                 raise InvalidInputError(f"{name!r} is {value}, not finite (at {at})")
         for name, value in checked.items():
             entity = name if "/" in name else f"metrics/{name}"
-            self._add_rows(entity, at, np.zeros(1), np.array([value]))
+            self._add_rows(entity, at, np.zeros(1), (np.array([value]),), _scalars)
         if self.flush_each:
             self.flush()
 
