@@ -40,7 +40,7 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_tball.py
 
-# Where a learn-swing update's time goes: the default job, 20 updates, timed by phase.
+# Where a learn-swing update's time goes: the default job, whole, timed by phase.
 profile: $(STAMP)
 	$(PY) benchmarks/profile_learn_swing.py
 

@@ -1,7 +1,8 @@
 """Where a learn-swing update's time goes (``make profile``): the default job, timed by phase.
 
 Runs the default ``nac-robot learn-swing`` configuration (recording on) for ``--updates``
-updates in a fresh folder and times, with wall-clock timers wrapped around the job's own
+updates (default: all of them; the learner's memory, and so its cost, grows over the first 30)
+in a fresh folder and times, with wall-clock timers wrapped around the job's own
 functions (nothing in the package is changed to be profiled), each phase of an update:
 
 * ``targets``: the primitive's rollouts into servo targets (``TBallSwingTask.targets``);
@@ -103,7 +104,13 @@ def _instrument() -> None:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=20, help="updates to run (default 20)")
+    whole = LearnSwingConfig().n_updates
+    parser.add_argument(
+        "--updates",
+        type=int,
+        default=whole,
+        help=f"updates to run (default {whole}: the whole job)",
+    )
     parser.add_argument("--out", type=Path, default=Path("runs/bench/profile_learn_swing.json"))
     args = parser.parse_args()
     if args.updates < 2:
