@@ -8,8 +8,10 @@ the ball and the tee held at rest in ``qpos0``) gives the joint torques
 
     \\tau(t) = M(q_d)\\,\\ddot q_d + c(q_d, \\dot q_d) - \\tau_{passive}(q_d, \\dot q_d)
 
-inertia (armature included), Coriolis and centrifugal terms, gravity, and the transmission's
-viscous damping (``qfrc_inverse``). ``assets/arm.xml`` routes the gravity compensation through
+inertia (armature included), Coriolis and centrifugal terms, gravity, the transmission's
+viscous damping, and the air's drag on the moving links and bat (MuJoCo's fluid forces at the
+world's air density, part of the passive forces: e.g. 0.6 N m at the shoulder turning at
+12 rad/s) (``qfrc_inverse``). ``assets/arm.xml`` routes the gravity compensation through
 the actuators (``actuatorgravcomp``): it is part of every drive's torque whatever its control,
 reported here as ``gravity_nm`` (``qfrc_gravcomp``).
 
