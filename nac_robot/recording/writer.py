@@ -75,9 +75,10 @@ class RecorderOptions:
     """Half side [m] used to draw an infinite MuJoCo plane."""
     flush_each: bool = True
     """Write and flush to disk after every ``log_*`` call (so a killed writer's file keeps every
-    rollout). False: the poses, joint angles and scalars of every call go into one chunk per
-    entity, written when the recorder flushes or closes (a batch of rollouts in a few chunks
-    instead of one per rollout and entity; a writer killed before then keeps none of them)."""
+    rollout). False: the poses, joint angles, scalars, trails and landing markers of every call
+    go into one chunk per entity, written when the recorder flushes or closes (a batch of rollouts
+    in a few chunks instead of one per rollout and entity; a writer killed before then keeps none
+    of them). A path (:meth:`EpisodeRecorder.log_path`) is written at once either way."""
 
 
 class Slot(NamedTuple):
