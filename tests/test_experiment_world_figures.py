@@ -29,7 +29,11 @@ def test_world_figures_runs_and_reports_every_figure(tmp_path: Path) -> None:
                       "mujoco_ballistics", "aerodynamics", "launches_and_flights"}  # fmt: skip
     assert s["ball_at_rest"]["drift_m"] < 1e-4
     assert s["tee_fairness"]["carry_with_over_without_tee"]["max"] <= 1.01
-    assert all(1.1 <= s["exit_speed"][k]["ratio"] <= 1.35 for k in ("10mps", "20mps", "30mps"))
+    for k in ("10mps", "20mps", "27mps", "35mps"):  # exit / sweet-spot speed of a square hit
+        hit = s["exit_speed"][k]
+        assert 1.1 <= hit["ratio_wood_bat"] < hit["ratio_rigid_bat"] <= 1.35  # vibrations cost
+        two_body = hit["expected_rigid_(1+e)m/(m+m_ball)"]
+        assert hit["ratio_rigid_bat"] == pytest.approx(two_body, rel=0.03)
     contact = s["contact"]
     assert contact["restitution_phase_spread_max"] < 0.02
     lines = contact["parameter_lines"]
