@@ -135,7 +135,7 @@ def rollout_together(
     if len(noises) != len(dmps):
         raise InvalidInputError(f"{len(dmps)} primitives but {len(noises)} noise arrays")
     prepared = [d._prepared(None, n) for d, n in zip(dmps, noises, strict=True)]
-    out: list[DMPRollout] = [None] * len(dmps)  # type: ignore[list-item]
+    out: dict[int, DMPRollout] = {}
     groups: dict[tuple[int, ...], list[int]] = {}  # drive's shape (K, 1, D) -> primitives
     for i, (_, _, drive, y0, _, _) in enumerate(prepared):
         if y0.shape[0] != 1:
@@ -156,7 +156,7 @@ def rollout_together(
         for b, i in enumerate(rows):
             t_s, phase = prepared[i][0], prepared[i][1]
             out[i] = DMPRollout(t_s, q[b : b + 1], qd[b : b + 1], qdd[b : b + 1], phase)
-    return out
+    return [out[i] for i in range(len(dmps))]
 
 
 def _as_dof_vector(value: object, n_dofs: int, name: str) -> np.ndarray:
